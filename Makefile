@@ -1,0 +1,53 @@
+# aiot-coverage: every target creates/refreshes the virtual environment from environment.lock first.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+PYTHON_BOOT ?= python3.11
+VENV        := .venv
+PY          := $(VENV)/bin/python
+STAMP       := $(VENV)/.installed-from-lock
+KERNEL      := aiot-coverage
+PROFILE     ?= quick
+NAME        ?= coverage_vs_density
+
+.PHONY: help env test figures figure lab bench lock clean-figures
+
+help: ## list the targets
+	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
+	@echo "  variables: PROFILE=$(PROFILE) (quick|paper)  NAME=<figure> for 'make figure'"
+
+$(STAMP): environment.lock pyproject.toml
+	@echo ">> creating $(VENV) from environment.lock"
+	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "Python (aiot-coverage)" >/dev/null
+	@if $(PY) -m pip list 2>/dev/null | grep -qi '^nvidia-'; then echo "error: CUDA (nvidia-*) wheels were installed; see README 'CPU-only torch'" >&2; exit 1; fi
+	@touch $(STAMP)
+
+env: $(STAMP) ## create or refresh the virtual environment only
+
+test: $(STAMP) ## run the test suite (a few minutes on 2 cores)
+	$(PY) -m pytest -q
+
+figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=quick|paper)
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE)
+
+figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)]
+
+bench: $(STAMP) ## benchmarks of the hot paths (timings printed, never asserted)
+	$(PY) -m aiotlib.experiments.bench
+
+lab: $(STAMP) ## open JupyterLab on notebooks/
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+
+# Refresh the lock from pyproject.toml (needs `pip install uv`). The CPU torch wheel is found where
+# pip finds it on this machine (pip's find-links), or on PyTorch's CPU index elsewhere.
+TORCH_SOURCE = $(if $(shell pip config get global.find-links 2>/dev/null),--find-links $(shell pip config get global.find-links 2>/dev/null),--extra-index-url https://download.pytorch.org/whl/cpu --index-strategy unsafe-best-match)
+lock: ## re-resolve environment.lock from pyproject.toml (uv pip compile)
+	uv pip compile pyproject.toml --extra dev --generate-hashes --python-version 3.11.7 --no-header $(TORCH_SOURCE) -o environment.lock
+	@! grep -q 'file:' environment.lock || { echo "error: a local path leaked into environment.lock" >&2; exit 1; }
+
+clean-figures: ## remove generated figures and executed notebooks
+	rm -rf figures/*.pdf figures/*.png figures/*.json figures/executed

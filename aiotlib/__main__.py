@@ -1,0 +1,93 @@
+"""Command line: ``python -m aiotlib evaluate FILE.json`` and ``python -m aiotlib optimize k=v ...``.
+
+``evaluate`` prints one JSON object with ``mean_effective_coverage`` and
+``window_effective_coverage``. ``optimize`` takes Hydra overrides of ``conf/optimize.yaml`` and
+writes a deployment file. Bad input exits with status 2 and a one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from aiotlib.errors import ConfigError
+
+USAGE = """usage: python -m aiotlib {evaluate,optimize} ...
+
+  evaluate FILE.json [--resolution-m H] [--seed S]
+      Mean and per-window effective coverage of a deployment file (exact on its
+      activity_counts; otherwise its duty cycles are simulated through the energy model).
+  optimize [hydra overrides ...]
+      e.g. method=grid scenario.fov_deg=60 scenario.f_max=0.1 scenario.n_devices=100 seed=0 output=dep.json
+"""
+
+
+def _evaluate(argv: list[str]) -> int:
+    from aiotlib.config import evaluation_grid
+    from aiotlib.model.deployment import load_deployment
+    from aiotlib.model.operation import evaluate_deployment
+    from aiotlib.rng import derive_rng
+
+    parser = argparse.ArgumentParser(prog="python -m aiotlib evaluate")
+    parser.add_argument("file", help="deployment JSON file")
+    parser.add_argument("--resolution-m", type=float, default=None,
+                        help="evaluation grid spacing h in metres (default: the file's reported resolution, else 0.05)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated operation (files without activity_counts)")
+    args = parser.parse_args(argv)
+    if args.seed < 0:
+        raise ConfigError(f"--seed={args.seed} must be >= 0")
+    dep = load_deployment(args.file)
+    h = args.resolution_m
+    if h is None:
+        h = float(dep.reported.get("resolution_m", 0.05))
+    grid = evaluation_grid(dep.region_m, h, "--resolution-m")
+    from aiotlib.model.coverage import check_grid_memory
+
+    check_grid_memory(grid, name="--resolution-m")
+    result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"))
+    out = {
+        "mean_effective_coverage": result.mean_effective_coverage,
+        "window_effective_coverage": [float(v) for v in result.window_effective_coverage],
+        "resolution_m": h,
+        "n_devices": dep.n_devices,
+        "simulated": dep.activity_counts is None,
+    }
+    print(json.dumps(out))
+    return 0
+
+
+def _optimize(argv: list[str]) -> int:
+    from aiotlib.experiments.optimize import run_optimize
+
+    for arg in argv:
+        if arg.startswith("-"):
+            raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")
+    outcome, path = run_optimize(argv)
+    print(json.dumps({
+        "output": path,
+        "mean_effective_coverage": outcome.coverage.mean_effective_coverage,
+        "runtime_s": outcome.runtime_s,
+    }))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(USAGE)
+        return 0 if argv else 2
+    command, rest = argv[0], argv[1:]
+    commands = {"evaluate": _evaluate, "optimize": _optimize}
+    if command not in commands:
+        print(f"error: unknown command {command!r}; use evaluate or optimize", file=sys.stderr)
+        return 2
+    try:
+        return commands[command](rest)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

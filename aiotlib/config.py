@@ -1,0 +1,270 @@
+"""Structured configuration schema, composition and validation.
+
+The numbers live in ``conf/`` (YAML, composed by Hydra); this module only fixes their names,
+types and allowed ranges. :func:`compose` and :func:`validate` are called by every entry point
+(``python -m aiotlib optimize``, the figure driver, the notebooks), so a bad value stops the run at
+once with one line naming the parameter and the allowed range.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from aiotlib.errors import ConfigError
+from aiotlib.model.coverage import check_grid_memory
+from aiotlib.model.energy import EnergyModel
+from aiotlib.model.geometry import EvaluationGrid, Sensor
+
+PACKAGE_DIR = Path(__file__).resolve().parent
+REPO_DIR = PACKAGE_DIR.parent
+
+
+def conf_dir() -> Path:
+    """The Hydra config folder: ``$AIOT_CONF_DIR`` or ``conf/`` beside the package."""
+    return Path(os.environ.get("AIOT_CONF_DIR", REPO_DIR / "conf")).resolve()
+
+
+def _require(ok: bool, message: str) -> None:
+    if not ok:
+        raise ConfigError(message)
+
+
+def _finite(x: float) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+@dataclass
+class ScenarioConfig:
+    """One scenario of the paper (Table III). Defaults come from ``conf/scenario/paper.yaml``."""
+
+    region_m: float = MISSING
+    fov_deg: float = MISSING
+    r_max_m: float = MISSING
+    eta_per_m: float = MISSING
+    harvest_probability: float = MISSING
+    f_max: float = MISSING
+    battery_capacity_e_act: float = MISSING
+    tti_s: float = MISSING
+    t_ev_s: float = MISSING
+    horizon_s: float = MISSING
+    n_devices: Optional[int] = None
+    density: Optional[float] = None
+
+    def __post_init__(self) -> None:
+        _require(_finite(self.region_m) and self.region_m > 0, f"scenario.region_m={self.region_m} must be > 0")
+        _require(
+            _finite(self.fov_deg) and 0 < self.fov_deg <= 360,
+            f"scenario.fov_deg={self.fov_deg} is outside the allowed range (0, 360]",
+        )
+        _require(_finite(self.r_max_m) and self.r_max_m > 0, f"scenario.r_max_m={self.r_max_m} must be > 0")
+        _require(_finite(self.eta_per_m) and self.eta_per_m >= 0, f"scenario.eta_per_m={self.eta_per_m} must be >= 0")
+        _require(
+            _finite(self.harvest_probability) and 0 < self.harvest_probability <= 1,
+            f"scenario.harvest_probability={self.harvest_probability} is outside the allowed range (0, 1]",
+        )
+        _require(
+            _finite(self.f_max) and 0 < self.f_max <= 1,
+            f"scenario.f_max={self.f_max} is outside the allowed range (0, 1]",
+        )
+        _require(
+            _finite(self.battery_capacity_e_act) and self.battery_capacity_e_act >= 1,
+            f"scenario.battery_capacity_e_act={self.battery_capacity_e_act} must be >= 1 (one activation)",
+        )
+        _require(_finite(self.tti_s) and self.tti_s > 0, f"scenario.tti_s={self.tti_s} must be > 0")
+        _require(_finite(self.t_ev_s) and self.t_ev_s > 0, f"scenario.t_ev_s={self.t_ev_s} must be > 0")
+        _require(_finite(self.horizon_s) and self.horizon_s > 0, f"scenario.horizon_s={self.horizon_s} must be > 0")
+        for name in ("t_ev_s", "horizon_s"):
+            ratio = getattr(self, name) / self.tti_s
+            _require(
+                abs(ratio - round(ratio)) < 1e-6 * max(1.0, ratio),
+                f"scenario.{name}={getattr(self, name)} is not a whole number of TTIs (tti_s={self.tti_s})",
+            )
+        _require(
+            self.horizon_tti >= self.window_tti,
+            f"scenario.horizon_s={self.horizon_s} is shorter than one event window t_ev_s={self.t_ev_s}",
+        )
+        if self.density is not None:
+            _require(
+                _finite(self.density) and self.density > 0,
+                f"scenario.density={self.density} must be > 0 (devices per m^2)",
+            )
+            _require(
+                round(self.density * self.region_m**2) >= 1,
+                f"scenario.density={self.density} gives no device on a {self.region_m} m region",
+            )
+        else:
+            _require(self.n_devices is not None, "scenario.n_devices or scenario.density must be set")
+            _require(self.n_devices >= 1, f"scenario.n_devices={self.n_devices} must be >= 1")
+        # Energy model validates the rational quanta as well.
+        self.energy  # noqa: B018
+
+    @property
+    def window_tti(self) -> int:
+        """W = t_ev / tau."""
+        return int(round(self.t_ev_s / self.tti_s))
+
+    @property
+    def horizon_tti(self) -> int:
+        """T / tau."""
+        return int(round(self.horizon_s / self.tti_s))
+
+    @property
+    def devices(self) -> int:
+        """N: ``round(density L^2)`` when ``density`` is set (it takes precedence), else ``n_devices``."""
+        if self.density is not None:
+            return int(round(self.density * self.region_m**2))
+        return int(self.n_devices)  # type: ignore[arg-type]
+
+    @property
+    def sensor(self) -> Sensor:
+        return Sensor(self.fov_deg, self.r_max_m, self.eta_per_m)
+
+    @property
+    def energy(self) -> EnergyModel:
+        return EnergyModel(self.harvest_probability, self.f_max, self.battery_capacity_e_act)
+
+
+LATTICES = ("square", "triangular")
+ORIENTATIONS = ("rotating", "aligned", "inward", "random")
+FILLS = ("centered", "row_major")
+PHASES = ("random", "aligned", "staggered")
+
+
+@dataclass
+class GridMethodConfig:
+    """Grid + static duty cycling (paper Sec. IV-A); see ``conf/method/grid.yaml`` for the defaults."""
+
+    name: str = "grid"
+    lattice: str = MISSING
+    fill: str = MISSING
+    orientation: str = MISSING
+    duty_cycle_fraction: float = MISSING
+    t_on_tti: int = MISSING
+    phase: str = MISSING
+
+    def __post_init__(self) -> None:
+        _require(self.lattice in LATTICES, f"method.lattice={self.lattice!r} must be one of {list(LATTICES)}")
+        _require(self.fill in FILLS, f"method.fill={self.fill!r} must be one of {list(FILLS)}")
+        _require(
+            self.orientation in ORIENTATIONS, f"method.orientation={self.orientation!r} must be one of {list(ORIENTATIONS)}"
+        )
+        _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
+        _require(
+            _finite(self.duty_cycle_fraction) and 0 < self.duty_cycle_fraction <= 1,
+            f"method.duty_cycle_fraction={self.duty_cycle_fraction} is outside the allowed range (0, 1]",
+        )
+        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+
+
+#: Schema of each method, by ``method.name``; the method issues add theirs here.
+METHOD_SCHEMAS: dict[str, type] = {"grid": GridMethodConfig}
+
+
+@dataclass
+class ProfileConfig:
+    """How much work a run does: evaluation resolution, Monte Carlo runs, the density sweep."""
+
+    name: str = MISSING
+    resolution_m: float = MISSING
+    mc_runs: int = MISSING
+    densities: list[float] = field(default_factory=list)
+
+    def validate(self, region_m: float) -> None:
+        _require(self.mc_runs >= 1, f"profile.mc_runs={self.mc_runs} must be >= 1")
+        _require(len(self.densities) >= 1, "profile.densities must list at least one density")
+        for d in self.densities:
+            _require(_finite(d) and d > 0, f"profile.densities has {d}; every density must be > 0 (devices per m^2)")
+            _require(round(d * region_m**2) >= 1, f"profile.densities has {d}, which gives no device on the region")
+        grid = evaluation_grid(region_m, self.resolution_m, "profile.resolution_m")
+        check_grid_memory(grid, name="profile.resolution_m")
+
+
+def evaluation_grid(region_m: float, resolution_m: float, name: str) -> EvaluationGrid:
+    """An :class:`EvaluationGrid`, with errors that name the config parameter."""
+    try:
+        return EvaluationGrid(region_m, resolution_m)
+    except ConfigError as exc:
+        raise ConfigError(str(exc).replace("resolution_m=", f"{name}=", 1)) from None
+
+
+@dataclass
+class PathsConfig:
+    data_dir: str = MISSING
+    figures_dir: str = MISSING
+    notebooks_dir: str = MISSING
+
+
+def _to_dataclass(schema: type, node: Any, where: str) -> Any:
+    """Merge ``node`` into the structured ``schema`` (type checks), build the dataclass (range checks)."""
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(schema), node)
+        return OmegaConf.to_object(merged)
+    except OmegaConfBaseException as exc:
+        msg = str(exc).splitlines()[0]
+        key = getattr(exc, "full_key", None)
+        raise ConfigError(f"{where}.{key}: {msg}" if key else f"{where}: {msg}") from None
+
+
+def scenario_from(node: Any) -> ScenarioConfig:
+    return _to_dataclass(ScenarioConfig, node, "scenario")
+
+
+def method_from(node: Any) -> Any:
+    name = node.get("name") if isinstance(node, (dict, DictConfig)) else None
+    if name not in METHOD_SCHEMAS:
+        raise ConfigError(f"method={name!r} is not a known method; allowed: {sorted(METHOD_SCHEMAS)}")
+    return _to_dataclass(METHOD_SCHEMAS[name], node, "method")
+
+
+def profile_from(node: Any, region_m: float) -> ProfileConfig:
+    prof = _to_dataclass(ProfileConfig, node, "profile")
+    prof.validate(region_m)
+    return prof
+
+
+def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
+    """Compose ``conf/<config_name>.yaml`` with Hydra overrides (``version_base="1.3"``)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.errors import HydraException
+
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            return hydra_compose(config_name=config_name, overrides=list(overrides or []))
+    except (HydraException, OmegaConfBaseException) as exc:
+        raise ConfigError(str(exc).splitlines()[0]) from None
+
+
+def resolved_dict(cfg: DictConfig) -> dict[str, Any]:
+    """Plain-container copy of a config with interpolations resolved."""
+    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+
+
+def config_hash(obj: Any) -> str:
+    """Stable short hash of a JSON-able object (sorted keys)."""
+    blob = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def code_version() -> str:
+    """Hash of the library's source files: results computed by other code are never reused."""
+    h = hashlib.sha256()
+    for path in sorted(PACKAGE_DIR.rglob("*.py")):
+        h.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def resolve_path(path: str) -> Path:
+    """A config path: absolute as given, relative to the repository root otherwise."""
+    p = Path(path)
+    return p if p.is_absolute() else REPO_DIR / p

@@ -1,0 +1,78 @@
+"""``python -m aiotlib optimize ...``: compose the config, run one method, evaluate, write the file."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from aiotlib.config import compose, config_hash, evaluation_grid, method_from, profile_from, resolved_dict, scenario_from
+from aiotlib.methods import METHODS
+from aiotlib.model.coverage import (
+    DEFAULT_MEMORY_BUDGET,
+    CoverageResult,
+    evaluate_counts,
+    footprint_bytes,
+    footprints,
+)
+from aiotlib.model.deployment import Deployment, save_deployment
+from aiotlib.model.operation import simulate_counts
+from aiotlib.rng import derive_rng
+
+
+@dataclass(frozen=True)
+class OptimizeOutcome:
+    """A method's deployment with its evaluation over the horizon."""
+
+    deployment: Deployment
+    coverage: CoverageResult
+    runtime_s: float
+
+
+def optimize_and_evaluate(
+    scenario, method, resolution_m: float, seed: int, *keys: object, footprint_cache: dict | None = None
+) -> OptimizeOutcome:
+    """Run ``method`` on ``scenario`` and evaluate it at ``resolution_m`` from empty batteries.
+
+    Randomness: the method draws from ``derive_rng(seed, *keys, "method")`` and the operation
+    (phases, harvests) from ``derive_rng(seed, *keys, "operation")``. ``footprint_cache`` (a
+    dict) lets Monte Carlo runs of an identical layout share the sector footprints.
+    """
+    result = METHODS[method.name](scenario, method, derive_rng(seed, *keys, "method"))
+    dep = result.deployment
+    phase_mode = getattr(method, "phase", "random")
+    counts = simulate_counts(dep, derive_rng(seed, *keys, "operation"), phase_mode=phase_mode)
+    grid = evaluation_grid(scenario.region_m, resolution_m, "profile.resolution_m")
+    fps = None
+    layout = dep.layout
+    if footprint_cache is not None and footprint_bytes(layout, grid) <= DEFAULT_MEMORY_BUDGET:
+        key = (resolution_m, layout.x_m.tobytes(), layout.y_m.tobytes(), layout.orientation_deg.tobytes())
+        if key not in footprint_cache:
+            footprint_cache.clear()
+            footprint_cache[key] = footprints(layout, grid)
+        fps = footprint_cache[key]
+    coverage = evaluate_counts(layout, counts, grid, fps=fps)
+    dep.activity_counts = counts
+    return OptimizeOutcome(deployment=dep, coverage=coverage, runtime_s=result.runtime_s)
+
+
+def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
+    """Compose ``conf/optimize.yaml`` with ``overrides``, optimise, evaluate and write ``output``."""
+    cfg = compose("optimize", overrides)
+    scenario = scenario_from(cfg.scenario)
+    method = method_from(cfg.method)
+    profile = profile_from(cfg.profile, scenario.region_m)
+    seed = int(cfg.seed)
+    outcome = optimize_and_evaluate(scenario, method, profile.resolution_m, seed, "optimize")
+    dep = outcome.deployment
+    resolved = resolved_dict(cfg)
+    dep.config = resolved
+    dep.reported = {
+        "mean_effective_coverage": outcome.coverage.mean_effective_coverage,
+        "window_effective_coverage": [float(v) for v in outcome.coverage.window_effective_coverage],
+        "resolution_m": profile.resolution_m,
+        "runtime_s": outcome.runtime_s,
+        "seed": seed,
+        "config_hash": config_hash(resolved),
+    }
+    save_deployment(dep, str(cfg.output))
+    return outcome, str(cfg.output)
+

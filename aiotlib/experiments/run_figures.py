@@ -1,0 +1,76 @@
+"""Figure driver behind ``make figures``: compute in this process, then execute each notebook.
+
+    python -m aiotlib.experiments.run_figures [profile=quick|paper] [figures=[coverage_vs_density]] [k=v ...]
+
+For each figure: compose the config, validate it, compute (or load) the tidy results under
+``data/`` in this plain Python process, then run ``notebooks/<figure>.ipynb`` with papermill,
+passing the same profile and overrides, so the notebook's own load-or-compute call finds the cache.
+The executed notebook is kept under ``figures/executed/`` for reviewers. Notebooks run one at a time.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from aiotlib.config import compose, resolve_path
+from aiotlib.errors import ConfigError
+from aiotlib.experiments import coverage_vs_density
+
+#: figure name -> experiment module (``load_or_compute(cfg)``, ``validate(cfg)``).
+FIGURES = {coverage_vs_density.FIGURE: coverage_vs_density}
+
+
+def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
+    cfg = compose("figures", overrides)
+    names = list(cfg.figures)
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise ConfigError(f"figures={unknown} not known; allowed: {sorted(FIGURES)}")
+    for name in names:
+        FIGURES[name].validate(cfg)
+    profile = str(cfg.profile.name)
+    passed = [o for o in overrides if not o.startswith(("profile=", "figures="))]
+    done = []
+    for name in names:
+        t0 = time.perf_counter()
+        FIGURES[name].load_or_compute(cfg)
+        t1 = time.perf_counter()
+        if execute_notebooks:
+            execute_notebook(cfg, name, profile, passed)
+        print(f"[{name}] results {t1 - t0:.1f} s, notebook {time.perf_counter() - t1:.1f} s "
+              f"-> {resolve_path(cfg.paths.figures_dir) / name}.pdf", flush=True)
+        done.append(name)
+    return done
+
+
+def execute_notebook(cfg, name: str, profile: str, overrides: list[str]) -> None:
+    import papermill as pm
+
+    nb_dir = resolve_path(cfg.paths.notebooks_dir)
+    out_dir = resolve_path(cfg.paths.figures_dir) / "executed"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    notebook = cfg.figure_configs[name].notebook
+    pm.execute_notebook(
+        str(nb_dir / notebook),
+        str(out_dir / notebook),
+        parameters={"profile": profile, "overrides": overrides},
+        kernel_name=str(cfg.kernel_name),
+        language="python",
+        cwd=str(nb_dir),
+        progress_bar=False,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        run(argv)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,256 @@
+"""Coverage metrics (paper eqs. 6-9) and the paper's upper bound, on a sparse sector kernel.
+
+For a deployment of N devices and ``n_j(w)``, the number of TTIs device j sensed in window w,
+the probability that an event at point i lasting the whole window is detected is
+
+    EffCov_i(w) = 1 - prod_{t in w} prod_j (1 - delta_j(t) p_j(i))
+                = 1 - exp( sum_j n_j(w) log(1 - p_j(i)) )                       (MODEL.md)
+
+with ``p_j`` the per-TTI detection probability of eq. (3). With ``W = 1`` and
+``n_j = delta_j(t)`` the same expression is the per-TTI sensing probability ``s(x, y, t)`` of
+eq. (8), and its spatial mean is ``Cov(t)`` of eq. (9).
+
+The kernel visits each device once, touches only the evaluation points in the bounding box of its
+sector, and accumulates ``n_j(w) log(1 - p_j(i))`` into a ``(K, n_side, n_side)`` buffer, processed
+in chunks of windows that fit the memory budget. It never builds a points x devices matrix.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from aiotlib.errors import ConfigError
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_box
+
+#: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
+#: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
+LOG_FLOOR = -745.0
+
+#: Default memory budget of the window accumulator, bytes.
+DEFAULT_MEMORY_BUDGET = 512 * 2**20
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Positions and orientations of N devices (the geometric part of a deployment).
+
+    Attributes:
+        x_m, y_m: device positions, metres, shape ``(N,)``.
+        orientation_deg: FoV centres ``phi_j``, degrees, shape ``(N,)``.
+        sensor: the shared sensing model.
+    """
+
+    x_m: np.ndarray
+    y_m: np.ndarray
+    orientation_deg: np.ndarray
+    sensor: Sensor
+
+    @property
+    def n_devices(self) -> int:
+        return int(np.asarray(self.x_m).shape[0])
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """``log(1 - p_j(i))`` of one device over the grid points of its sector's bounding box.
+
+    Attributes:
+        iy0, iy1, ix0, ix1: half-open index ranges of the box (rows are y, columns are x).
+        log_miss: float64 array of shape ``(iy1 - iy0, ix1 - ix0)``; 0 outside the sector.
+    """
+
+    iy0: int
+    iy1: int
+    ix0: int
+    ix1: int
+    log_miss: np.ndarray
+
+
+def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> Footprint:
+    """Footprint of one device on ``grid`` (eqs. 1-3 evaluated on its sector's bounding box)."""
+    x_lo, x_hi, y_lo, y_hi = sector_bounding_box(x_m, y_m, orientation_deg, sensor)
+    ix0, ix1 = grid.index_range(x_lo, x_hi)
+    iy0, iy1 = grid.index_range(y_lo, y_hi)
+    h = grid.resolution_m
+    dx = ((np.arange(ix0, ix1, dtype=np.float64) + 0.5) * h - x_m)[None, :]
+    dy = ((np.arange(iy0, iy1, dtype=np.float64) + 0.5) * h - y_m)[:, None]
+    mask = in_sector(dx, dy, orientation_deg, sensor)
+    # log(1 - exp(-eta r)) computed in place: r -> -eta r -> exp -> negate -> log1p.
+    r = dx * dx + dy * dy
+    np.sqrt(r, out=r)
+    r *= -sensor.eta_per_m
+    np.exp(r, out=r)
+    np.negative(r, out=r)
+    with np.errstate(divide="ignore"):
+        np.log1p(r, out=r)
+    np.maximum(r, LOG_FLOOR, out=r)
+    r *= mask
+    return Footprint(iy0, iy1, ix0, ix1, r)
+
+
+def iter_footprints(layout: Layout, grid: EvaluationGrid) -> Iterator[Footprint]:
+    """Footprints of all devices of ``layout``, one at a time (device order)."""
+    for x, y, o in zip(np.asarray(layout.x_m), np.asarray(layout.y_m), np.asarray(layout.orientation_deg)):
+        yield device_footprint(float(x), float(y), float(o), layout.sensor, grid)
+
+
+def footprints(layout: Layout, grid: EvaluationGrid) -> list[Footprint]:
+    """All footprints, kept in memory so that many count matrices can reuse them."""
+    return list(iter_footprints(layout, grid))
+
+
+def footprint_bytes(layout: Layout, grid: EvaluationGrid) -> int:
+    """Upper estimate of the memory :func:`footprints` needs, bytes."""
+    side = min(grid.n_side, 2 * math.ceil(layout.sensor.r_max_m / grid.resolution_m) + 2)
+    return layout.n_devices * side * side * 8
+
+
+def check_grid_memory(grid: EvaluationGrid, budget_bytes: int | None = None, name: str = "resolution_m") -> None:
+    """Raise :class:`ConfigError` if one window of ``grid`` does not fit the machine's memory.
+
+    The kernels need at least two float64 arrays of P points (the accumulator of one window and a
+    temporary); anything beyond half of the physical memory is refused up front.
+    """
+    need = 2 * 8 * grid.n_points
+    if budget_bytes is None:
+        budget_bytes = physical_memory_bytes() // 2
+    if need > budget_bytes:
+        raise ConfigError(
+            f"{name}={grid.resolution_m!r} gives {grid.n_points:,} evaluation points and needs "
+            f"{need / 2**30:.1f} GiB, more than the {budget_bytes / 2**30:.1f} GiB allowed on this machine; "
+            f"use a coarser {name}"
+        )
+
+
+def physical_memory_bytes() -> int:
+    """Physical memory of this machine, bytes (falls back to 8 GiB where unknown)."""
+    try:
+        return int(os_sysconf("SC_PAGE_SIZE") * os_sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 8 * 2**30
+
+
+def os_sysconf(name: str) -> int:
+    import os
+
+    return int(os.sysconf(name))
+
+
+def _log_miss_sums(
+    fps: list[Footprint] | Iterator[Footprint],
+    counts: np.ndarray,
+    grid: EvaluationGrid,
+    k0: int,
+    k1: int,
+) -> np.ndarray:
+    """``S_k(i) = sum_j n_j(k) log(1 - p_j(i))`` for windows ``k0 <= k < k1``, shape ``(k1-k0, n, n)``."""
+    n = grid.n_side
+    acc = np.zeros((k1 - k0, n, n), dtype=np.float64)
+    scratch = np.empty(n * n, dtype=np.float64)  # reused temporary: avoids a fresh page-faulting array per add
+    for j, fp in enumerate(fps):
+        c = counts[j, k0:k1]
+        nz = np.flatnonzero(c)
+        if nz.size == 0:
+            continue
+        view = acc[:, fp.iy0 : fp.iy1, fp.ix0 : fp.ix1]
+        tmp = scratch[: fp.log_miss.size].reshape(fp.log_miss.shape)
+        for k in nz:
+            np.multiply(fp.log_miss, float(c[k]), out=tmp)
+            view[k] += tmp
+    return acc
+
+
+@dataclass(frozen=True)
+class CoverageResult:
+    """Output of :func:`evaluate_counts`.
+
+    Attributes:
+        window_effective_coverage: ``EffCov(w)`` for each window, shape ``(K,)``.
+        time_coverage_map: per-point mean over windows of the detection probability in the
+            window, shape ``(n_side, n_side)`` (rows are y, columns are x), or None if not asked.
+    """
+
+    window_effective_coverage: np.ndarray
+    time_coverage_map: np.ndarray | None
+
+    @property
+    def mean_effective_coverage(self) -> float:
+        """Mean of ``EffCov`` over the windows of the horizon."""
+        return float(np.mean(self.window_effective_coverage))
+
+
+def evaluate_counts(
+    layout: Layout,
+    counts: np.ndarray,
+    grid: EvaluationGrid,
+    *,
+    with_map: bool = False,
+    fps: list[Footprint] | None = None,
+    memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET,
+) -> CoverageResult:
+    """Effective coverage of each window from the per-window activity counts (MODEL.md, eq. 9).
+
+    Args:
+        layout: positions and orientations of the N devices.
+        counts: ``n_j(w)`` >= 0, integer array of shape ``(N, K)``.
+        grid: evaluation grid.
+        with_map: also return the time-coverage map (mean over windows per point).
+        fps: precomputed :func:`footprints` of ``layout`` on ``grid`` (reused across calls).
+        memory_budget_bytes: bound on the accumulator; windows are processed in chunks.
+
+    Returns:
+        A :class:`CoverageResult`.
+    """
+    counts = np.asarray(counts)
+    if counts.ndim != 2 or counts.shape[0] != layout.n_devices:
+        raise ConfigError(f"counts must have shape (N={layout.n_devices}, K), got {counts.shape}")
+    if counts.shape[1] == 0:
+        raise ConfigError("counts has no window (K = 0)")
+    if np.any(counts < 0):
+        raise ConfigError("counts must be >= 0")
+    check_grid_memory(grid)
+    n_windows = counts.shape[1]
+    chunk = max(1, min(n_windows, memory_budget_bytes // (8 * grid.n_points)))
+    use_fps = fps
+    if use_fps is None and n_windows > chunk:
+        use_fps = footprints(layout, grid)
+    eff = np.empty(n_windows, dtype=np.float64)
+    cmap = np.zeros((grid.n_side, grid.n_side), dtype=np.float64) if with_map else None
+    for k0 in range(0, n_windows, chunk):
+        k1 = min(n_windows, k0 + chunk)
+        source = use_fps if use_fps is not None else iter_footprints(layout, grid)
+        acc = _log_miss_sums(source, counts, grid, k0, k1)
+        np.exp(acc, out=acc)  # acc now holds the miss probability of each point and window
+        eff[k0:k1] = 1.0 - acc.reshape(k1 - k0, -1).mean(axis=1)
+        if cmap is not None:
+            cmap += (k1 - k0) - acc.sum(axis=0)
+    if cmap is not None:
+        cmap /= n_windows
+    return CoverageResult(window_effective_coverage=eff, time_coverage_map=cmap)
+
+
+def instantaneous_coverage(
+    layout: Layout, sensed: np.ndarray, grid: EvaluationGrid, fps: list[Footprint] | None = None
+) -> np.ndarray:
+    """``Cov(t)`` of eq. (9) for each TTI of ``sensed`` (shape ``(T, N)``), returns shape ``(T,)``.
+
+    This is :func:`evaluate_counts` with windows of one TTI; use it on a short stretch (the
+    paper's figure shows 200 ms).
+    """
+    return evaluate_counts(layout, np.asarray(sensed).T.astype(np.int64), grid, fps=fps).window_effective_coverage
+
+
+def paper_upper_bound(duty_cycle: np.ndarray, window_tti: int, sensor: Sensor, region_m: float) -> float:
+    """The paper's duty-cycle-aware upper bound (Sec. V, MODEL.md "Bounds").
+
+    ``UB = min(1, sum_j min(1, f_j W) (Delta theta / 2) r_max^2 / L^2)``: every device's sector
+    placed without overlap or boundary loss and weighted by its chance of being active in a
+    window; it ignores the distance decay.
+    """
+    f = np.asarray(duty_cycle, dtype=np.float64)
+    weight = np.minimum(1.0, f * window_tti)
+    return float(min(1.0, weight.sum() * sensor.sector_area_m2 / region_m**2))

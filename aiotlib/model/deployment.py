@@ -1,0 +1,274 @@
+"""Deployment files: the JSON contract between methods, the CLI and users.
+
+A deployment file is one JSON object::
+
+    {
+      "region_m": [20, 20],                                   # square region, metres
+      "sensor": {"fov_deg": 60, "r_max_m": 3, "eta_per_m": 1},
+      "window_tti": 1000,                                     # W = t_ev / tau
+      "devices": [{"x_m": 1.5, "y_m": 2.0, "orientation_deg": 45, "duty_cycle": 0.1}, ...],
+      "activity_counts": [[100, 98, ...], ...],               # optional, N x K ints
+      "energy": {"harvest_probability": 0.1, "f_max": 0.1,
+                 "battery_capacity_e_act": 10},               # optional; needed to simulate
+      "horizon_tti": 10000,                                   # optional; default 10 windows
+      "schedule": {"t_on_tti": 1},                            # optional static-pattern settings
+      "method": "grid", "config": {...}, "reported": {...}    # optional provenance
+    }
+
+Unknown or missing keys, wrong shapes, devices outside the region, NaNs and duty cycles above
+``energy.f_max`` are rejected with a :class:`~aiotlib.errors.ConfigError` naming the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aiotlib.errors import ConfigError
+from aiotlib.model.coverage import Layout
+from aiotlib.model.energy import EnergyModel
+from aiotlib.model.geometry import Sensor
+
+REQUIRED_KEYS = ("region_m", "sensor", "window_tti", "devices")
+OPTIONAL_KEYS = ("activity_counts", "energy", "horizon_tti", "schedule", "method", "config", "reported")
+SENSOR_KEYS = ("fov_deg", "r_max_m", "eta_per_m")
+DEVICE_KEYS = ("x_m", "y_m", "orientation_deg", "duty_cycle")
+ENERGY_KEYS = ("harvest_probability", "f_max", "battery_capacity_e_act")
+SCHEDULE_KEYS = ("t_on_tti",)
+
+
+@dataclass
+class Deployment:
+    """A deployment: where the devices are, which way they look, and how often they sense.
+
+    Attributes:
+        region_m: side L of the square region, metres.
+        sensor: shared sensing model.
+        window_tti: event window W in TTIs.
+        x_m, y_m, orientation_deg, duty_cycle: per-device arrays of shape ``(N,)``.
+        activity_counts: optional ``n_j(w)``, int array of shape ``(N, K)``.
+        energy: optional energy model (needed to simulate a schedule).
+        horizon_tti: horizon T in TTIs used when simulating.
+        t_on_tti: burst length of the static periodic pattern used when simulating.
+        method, config, reported: free-form provenance written by the optimisers.
+    """
+
+    region_m: float
+    sensor: Sensor
+    window_tti: int
+    x_m: np.ndarray
+    y_m: np.ndarray
+    orientation_deg: np.ndarray
+    duty_cycle: np.ndarray
+    activity_counts: np.ndarray | None = None
+    energy: EnergyModel | None = None
+    horizon_tti: int | None = None
+    t_on_tti: int = 1
+    method: str | None = None
+    config: dict[str, Any] | None = None
+    reported: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_devices(self) -> int:
+        return int(self.x_m.shape[0])
+
+    @property
+    def layout(self) -> Layout:
+        return Layout(self.x_m, self.y_m, self.orientation_deg, self.sensor)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dict in the file format above."""
+        out: dict[str, Any] = {
+            "region_m": [float(self.region_m), float(self.region_m)],
+            "sensor": {
+                "fov_deg": float(self.sensor.fov_deg),
+                "r_max_m": float(self.sensor.r_max_m),
+                "eta_per_m": float(self.sensor.eta_per_m),
+            },
+            "window_tti": int(self.window_tti),
+            "devices": [
+                {"x_m": float(x), "y_m": float(y), "orientation_deg": float(o), "duty_cycle": float(d)}
+                for x, y, o, d in zip(self.x_m, self.y_m, self.orientation_deg, self.duty_cycle)
+            ],
+        }
+        if self.activity_counts is not None:
+            out["activity_counts"] = np.asarray(self.activity_counts, dtype=np.int64).tolist()
+        if self.energy is not None:
+            out["energy"] = {
+                "harvest_probability": self.energy.harvest_probability,
+                "f_max": self.energy.f_max,
+                "battery_capacity_e_act": self.energy.battery_capacity_e_act,
+            }
+        if self.horizon_tti is not None:
+            out["horizon_tti"] = int(self.horizon_tti)
+        out["schedule"] = {"t_on_tti": int(self.t_on_tti)}
+        if self.method is not None:
+            out["method"] = self.method
+        if self.config is not None:
+            out["config"] = self.config
+        if self.reported:
+            out["reported"] = self.reported
+        return out
+
+
+def _number(value: Any, name: str, *, integer: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{name} must be finite, got {value!r}")
+    if integer and float(value) != int(value):
+        raise ConfigError(f"{name} must be an integer, got {value!r}")
+    return float(value)
+
+
+def _keys(obj: Any, name: str, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> dict[str, Any]:
+    if not isinstance(obj, dict):
+        raise ConfigError(f"{name} must be a JSON object")
+    unknown = sorted(set(obj) - set(required) - set(optional))
+    if unknown:
+        raise ConfigError(f"{name} has unknown key(s) {unknown}; allowed: {list(required + optional)}")
+    missing = [k for k in required if k not in obj]
+    if missing:
+        raise ConfigError(f"{name} is missing key(s) {missing}")
+    return obj
+
+
+def deployment_from_dict(data: Any) -> Deployment:
+    """Validate a parsed deployment file and build a :class:`Deployment`."""
+    _keys(data, "deployment", REQUIRED_KEYS, OPTIONAL_KEYS)
+    region = data["region_m"]
+    if not isinstance(region, list) or len(region) != 2:
+        raise ConfigError(f"region_m must be a list [L, L] of two numbers, got {region!r}")
+    lx, ly = (_number(v, f"region_m[{i}]") for i, v in enumerate(region))
+    if lx != ly or lx <= 0:
+        raise ConfigError(f"region_m must be a positive square [L, L], got {region!r}")
+    s = _keys(data["sensor"], "sensor", SENSOR_KEYS)
+    sensor = Sensor(*(_number(s[k], f"sensor.{k}") for k in SENSOR_KEYS))
+    window = _number(data["window_tti"], "window_tti", integer=True)
+    if window < 1:
+        raise ConfigError(f"window_tti={int(window)} must be >= 1")
+    devices = data["devices"]
+    if not isinstance(devices, list) or not devices:
+        raise ConfigError("devices must be a non-empty list of {x_m, y_m, orientation_deg, duty_cycle}")
+    cols: dict[str, list[float]] = {k: [] for k in DEVICE_KEYS}
+    for j, dev in enumerate(devices):
+        _keys(dev, f"devices[{j}]", DEVICE_KEYS)
+        for k in DEVICE_KEYS:
+            cols[k].append(_number(dev[k], f"devices[{j}].{k}"))
+        x, y, d = cols["x_m"][-1], cols["y_m"][-1], cols["duty_cycle"][-1]
+        if not (0.0 <= x <= lx and 0.0 <= y <= ly):
+            raise ConfigError(f"devices[{j}] at ({x}, {y}) is outside the region [0, {lx}] x [0, {ly}]")
+        if not 0.0 <= d <= 1.0:
+            raise ConfigError(f"devices[{j}].duty_cycle={d} is outside [0, 1]")
+    n = len(devices)
+    energy = None
+    if "energy" in data:
+        e = _keys(data["energy"], "energy", ("harvest_probability", "f_max"), ("battery_capacity_e_act",))
+        energy = EnergyModel(
+            harvest_probability=_number(e["harvest_probability"], "energy.harvest_probability"),
+            f_max=_number(e["f_max"], "energy.f_max"),
+            battery_capacity_e_act=_number(e.get("battery_capacity_e_act", 10.0), "energy.battery_capacity_e_act"),
+        )
+        worst = int(np.argmax(cols["duty_cycle"]))
+        if cols["duty_cycle"][worst] > energy.f_max * (1 + 1e-12):
+            raise ConfigError(
+                f"devices[{worst}].duty_cycle={cols['duty_cycle'][worst]} exceeds energy.f_max={energy.f_max}"
+            )
+    counts = None
+    if "activity_counts" in data:
+        raw = data["activity_counts"]
+        if not isinstance(raw, list) or len(raw) != n:
+            raise ConfigError(f"activity_counts must be a list of N={n} rows (one per device)")
+        k = None
+        for j, row in enumerate(raw):
+            if not isinstance(row, list) or not row:
+                raise ConfigError(f"activity_counts[{j}] must be a non-empty list of integers")
+            if k is None:
+                k = len(row)
+            elif len(row) != k:
+                raise ConfigError(f"activity_counts[{j}] has {len(row)} windows, expected K={k}")
+            for w, c in enumerate(row):
+                v = _number(c, f"activity_counts[{j}][{w}]", integer=True)
+                if not 0 <= v <= window:
+                    raise ConfigError(f"activity_counts[{j}][{w}]={int(v)} is outside [0, window_tti={int(window)}]")
+        counts = np.asarray(raw, dtype=np.int64)
+    horizon = None
+    if "horizon_tti" in data:
+        horizon = int(_number(data["horizon_tti"], "horizon_tti", integer=True))
+        if horizon < window:
+            raise ConfigError(f"horizon_tti={horizon} is shorter than one window (window_tti={int(window)})")
+    t_on = 1
+    if "schedule" in data:
+        sch = _keys(data["schedule"], "schedule", (), SCHEDULE_KEYS)
+        t_on = int(_number(sch.get("t_on_tti", 1), "schedule.t_on_tti", integer=True))
+        if t_on < 1:
+            raise ConfigError(f"schedule.t_on_tti={t_on} must be >= 1")
+    if "reported" in data and not isinstance(data["reported"], dict):
+        raise ConfigError("reported must be a JSON object")
+    return Deployment(
+        region_m=lx,
+        sensor=sensor,
+        window_tti=int(window),
+        x_m=np.asarray(cols["x_m"]),
+        y_m=np.asarray(cols["y_m"]),
+        orientation_deg=np.asarray(cols["orientation_deg"]),
+        duty_cycle=np.asarray(cols["duty_cycle"]),
+        activity_counts=counts,
+        energy=energy,
+        horizon_tti=horizon,
+        t_on_tti=t_on,
+        method=data.get("method"),
+        config=data.get("config"),
+        reported=dict(data.get("reported", {})),
+    )
+
+
+def load_deployment(path: str | os.PathLike[str]) -> Deployment:
+    """Read and validate a deployment file; errors name the file and the field."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read deployment file {p}: {exc.strerror}") from None
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{p} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+    try:
+        return deployment_from_dict(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+
+
+def _reject_constant(name: str) -> float:
+    raise ConfigError(f"non-finite number {name} is not allowed")
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_deployment(dep: Deployment, path: str | os.PathLike[str]) -> None:
+    """Write a deployment file atomically."""
+    atomic_write_text(path, json.dumps(dep.to_dict(), indent=1, allow_nan=False) + "\n")

@@ -1,0 +1,244 @@
+"""Energy harvesting, battery dynamics and duty-cycled schedules (paper Sec. II-B, eqs. 4-5).
+
+Model (``shared/MODEL.md``):
+
+* Energy unit ``E_act = E_sense + E_Tx = 1``; an active TTI spends ``E_act``.
+* Harvest: each TTI, independently, a quantum ``E_H`` with probability ``lambda``, where
+  ``E_H = f_max E_act / lambda`` (eq. 5 solved for ``E_H``).
+* Battery, eq. (4): ``B(t+1) = min(E_max, max(B(t) - E_C(t), 0) + E_H(t))`` from ``B(0) = 0``.
+* A schedule asks for activity ``a_j(t)``; the device senses (``delta_j(t) = 1``) only if
+  ``a_j(t) = 1`` and ``B_j(t) >= E_act``; then ``E_C(t) = E_act``. Harvesting happens in every
+  state.
+
+Arithmetic is exact: energies are integers counted in quanta of ``1 / Q`` E_act, with
+``E_act = Q`` and ``E_H = q`` chosen so that ``q / Q = f_max / lambda`` exactly (as rationals of
+the decimal values given), so ten harvests of 0.1 always pay for one activation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from aiotlib.errors import ConfigError
+
+#: Largest denominator used to read a float such as 0.001 as the rational 1/1000.
+_MAX_DENOMINATOR = 10**6
+
+
+def _as_fraction(value: float, name: str) -> Fraction:
+    frac = Fraction(value).limit_denominator(_MAX_DENOMINATOR)
+    if frac <= 0:
+        raise ConfigError(f"{name}={value!r} must be > 0")
+    return frac
+
+
+@dataclass(frozen=True)
+class EnergyModel:
+    """Bernoulli harvester and finite battery of one device (all devices are identical).
+
+    Attributes:
+        harvest_probability: ``lambda``, probability of a harvest in a TTI, in (0, 1].
+        f_max: maximum energy-neutral duty cycle ``f_max = lambda E_H / E_act`` (eq. 5), in (0, 1].
+        battery_capacity_e_act: ``E_max`` in units of ``E_act`` (>= 1, so one activation fits).
+    """
+
+    harvest_probability: float
+    f_max: float
+    battery_capacity_e_act: float = 10.0
+
+    def __post_init__(self) -> None:
+        lam, f = self.harvest_probability, self.f_max
+        if not (math.isfinite(lam) and 0.0 < lam <= 1.0):
+            raise ConfigError(f"harvest_probability={lam!r} is outside the allowed range (0, 1]")
+        if not (math.isfinite(f) and 0.0 < f <= 1.0):
+            raise ConfigError(f"f_max={f!r} is outside the allowed range (0, 1]")
+        cap = self.battery_capacity_e_act
+        if not (math.isfinite(cap) and cap >= 1.0):
+            raise ConfigError(f"battery_capacity_e_act={cap!r} must be a finite number >= 1")
+        q_act, q_harvest = self.quanta
+        cap_quanta = Fraction(cap).limit_denominator(_MAX_DENOMINATOR) * q_act
+        if cap_quanta.denominator != 1:
+            raise ConfigError(
+                f"battery_capacity_e_act={cap!r} is not a whole number of energy quanta (1/{q_act} E_act)"
+            )
+
+    @property
+    def quanta(self) -> tuple[int, int]:
+        """``(Q, q)``: ``E_act`` and ``E_H`` in integer quanta, ``q / Q = f_max / lambda`` exactly."""
+        ratio = _as_fraction(self.f_max, "f_max") / _as_fraction(self.harvest_probability, "harvest_probability")
+        return ratio.denominator, ratio.numerator
+
+    @property
+    def capacity_quanta(self) -> int:
+        """``E_max`` in quanta."""
+        q_act, _ = self.quanta
+        return int(Fraction(self.battery_capacity_e_act).limit_denominator(_MAX_DENOMINATOR) * q_act)
+
+    @property
+    def harvest_e_act(self) -> float:
+        """``E_H`` in units of ``E_act`` (eq. 5): ``f_max / lambda``."""
+        return self.f_max / self.harvest_probability
+
+
+@dataclass(frozen=True)
+class EnergyTrace:
+    """Result of :func:`simulate_energy`.
+
+    Attributes:
+        sensed: ``delta_j(t)``, bool array of shape ``(T, N)``: device ``j`` sensed in TTI ``t``.
+        final_battery_e_act: ``B_j(T)`` in units of E_act, shape ``(N,)``.
+        min_battery_quanta: the lowest battery level reached by each device (quanta), shape ``(N,)``.
+        max_battery_quanta: the highest, shape ``(N,)``.
+    """
+
+    sensed: np.ndarray
+    final_battery_e_act: np.ndarray
+    min_battery_quanta: np.ndarray
+    max_battery_quanta: np.ndarray
+
+
+def draw_harvests(energy: EnergyModel, n_tti: int, n_devices: int, rng: np.random.Generator) -> np.ndarray:
+    """Bernoulli harvest indicators ``E_H(t) > 0``, bool array of shape ``(T, N)``."""
+    return rng.random((n_tti, n_devices)) < energy.harvest_probability
+
+
+def simulate_energy(
+    requests: np.ndarray,
+    energy: EnergyModel,
+    rng: np.random.Generator | None = None,
+    harvests: np.ndarray | None = None,
+) -> EnergyTrace:
+    """Turn a schedule into the TTIs each device really sensed (eq. 4, battery from empty).
+
+    Args:
+        requests: ``a_j(t)``, bool array of shape ``(T, N)``.
+        energy: the harvesting/battery model.
+        rng: generator for the harvests (ignored when ``harvests`` is given).
+        harvests: optional precomputed harvest indicators of shape ``(T, N)``.
+
+    Returns:
+        An :class:`EnergyTrace`; ``sensed[t, j]`` implies ``requests[t, j]`` and a battery of at
+        least ``E_act`` at the start of TTI ``t``.
+
+    Vectorised over devices and sequential over each device's requests (integer arithmetic); see
+    the comment in the body for why that is exactly eq. (4).
+    """
+    requests = np.asarray(requests, dtype=bool)
+    if requests.ndim != 2:
+        raise ConfigError(f"requests must have shape (T, N), got {requests.shape}")
+    n_tti, n_dev = requests.shape
+    if harvests is None:
+        if rng is None:
+            raise ConfigError("simulate_energy needs rng or harvests")
+        harvests = draw_harvests(energy, n_tti, n_dev, rng)
+    elif harvests.shape != requests.shape:
+        raise ConfigError(f"harvests shape {harvests.shape} != requests shape {requests.shape}")
+    q_act, q_h = energy.quanta
+    cap = energy.capacity_quanta
+    # Between two requests of a device its battery only gains harvests and is capped, and
+    # min(cap, min(cap, b) + g) == min(cap, b + g) for g >= 0, so the battery at each request is
+    #   B(t_k) = min(cap, B(t_{k-1}) - E_C(t_{k-1}) + q * #harvests in [t_{k-1}, t_k)).
+    # The loop therefore runs over the k-th request of every device at once (at most f T steps),
+    # not over the T TTIs; it is exactly eq. (4) evaluated at the TTIs where it matters.
+    cum_dtype = np.int32 if n_tti < 2**31 else np.int64  # harvest counts; int32 halves the memory traffic
+    cum = np.zeros((n_tti + 1, n_dev), dtype=cum_dtype)
+    np.cumsum(harvests, axis=0, dtype=cum_dtype, out=cum[1:])
+    dev_idx, t_idx = np.nonzero(requests.T)  # sorted by device, then time
+    per_dev = np.bincount(dev_idx, minlength=n_dev)
+    k_max = int(per_dev.max()) if n_dev else 0
+    times = np.full((n_dev, k_max), n_tti, dtype=np.int64)  # padded with the sentinel T
+    starts = np.concatenate(([0], np.cumsum(per_dev)[:-1]))
+    rank = np.arange(dev_idx.size) - starts[dev_idx]
+    times[dev_idx, rank] = t_idx
+    cols = np.arange(n_dev)
+    battery = np.zeros(n_dev, dtype=np.int64)
+    low = np.zeros(n_dev, dtype=np.int64)
+    high = np.zeros(n_dev, dtype=np.int64)
+    prev = np.zeros(n_dev, dtype=np.int64)
+    sensed = np.zeros((n_tti, n_dev), dtype=bool)
+    for k in range(k_max):
+        t_k = times[:, k]
+        valid = t_k < n_tti
+        battery = np.minimum(cap, battery + q_h * (cum[t_k, cols] - cum[prev, cols]).astype(np.int64))
+        np.maximum(high, battery, out=high)
+        act = valid & (battery >= q_act)
+        battery -= act * q_act
+        np.minimum(low, battery, out=low)
+        sensed[t_k[act], cols[act]] = True
+        prev = t_k  # a sentinel (T) adds the harvests up to the horizon once, then nothing
+    battery = np.minimum(cap, battery + q_h * (cum[n_tti] - cum[prev, cols]).astype(np.int64))
+    np.maximum(high, battery, out=high)
+    return EnergyTrace(
+        sensed=sensed,
+        final_battery_e_act=battery / q_act,
+        min_battery_quanta=low,
+        max_battery_quanta=high,
+    )
+
+
+def periodic_requests(
+    duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, t_on_tti: int = 1
+) -> np.ndarray:
+    """Static periodic active/sleep pattern ``(t_on, t_off)`` (paper Sec. IV-A).
+
+    Device ``j`` has period ``P_j = t_on / f_j`` TTIs (real-valued) and asks to be active in the
+    ``t_on`` TTIs ``t`` in ``[k P_j - phase_j P_j, k P_j - phase_j P_j + t_on)`` for every integer
+    ``k`` (equivalently ``(t + phase_j P_j) mod P_j < t_on``). Every period holds exactly ``t_on``
+    requests, so the long-run fraction is ``f_j`` and the pattern never asks for more.
+
+    Args:
+        duty_cycle: ``f_j`` in [0, 1], shape ``(N,)``.
+        phase: ``phase_j`` in [0, 1), fraction of the period, shape ``(N,)``.
+        n_tti: horizon ``T``.
+        t_on_tti: length of each active burst, TTIs (>= 1).
+
+    Returns:
+        Bool array ``a_j(t)`` of shape ``(T, N)``.
+    """
+    f = np.asarray(duty_cycle, dtype=np.float64)
+    ph = np.asarray(phase, dtype=np.float64)
+    if t_on_tti < 1:
+        raise ConfigError(f"t_on_tti={t_on_tti!r} must be >= 1")
+    if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
+        raise ConfigError("duty_cycle must be in [0, 1]")
+    if np.any(~np.isfinite(ph)) or np.any(ph < 0) or np.any(ph >= 1):
+        raise ConfigError("phase must be in [0, 1)")
+    n_dev = f.shape[0]
+    req = np.zeros((n_tti, n_dev), dtype=bool)
+    active = np.flatnonzero(f > 0)
+    if active.size == 0 or n_tti == 0:
+        return req
+    period = t_on_tti / f[active]
+    n_periods = int(np.ceil(n_tti / period.min())) + 2
+    k = np.arange(n_periods, dtype=np.float64)[None, :]
+    first = np.ceil(k * period[:, None] - ph[active, None] * period[:, None])  # (A, K) first TTI of each burst
+    for offset in range(t_on_tti):
+        t = first + offset
+        ok = (t >= 0) & (t < n_tti)
+        rows, cols = np.nonzero(ok)
+        req[t[rows, cols].astype(np.int64), active[rows]] = True
+    return req
+
+
+def window_counts(sensed: np.ndarray, window_tti: int) -> np.ndarray:
+    """``n_j(w)``: TTIs sensed by each device in each aligned window; tail shorter than W dropped.
+
+    Args:
+        sensed: ``delta_j(t)``, shape ``(T, N)``.
+        window_tti: W.
+
+    Returns:
+        int64 array of shape ``(N, K)`` with ``K = floor(T / W)``.
+    """
+    n_tti, n_dev = sensed.shape
+    if window_tti < 1:
+        raise ConfigError(f"window_tti={window_tti!r} must be >= 1")
+    k = n_tti // window_tti
+    if k == 0:
+        raise ConfigError(f"horizon of {n_tti} TTIs holds no full window of window_tti={window_tti}")
+    trimmed = sensed[: k * window_tti].reshape(k, window_tti, n_dev)
+    return trimmed.sum(axis=1, dtype=np.int64).T.copy()

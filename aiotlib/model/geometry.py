@@ -1,0 +1,176 @@
+"""Region, evaluation grid and directional sensing (paper Sec. II-A, eqs. 1-3).
+
+Conventions (``shared/MODEL.md``):
+
+* The region is the square ``[0, L] x [0, L]`` (metres).
+* Evaluation points are the centres ``((i + 1/2) h, (k + 1/2) h)`` of a square grid of spacing
+  ``h``; ``L / h`` must be an integer.
+* A point at distance ``r`` and bearing ``beta`` from device ``j`` lies in its sector iff
+  ``r <= r_max`` and (``fov = 360`` or the wrapped angle ``|beta - phi_j| <= fov / 2``).
+  Boundaries are inclusive (up to a relative tolerance of ``1e-9`` to absorb rounding).
+* Detection probability in one TTI of an active device, eq. (3):
+  ``p(r, theta) = psi(r) I(theta)`` with ``psi(r) = exp(-eta r)`` (eq. 2) and the indicator
+  ``I`` of the FoV (eq. 1).
+
+Angles are in degrees in every public signature (``orientation_deg``, ``fov_deg``), measured
+counter-clockwise from the +x axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from aiotlib.errors import ConfigError
+
+#: Relative tolerance that makes the sector boundaries inclusive despite floating-point rounding.
+BOUNDARY_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """Directional sensing model shared by all devices (paper Table III).
+
+    Attributes:
+        fov_deg: FoV width ``Delta theta`` in degrees, in (0, 360].
+        r_max_m: maximum sensing radius ``r_max`` in metres, > 0.
+        eta_per_m: distance decay ``eta`` of ``psi(r) = exp(-eta r)`` in 1/m, >= 0.
+    """
+
+    fov_deg: float
+    r_max_m: float
+    eta_per_m: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.fov_deg) and 0.0 < self.fov_deg <= 360.0):
+            raise ConfigError(f"sensor.fov_deg={self.fov_deg!r} is outside the allowed range (0, 360]")
+        if not (math.isfinite(self.r_max_m) and self.r_max_m > 0.0):
+            raise ConfigError(f"sensor.r_max_m={self.r_max_m!r} must be a finite number > 0")
+        if not (math.isfinite(self.eta_per_m) and self.eta_per_m >= 0.0):
+            raise ConfigError(f"sensor.eta_per_m={self.eta_per_m!r} must be a finite number >= 0")
+
+    @property
+    def sector_area_m2(self) -> float:
+        """Area of one sensing sector, ``(Delta theta / 2) r_max^2`` (Delta theta in radians)."""
+        return 0.5 * math.radians(self.fov_deg) * self.r_max_m**2
+
+
+@dataclass(frozen=True)
+class EvaluationGrid:
+    """Square grid of evaluation points over ``[0, L]^2`` with spacing ``h``.
+
+    Attributes:
+        region_m: side ``L`` of the square region, metres.
+        resolution_m: grid spacing ``h``, metres; ``L / h`` must be an integer.
+    """
+
+    region_m: float
+    resolution_m: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.region_m) and self.region_m > 0):
+            raise ConfigError(f"region_m={self.region_m!r} must be a finite number > 0")
+        h = self.resolution_m
+        if not (math.isfinite(h) and 0 < h <= self.region_m):
+            raise ConfigError(f"resolution_m={h!r} must be in (0, region_m={self.region_m}]")
+        n = self.region_m / h
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ConfigError(
+                f"resolution_m={h!r} does not divide region_m={self.region_m!r} "
+                f"(region_m / resolution_m = {n:.6g} is not an integer)"
+            )
+
+    @property
+    def n_side(self) -> int:
+        """Number of points along each axis, ``L / h``."""
+        return int(round(self.region_m / self.resolution_m))
+
+    @property
+    def n_points(self) -> int:
+        """Total number of evaluation points ``P = (L / h)^2``."""
+        return self.n_side**2
+
+    def axis_m(self) -> np.ndarray:
+        """Point-centre coordinates along one axis, shape ``(n_side,)``, metres."""
+        return (np.arange(self.n_side, dtype=np.float64) + 0.5) * self.resolution_m
+
+    def index_range(self, lo_m: float, hi_m: float) -> tuple[int, int]:
+        """Half-open index range ``[i0, i1)`` of the point centres inside ``[lo_m, hi_m]``."""
+        h = self.resolution_m
+        i0 = max(0, int(math.ceil(lo_m / h - 0.5 - 1e-9)))
+        i1 = min(self.n_side, int(math.floor(hi_m / h - 0.5 + 1e-9)) + 1)
+        return i0, max(i0, i1)
+
+
+def wrap_angle_deg(angle_deg: np.ndarray | float) -> np.ndarray:
+    """Wrap angles to ``[-180, 180)`` degrees."""
+    return (np.asarray(angle_deg, dtype=np.float64) + 180.0) % 360.0 - 180.0
+
+
+def in_sector(
+    dx_m: np.ndarray, dy_m: np.ndarray, orientation_deg: float, sensor: Sensor
+) -> np.ndarray:
+    """FoV-and-range indicator ``I(theta) 1[r <= r_max]`` (eq. 1 and the support of eq. 2).
+
+    Args:
+        dx_m, dy_m: offsets of the points from the device, metres (broadcastable arrays).
+        orientation_deg: centre ``phi_j`` of the device's FoV, degrees.
+        sensor: the sensing model.
+
+    Returns:
+        Boolean array of the broadcast shape. A point at the device itself (r = 0) is inside.
+
+    The angular test uses ``cos(angle(v, u)) >= cos(fov / 2)``, i.e. ``v . u >= r cos(fov / 2)``,
+    which equals ``|wrap(beta - phi)| <= fov / 2`` for every fov in (0, 360] and needs no
+    arctan2; a relative tolerance keeps the boundary inclusive.
+    """
+    dx = np.asarray(dx_m, dtype=np.float64)
+    dy = np.asarray(dy_m, dtype=np.float64)
+    r2 = dx * dx + dy * dy
+    r_max = sensor.r_max_m
+    inside = r2 <= (r_max * (1.0 + BOUNDARY_TOL)) ** 2
+    if sensor.fov_deg >= 360.0:
+        return inside
+    phi = math.radians(orientation_deg)
+    ux, uy = math.cos(phi), math.sin(phi)
+    half = math.radians(sensor.fov_deg) / 2.0
+    r = np.sqrt(r2)
+    dot = dx * ux + dy * uy
+    return inside & (dot >= r * (math.cos(half) - BOUNDARY_TOL))
+
+
+def detection_probability(
+    dx_m: np.ndarray, dy_m: np.ndarray, orientation_deg: float, sensor: Sensor
+) -> np.ndarray:
+    """Per-TTI detection probability of an active device, eq. (3): ``exp(-eta r) I(theta)``.
+
+    Shapes as in :func:`in_sector`; values in [0, 1], 0 outside the sector.
+    """
+    dx = np.asarray(dx_m, dtype=np.float64)
+    dy = np.asarray(dy_m, dtype=np.float64)
+    r = np.sqrt(dx * dx + dy * dy)
+    return np.where(in_sector(dx, dy, orientation_deg, sensor), np.exp(-sensor.eta_per_m * r), 0.0)
+
+
+def sector_bounding_box(
+    x_m: float, y_m: float, orientation_deg: float, sensor: Sensor
+) -> tuple[float, float, float, float]:
+    """Axis-aligned bounding box ``(x_lo, x_hi, y_lo, y_hi)`` of a device's sensing sector, metres.
+
+    The box of a sector is spanned by its apex, the two arc end points and the arc's extreme
+    points in the axis directions that fall inside the FoV; the kernels only touch grid points in
+    this box (never a dense points x devices matrix).
+    """
+    r = sensor.r_max_m * (1.0 + BOUNDARY_TOL)
+    if sensor.fov_deg >= 360.0:
+        return x_m - r, x_m + r, y_m - r, y_m + r
+    half = sensor.fov_deg / 2.0
+    angles = [orientation_deg - half, orientation_deg + half]
+    for axis_deg in (0.0, 90.0, 180.0, 270.0):
+        if abs(float(wrap_angle_deg(axis_deg - orientation_deg))) <= half:
+            angles.append(axis_deg)
+    xs = [x_m] + [x_m + r * math.cos(math.radians(a)) for a in angles]
+    ys = [y_m] + [y_m + r * math.sin(math.radians(a)) for a in angles]
+    return min(xs), max(xs), min(ys), max(ys)

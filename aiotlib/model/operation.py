@@ -1,0 +1,72 @@
+"""Operating a deployment: static duty-cycled schedule -> energy simulation -> window counts."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from typing import TYPE_CHECKING
+
+from aiotlib.model.coverage import CoverageResult, evaluate_counts
+from aiotlib.model.energy import EnergyModel, EnergyTrace, periodic_requests, simulate_energy, window_counts
+from aiotlib.model.geometry import EvaluationGrid
+
+if TYPE_CHECKING:
+    from aiotlib.model.deployment import Deployment
+
+
+def draw_phases(n_devices: int, mode: str, rng: np.random.Generator) -> np.ndarray:
+    """Phases of the static patterns, fractions of each device's period in [0, 1).
+
+    Modes: ``random`` (independent uniform), ``aligned`` (all 0), ``staggered`` (``j / N``).
+    """
+    if mode == "random":
+        return rng.random(n_devices)
+    if mode == "aligned":
+        return np.zeros(n_devices)
+    if mode == "staggered":
+        return np.arange(n_devices, dtype=np.float64) / max(1, n_devices)
+    raise ValueError(f"unknown phase mode {mode!r}; allowed: random, aligned, staggered")
+
+
+def operate_static_schedule(
+    duty_cycle: np.ndarray,
+    energy: EnergyModel,
+    horizon_tti: int,
+    rng: np.random.Generator,
+    *,
+    t_on_tti: int = 1,
+    phase_mode: str = "random",
+) -> EnergyTrace:
+    """Run the static periodic pattern of each device through the energy model from empty.
+
+    Draws the phases first, then the harvests, both from ``rng`` (so the same generator state
+    gives the same trace).
+    """
+    duty_cycle = np.asarray(duty_cycle, dtype=np.float64)
+    phases = draw_phases(duty_cycle.shape[0], phase_mode, rng)
+    requests = periodic_requests(duty_cycle, phases, horizon_tti, t_on_tti)
+    return simulate_energy(requests, energy, rng=rng)
+
+
+def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random") -> np.ndarray:
+    """``n_j(w)`` of a deployment operated with its static duty cycles from empty batteries.
+
+    Needs ``dep.energy``; the horizon is ``dep.horizon_tti`` (default: 10 windows).
+    """
+    from aiotlib.errors import ConfigError
+
+    if dep.energy is None:
+        raise ConfigError("deployment has no 'energy' block, which is needed to simulate (or give 'activity_counts')")
+    horizon = dep.horizon_tti if dep.horizon_tti is not None else 10 * dep.window_tti
+    trace = operate_static_schedule(dep.duty_cycle, dep.energy, horizon, rng, t_on_tti=dep.t_on_tti, phase_mode=phase_mode)
+    return window_counts(trace.sensed, dep.window_tti)
+
+
+def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None) -> CoverageResult:
+    """Effective coverage of a deployment: exact on its ``activity_counts``, else simulated with ``rng``."""
+    counts = dep.activity_counts
+    if counts is None:
+        if rng is None:
+            raise ValueError("evaluate_deployment needs rng to simulate a deployment without activity_counts")
+        counts = simulate_counts(dep, rng)
+    return evaluate_counts(dep.layout, counts, grid)

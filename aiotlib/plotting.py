@@ -1,0 +1,161 @@
+"""Journal-style figures (IEEE two-column sizes) with provenance in the files and a sidecar.
+
+``save_figure`` writes ``<stem>.pdf``, ``<stem>.png`` and ``<stem>.json``; the PDF and PNG carry
+no creation date, so the same data give byte-identical files, and their metadata hold the git
+commit, config hash, profile and package versions.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+from contextlib import contextmanager
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from aiotlib.model.deployment import atomic_write_text  # noqa: E402
+
+#: IEEE column and text widths, inches.
+COLUMN_WIDTH_IN = 3.5
+TEXT_WIDTH_IN = 7.16
+
+#: One colour, marker and label per method, stable across figures (colour-blind safe palette).
+METHOD_STYLE: dict[str, dict[str, Any]] = {
+    "grid": {"label": "Grid + static DC", "color": "#0072B2", "marker": "o"},
+    "lp": {"label": "LP", "color": "#E69F00", "marker": "s"},
+    "rl": {"label": "RL", "color": "#009E73", "marker": "^"},
+    "lp_rl": {"label": "LP+RL", "color": "#D55E00", "marker": "D"},
+    "upper_bound": {"label": "Upper bound (paper)", "color": "black", "marker": None, "linestyle": "--"},
+}
+
+RC = {
+    "font.family": "serif",
+    "font.serif": ["DejaVu Serif"],
+    "mathtext.fontset": "dejavuserif",
+    "font.size": 8,
+    "axes.labelsize": 8,
+    "axes.titlesize": 8,
+    "legend.fontsize": 7,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "axes.linewidth": 0.6,
+    "lines.linewidth": 1.1,
+    "lines.markersize": 3.2,
+    "grid.linewidth": 0.4,
+    "grid.alpha": 0.5,
+    "axes.grid": True,
+    "savefig.dpi": 300,
+    "pdf.fonttype": 42,
+    "svg.hashsalt": "aiot-coverage",
+}
+
+
+@contextmanager
+def journal_style():
+    """Matplotlib rc settings of the project's figures."""
+    with plt.rc_context(RC):
+        yield
+
+
+def _fmax_label(f: float) -> str:
+    exp = f"{f:.0e}".split("e")
+    return rf"$f_{{\max}}=10^{{{int(exp[1])}}}$" if exp[0] == "1" else rf"$f_{{\max}}={f:g}$"
+
+
+def plot_density_panels(
+    summary: pd.DataFrame,
+    fovs: list[float],
+    f_maxs: list[float],
+    methods: list[str],
+    ylabel: str,
+    caption_note: str = "",
+):
+    """Rows f_max, columns FoV; one line per method with a +-1 std band, and the bound dashed."""
+    with journal_style():
+        fig, axes = plt.subplots(
+            len(f_maxs), len(fovs), figsize=(TEXT_WIDTH_IN, 0.72 * TEXT_WIDTH_IN), sharex=True, squeeze=False
+        )
+        for r, f in enumerate(f_maxs):
+            for c, fov in enumerate(fovs):
+                ax = axes[r][c]
+                panel = summary[(summary.fov_deg == fov) & (summary.f_max == f)]
+                for m in [*methods, "upper_bound"]:
+                    d = panel[panel.method == m].sort_values("density")
+                    if d.empty:
+                        continue
+                    st = METHOD_STYLE.get(m, {"label": m, "color": None, "marker": "x"})
+                    ax.plot(d.density, d["mean"], label=st["label"], color=st["color"], marker=st["marker"],
+                            linestyle=st.get("linestyle", "-"))
+                    if m != "upper_bound":
+                        ax.fill_between(d.density, d["mean"] - d["std"], d["mean"] + d["std"], color=st["color"],
+                                        alpha=0.2, linewidth=0)
+                ax.set_ylim(-0.02, 1.02)
+                ax.set_xlim(0, max(1e-9, float(summary.density.max())) * 1.02)
+                if r == 0:
+                    ax.set_title(f"FoV = {fov:g}°")
+                if c == 0:
+                    ax.set_ylabel(_fmax_label(f))
+                if r == len(f_maxs) - 1:
+                    ax.set_xlabel(r"Device density $\rho$ (m$^{-2}$)")
+        handles, labels = axes[0][0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="upper center", ncol=len(labels), frameon=False, bbox_to_anchor=(0.5, 1.0))
+        fig.supylabel(ylabel, fontsize=RC["axes.labelsize"])
+        if caption_note:
+            fig.text(0.995, 0.002, caption_note, ha="right", va="bottom", fontsize=5.5, color="0.4")
+        fig.tight_layout(rect=(0, 0.01, 1, 0.95))
+    return fig
+
+
+def git_commit() -> str:
+    """The repository's HEAD commit (with ``-dirty`` when the tree has changes), or ``unknown``."""
+    try:
+        root = Path(__file__).resolve().parents[1]
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "aiotlib", "conf", "notebooks"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return sha + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def provenance(config_hash: str, profile: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What produced a figure: commit, config hash, profile, code version, package versions."""
+    from aiotlib.config import code_version
+
+    pkgs = {}
+    for name in ("aiotlib", "numpy", "scipy", "pandas", "matplotlib", "torch", "hydra-core", "papermill"):
+        try:
+            pkgs[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pkgs[name] = "absent"
+    return {
+        "git_commit": git_commit(),
+        "config_hash": config_hash,
+        "code_version": code_version(),
+        "profile": profile,
+        "python": platform.python_version(),
+        "packages": pkgs,
+        **(extra or {}),
+    }
+
+
+def save_figure(fig, stem: str | Path, prov: dict[str, Any]) -> list[Path]:
+    """Write ``stem``.pdf/.png (deterministic, provenance in metadata) and ``stem``.json."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    summary = json.dumps(prov, sort_keys=True)
+    pdf, png, side = stem.with_suffix(".pdf"), stem.with_suffix(".png"), stem.with_suffix(".json")
+    fig.savefig(pdf, metadata={"Creator": "aiot-coverage", "Producer": None, "CreationDate": None,
+                               "Subject": summary, "Keywords": f"config_hash={prov.get('config_hash')}"})
+    fig.savefig(png, metadata={"Software": "aiot-coverage", "Description": summary})
+    atomic_write_text(side, json.dumps(prov, indent=1, sort_keys=True) + "\n")
+    return [pdf, png, side]

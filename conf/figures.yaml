@@ -1,0 +1,11 @@
+# python -m aiotlib.experiments.run_figures [profile=quick|paper] [figures=[coverage_vs_density]]
+defaults:
+  - scenario: paper
+  - profile: quick
+  - paths: default
+  - method@methods.grid: grid
+  - figure@figure_configs.coverage_vs_density: coverage_vs_density
+  - _self_
+seed: 0
+figures: [coverage_vs_density]    # which figures to (re)build, in order
+kernel_name: aiot-coverage        # Jupyter kernel registered by the Makefile

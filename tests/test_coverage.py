@@ -1,0 +1,185 @@
+"""Coverage kernel (eqs. 8-9, effective coverage) against hand cases and brute-force Monte Carlo."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from aiotlib.errors import ConfigError
+from aiotlib.model.coverage import (
+    Layout,
+    check_grid_memory,
+    evaluate_counts,
+    footprints,
+    instantaneous_coverage,
+    paper_upper_bound,
+)
+from aiotlib.model.energy import EnergyModel, window_counts
+from aiotlib.model.geometry import EvaluationGrid, Sensor
+from aiotlib.model.operation import operate_static_schedule
+
+
+def point_probability(px, py, x, y, orient, fov, r_max, eta):
+    """Independent per-TTI detection probability (arctan2 bearing), MODEL.md."""
+    r = math.hypot(px - x, py - y)
+    if r > r_max * (1 + 1e-9):
+        return 0.0
+    if fov < 360 and r > 0:
+        diff = (math.degrees(math.atan2(py - y, px - x)) - orient + 180) % 360 - 180
+        if abs(diff) > fov / 2 + 1e-7:
+            return 0.0
+    return math.exp(-eta * r)
+
+
+def direct_eff_cov(layout, counts, grid):
+    """mean_i [1 - prod_j (1 - p_j(i))^{n_j(w)}] by plain loops over points and devices."""
+    axis = grid.axis_m()
+    s = layout.sensor
+    out = []
+    for w in range(counts.shape[1]):
+        tot = 0.0
+        for py in axis:
+            for px in axis:
+                miss = 1.0
+                for j in range(layout.n_devices):
+                    p = point_probability(px, py, layout.x_m[j], layout.y_m[j], layout.orientation_deg[j],
+                                          s.fov_deg, s.r_max_m, s.eta_per_m)
+                    miss *= (1 - p) ** counts[j, w]
+                tot += 1 - miss
+        out.append(tot / axis.size**2)
+    return np.array(out)
+
+
+def random_layout(g, n, fov, region=4.0, r_max=1.5, eta=1.0):
+    return Layout(g.random(n) * region, g.random(n) * region, g.random(n) * 360 - 180, Sensor(fov, r_max, eta))
+
+
+@pytest.mark.parametrize("fov", [60.0, 180.0, 360.0])
+def test_kernel_equals_direct_formula(fov):
+    g = np.random.default_rng(int(fov))
+    grid = EvaluationGrid(4.0, 0.25)
+    layout = random_layout(g, 5, fov)
+    counts = g.integers(0, 4, size=(5, 3))
+    got = evaluate_counts(layout, counts, grid).window_effective_coverage
+    np.testing.assert_allclose(got, direct_eff_cov(layout, counts, grid), rtol=1e-12, atol=1e-14)
+
+
+def test_single_omni_device_hand_value():
+    # one 360 deg device at the centre of a 2 x 2 region, grid of 4 points at distance sqrt(0.5)
+    grid = EvaluationGrid(2.0, 1.0)
+    layout = Layout(np.array([1.0]), np.array([1.0]), np.array([0.0]), Sensor(360.0, 3.0, 1.0))
+    p = math.exp(-math.sqrt(0.5))
+    res = evaluate_counts(layout, np.array([[1, 2, 0]]), grid, with_map=True)
+    np.testing.assert_allclose(res.window_effective_coverage, [p, 1 - (1 - p) ** 2, 0.0], rtol=1e-13)
+    np.testing.assert_allclose(res.time_coverage_map, np.full((2, 2), (p + 1 - (1 - p) ** 2) / 3), rtol=1e-13)
+
+
+def test_device_on_a_point_is_exact():
+    grid = EvaluationGrid(1.0, 0.5)  # point centres at 0.25, 0.75
+    layout = Layout(np.array([0.25]), np.array([0.25]), np.array([0.0]), Sensor(360.0, 0.1, 1.0))
+    res = evaluate_counts(layout, np.array([[0, 1, 5]]), grid)
+    np.testing.assert_array_equal(res.window_effective_coverage, [0.0, 0.25, 0.25])
+
+
+@pytest.mark.parametrize("fov", [60.0, 180.0, 360.0])
+def test_effective_coverage_matches_brute_force_monte_carlo(fov):
+    """Events at random points and windows, Bernoulli detection per active device-TTI."""
+    g = np.random.default_rng(100 + int(fov))
+    grid = EvaluationGrid(6.0, 0.2)
+    layout = random_layout(g, 8, fov, region=6.0, r_max=2.0, eta=0.7)
+    energy = EnergyModel(0.1, 0.05, 10)
+    window = 20
+    trace = operate_static_schedule(np.full(8, 0.05), energy, 200, g)
+    counts = window_counts(trace.sensed, window)
+    kernel = evaluate_counts(layout, counts, grid).mean_effective_coverage
+    axis = grid.axis_m()
+    n_events = 30000
+    hits = 0
+    s = layout.sensor
+    for _ in range(n_events):
+        px, py = axis[g.integers(axis.size)], axis[g.integers(axis.size)]
+        w = g.integers(counts.shape[1])
+        detected = False
+        for t in range(w * window, (w + 1) * window):
+            for j in np.flatnonzero(trace.sensed[t]):
+                p = point_probability(px, py, layout.x_m[j], layout.y_m[j], layout.orientation_deg[j],
+                                      s.fov_deg, s.r_max_m, s.eta_per_m)
+                if g.random() < p:
+                    detected = True
+                    break
+            if detected:
+                break
+        hits += detected
+    mc = hits / n_events
+    sd = math.sqrt(max(kernel * (1 - kernel), 1e-4) / n_events)
+    assert abs(mc - kernel) < 4.5 * sd, (mc, kernel, sd)
+    assert 0.05 < kernel < 0.95  # the check is not vacuous
+
+
+@given(st.integers(1, 6), st.sampled_from([30.0, 60.0, 180.0, 360.0]), st.integers(0, 2**31))
+def test_coverage_in_unit_interval_and_monotone_in_devices(n, fov, seed):
+    g = np.random.default_rng(seed)
+    grid = EvaluationGrid(4.0, 0.2)
+    layout = random_layout(g, n + 1, fov)
+    counts = g.integers(0, 5, size=(n + 1, 2))
+    full = evaluate_counts(layout, counts, grid).window_effective_coverage
+    fewer = Layout(layout.x_m[:n], layout.y_m[:n], layout.orientation_deg[:n], layout.sensor)
+    part = evaluate_counts(fewer, counts[:n], grid).window_effective_coverage
+    assert np.all((full >= 0) & (full <= 1)) and np.all((part >= 0) & (part <= 1))
+    assert np.all(full >= part - 1e-15)  # adding a device never lowers coverage
+
+
+def test_chunking_and_footprint_reuse_are_bit_identical():
+    g = np.random.default_rng(3)
+    grid = EvaluationGrid(4.0, 0.1)
+    layout = random_layout(g, 6, 60.0)
+    counts = g.integers(0, 7, size=(6, 9))
+    a = evaluate_counts(layout, counts, grid, with_map=True)
+    b = evaluate_counts(layout, counts, grid, with_map=True, memory_budget_bytes=8 * grid.n_points * 2)
+    c = evaluate_counts(layout, counts, grid, with_map=True, fps=footprints(layout, grid))
+    for other in (b, c):
+        np.testing.assert_array_equal(a.window_effective_coverage, other.window_effective_coverage)
+        np.testing.assert_allclose(a.time_coverage_map, other.time_coverage_map, rtol=1e-14)
+    # the map's spatial mean is the mean effective coverage
+    assert a.time_coverage_map.mean() == pytest.approx(a.mean_effective_coverage, rel=1e-12)
+
+
+def test_instantaneous_coverage_is_eq9():
+    g = np.random.default_rng(4)
+    grid = EvaluationGrid(4.0, 0.25)
+    layout = random_layout(g, 4, 180.0)
+    sensed = g.random((5, 4)) < 0.5
+    got = instantaneous_coverage(layout, sensed, grid)
+    np.testing.assert_allclose(got, direct_eff_cov(layout, sensed.T.astype(int), grid), rtol=1e-12)
+
+
+@pytest.mark.parametrize("fov,f_max", [(60.0, 0.001), (60.0, 0.1), (180.0, 0.01), (360.0, 0.001), (360.0, 0.1)])
+def test_paper_bound_above_simulation(fov, f_max):
+    g = np.random.default_rng(int(fov / f_max))
+    n = 30
+    layout = Layout(g.random(n) * 20, g.random(n) * 20, g.random(n) * 360, Sensor(fov, 3.0, 1.0))
+    energy = EnergyModel(0.1, f_max, 10)
+    trace = operate_static_schedule(np.full(n, f_max), energy, 10_000, g)
+    cov = evaluate_counts(layout, window_counts(trace.sensed, 1000), EvaluationGrid(20.0, 0.1)).mean_effective_coverage
+    bound = paper_upper_bound(np.full(n, f_max), 1000, layout.sensor, 20.0)
+    assert 0 < cov <= bound <= 1
+
+
+def test_paper_bound_hand_value():
+    s = Sensor(60.0, 3.0, 1.0)
+    # 10 devices, f = 1e-3, W = 100: weight 0.1 each; sector area = (pi/3)/2 * 9
+    assert paper_upper_bound(np.full(10, 1e-3), 100, s, 20.0) == pytest.approx(10 * 0.1 * 1.5 * math.pi / 400)
+    assert paper_upper_bound(np.full(1000, 0.1), 1000, s, 20.0) == 1.0
+
+
+def test_bad_counts_and_memory_guard():
+    layout = Layout(np.array([1.0]), np.array([1.0]), np.array([0.0]), Sensor(60.0, 3.0, 1.0))
+    grid = EvaluationGrid(4.0, 0.5)
+    with pytest.raises(ConfigError, match="shape"):
+        evaluate_counts(layout, np.zeros((2, 3)), grid)
+    with pytest.raises(ConfigError, match=">= 0"):
+        evaluate_counts(layout, -np.ones((1, 3)), grid)
+    with pytest.raises(ConfigError, match="resolution_m"):
+        check_grid_memory(EvaluationGrid(20.0, 0.001), budget_bytes=2**30)

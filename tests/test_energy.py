@@ -1,0 +1,133 @@
+"""Battery dynamics (eq. 4), f_max (eq. 5) and the static schedule, against a plain reference."""
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from aiotlib.errors import ConfigError
+from aiotlib.model.energy import EnergyModel, periodic_requests, simulate_energy, window_counts
+
+
+def reference_simulation(requests, harvests, lam, f_max, cap_e_act):
+    """TTI by TTI with exact rationals, straight from MODEL.md (independent of the fast code)."""
+    e_h = Fraction(f_max).limit_denominator(10**6) / Fraction(lam).limit_denominator(10**6)
+    cap = Fraction(cap_e_act)
+    n_tti, n_dev = requests.shape
+    sensed = np.zeros_like(requests, dtype=bool)
+    levels = []
+    for j in range(n_dev):
+        b = Fraction(0)
+        trace = [b]
+        for t in range(n_tti):
+            consume = 0
+            if requests[t, j] and b >= 1:
+                sensed[t, j] = True
+                consume = 1
+            b = min(cap, max(b - consume, Fraction(0)) + (e_h if harvests[t, j] else 0))
+            trace.append(b)
+        levels.append(trace)
+    return sensed, levels
+
+
+def test_ten_harvests_of_a_tenth_pay_one_activation():
+    # f_max / lambda = 0.01 / 0.1 = 0.1 E_act per harvest; 10 * (0.01 / 0.1) < 1 in floating point.
+    assert 10 * (0.01 / 0.1) < 1.0
+    e = EnergyModel(0.1, 0.01, 10)
+    assert e.quanta == (10, 1)
+    req = np.zeros((12, 1), dtype=bool)
+    req[10, 0] = True
+    req[11, 0] = True
+    harv = np.zeros((12, 1), dtype=bool)
+    harv[:10, 0] = True
+    tr = simulate_energy(req, e, harvests=harv)
+    assert tr.sensed[:, 0].tolist() == [False] * 10 + [True, False]
+    assert tr.final_battery_e_act[0] == 0.0
+
+
+def test_hand_trace():
+    # f_max = lambda: one harvest = one activation; capacity 2.
+    e = EnergyModel(0.5, 0.5, 2)
+    harv = np.array([1, 1, 1, 0, 0, 0, 1, 0], dtype=bool)[:, None]
+    req = np.array([1, 0, 1, 1, 1, 1, 0, 1], dtype=bool)[:, None]
+    # B: 0 ->(t0 req, no energy; +1) 1 ->(t1 +1) 2 ->(t2 sense, +1) 2 ->(t3 sense) 1 ->(t4 sense) 0
+    #    ->(t5 req, empty) 0 ->(t6 +1) 1 ->(t7 sense) 0
+    tr = simulate_energy(req, e, harvests=harv)
+    assert tr.sensed[:, 0].astype(int).tolist() == [0, 0, 1, 1, 1, 0, 0, 1]
+    assert tr.max_battery_quanta[0] == 2 * e.quanta[0]
+    assert tr.min_battery_quanta[0] == 0
+
+
+@given(
+    st.integers(1, 60),
+    st.integers(1, 4),
+    st.sampled_from([0.05, 0.1, 0.5, 1.0]),
+    st.sampled_from([0.001, 0.01, 0.1, 0.3, 1.0]),
+    st.sampled_from([1.0, 2.0, 10.0]),
+    st.integers(0, 2**31),
+)
+def test_battery_matches_reference_and_invariants(n_tti, n_dev, lam, f_max, cap, seed):
+    g = np.random.default_rng(seed)
+    e = EnergyModel(lam, f_max, cap)
+    req = g.random((n_tti, n_dev)) < g.random()
+    harv = g.random((n_tti, n_dev)) < lam
+    tr = simulate_energy(req, e, harvests=harv)
+    ref_sensed, levels = reference_simulation(req, harv, lam, f_max, cap)
+    assert np.array_equal(tr.sensed, ref_sensed)
+    q_act, _ = e.quanta
+    for j in range(n_dev):
+        assert min(levels[j]) >= 0 and max(levels[j]) <= cap  # never negative, never above E_max
+        assert Fraction(int(tr.max_battery_quanta[j]), q_act) == max(levels[j])
+        assert tr.final_battery_e_act[j] == pytest.approx(float(levels[j][-1]))
+    assert tr.min_battery_quanta.min() >= 0
+    assert tr.max_battery_quanta.max() <= e.capacity_quanta
+    assert not np.any(tr.sensed & ~req)  # no sensing without a request
+    # no sensing without energy: what was spent never exceeds what was harvested
+    _, q_h = e.quanta
+    assert np.all(tr.sensed.sum(axis=0) * q_act <= harv.sum(axis=0) * q_h)
+
+
+@pytest.mark.parametrize("f_max", [0.001, 0.01, 0.1])
+def test_long_run_sensed_fraction_at_most_f_max(f_max):
+    e = EnergyModel(0.1, f_max, 10)
+    n_tti, n_dev = 200_000, 20
+    req = np.ones((n_tti, n_dev), dtype=bool)  # greedy: ask every TTI
+    tr = simulate_energy(req, e, rng=np.random.default_rng(7))
+    frac = tr.sensed.mean()
+    # the harvested energy per TTI is f_max on average: sd of the mean of n Bernoulli harvests
+    sd = f_max * np.sqrt((1 - 0.1) / (0.1 * n_tti * n_dev))
+    assert frac <= f_max + 4 * sd
+    assert frac >= f_max - 4 * sd - 10 / n_tti  # greedy use wastes only the final battery
+
+
+def test_periodic_requests_exact_counts():
+    f = np.array([0.1, 0.01, 0.25, 0.0, 1.0, 0.3])
+    ph = np.array([0.0, 0.5, 0.99, 0.2, 0.0, 0.7])
+    req = periodic_requests(f, ph, 1000, t_on_tti=1)
+    assert req[:, 0].sum() == 100 and req[:, 1].sum() == 10 and req[:, 2].sum() == 250
+    assert req[:, 3].sum() == 0 and req[:, 4].sum() == 1000
+    assert abs(req[:, 5].sum() - 300) <= 1
+    # every window of one period holds exactly one request when the period is an integer
+    c = window_counts(req[:, :1], 10)
+    assert np.all(c == 1)
+    burst = periodic_requests(np.array([0.1]), np.array([0.0]), 100, t_on_tti=5)
+    assert burst[:, 0].sum() == 10 and burst[:5, 0].all() and not burst[5:50, 0].any()
+
+
+def test_window_counts_shape_and_tail():
+    s = np.ones((2500, 3), dtype=bool)
+    c = window_counts(s, 1000)
+    assert c.shape == (3, 2) and np.all(c == 1000)
+    with pytest.raises(ConfigError):
+        window_counts(s[:10], 1000)
+
+
+@pytest.mark.parametrize(
+    "lam,f,match",
+    [(0.0, 0.1, "harvest_probability"), (1.5, 0.1, "harvest_probability"), (0.1, 0.0, "f_max"), (0.1, 1.2, "f_max")],
+)
+def test_energy_model_rejects_bad_values(lam, f, match):
+    with pytest.raises(ConfigError, match=match):
+        EnergyModel(lam, f, 10)
