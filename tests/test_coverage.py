@@ -163,7 +163,7 @@ def test_paper_bound_above_simulation(fov, f_max):
     energy = EnergyModel(0.1, f_max, 10)
     trace = operate_static_schedule(np.full(n, f_max), energy, 10_000, g)
     cov = evaluate_counts(layout, window_counts(trace.sensed, 1000), EvaluationGrid(20.0, 0.1)).mean_effective_coverage
-    bound = paper_upper_bound(np.full(n, f_max), 1000, layout.sensor, 20.0)
+    bound = paper_upper_bound(np.full(n, f_max), 1000, layout.sensor, 20.0, resolution_m=0.1)
     assert 0 < cov <= bound <= 1
 
 
@@ -172,6 +172,18 @@ def test_paper_bound_hand_value():
     # 10 devices, f = 1e-3, W = 100: weight 0.1 each; sector area = (pi/3)/2 * 9
     assert paper_upper_bound(np.full(10, 1e-3), 100, s, 20.0) == pytest.approx(10 * 0.1 * 1.5 * math.pi / 400)
     assert paper_upper_bound(np.full(1000, 0.1), 1000, s, 20.0) == 1.0
+
+
+def test_grid_aware_bound_holds_for_sparse_saturated_discs():
+    """Omni devices far apart at f = 0.1: coverage is the disc area, the continuous bound's case."""
+    s = Sensor(360.0, 3.0, 1.0)
+    for h in (0.5, 0.25, 0.1):
+        grid = EvaluationGrid(20.0, h)
+        for off in (0.0, 0.13, 0.37):
+            layout = Layout(np.array([4.0, 16.0, 4.0, 16.0]) + off, np.array([4.0, 4.0, 16.0, 16.0]) - off,
+                            np.zeros(4), s)
+            cov = evaluate_counts(layout, np.full((4, 1), 100_000), grid).mean_effective_coverage
+            assert cov <= paper_upper_bound(np.full(4, 0.1), 1000, s, 20.0, resolution_m=h)
 
 
 def test_bad_counts_and_memory_guard():

@@ -71,7 +71,7 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
         "resolution_m": profile.resolution_m,
         "runtime_s": outcome.runtime_s,
         "seed": seed,
-        "config_hash": config_hash(resolved),
+        "config_hash": config_hash({k: v for k, v in resolved.items() if k != "output"}),
     }
     save_deployment(dep, str(cfg.output))
     return outcome, str(cfg.output)

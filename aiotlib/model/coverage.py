@@ -244,13 +244,28 @@ def instantaneous_coverage(
     return evaluate_counts(layout, np.asarray(sensed).T.astype(np.int64), grid, fps=fps).window_effective_coverage
 
 
-def paper_upper_bound(duty_cycle: np.ndarray, window_tti: int, sensor: Sensor, region_m: float) -> float:
+def paper_upper_bound(
+    duty_cycle: np.ndarray, window_tti: int, sensor: Sensor, region_m: float, resolution_m: float | None = None
+) -> float:
     """The paper's duty-cycle-aware upper bound (Sec. V, MODEL.md "Bounds").
 
     ``UB = min(1, sum_j min(1, f_j W) (Delta theta / 2) r_max^2 / L^2)``: every device's sector
     placed without overlap or boundary loss and weighted by its chance of being active in a
     window; it ignores the distance decay.
+
+    With ``resolution_m = h`` the bound is for coverage *measured on the evaluation grid*: a
+    grid point inside a sector owns an ``h x h`` cell lying within ``delta = h / sqrt(2)`` of the
+    sector, so the cells of a sector cover at most the area of the sector dilated by ``delta``,
+    which is at most ``A + 2 P delta + pi delta^2`` (``P`` the sector's perimeter). The paper's
+    figures use the continuous bound (``resolution_m=None``); tests compare simulated grid
+    coverage with the grid-aware one.
     """
     f = np.asarray(duty_cycle, dtype=np.float64)
     weight = np.minimum(1.0, f * window_tti)
-    return float(min(1.0, weight.sum() * sensor.sector_area_m2 / region_m**2))
+    area = sensor.sector_area_m2
+    if resolution_m is not None:
+        delta = resolution_m / math.sqrt(2.0)
+        arc = math.radians(sensor.fov_deg) * sensor.r_max_m
+        perimeter = arc + (0.0 if sensor.fov_deg >= 360.0 else 2.0 * sensor.r_max_m)
+        area += 2.0 * perimeter * delta + math.pi * delta**2
+    return float(min(1.0, weight.sum() * area / region_m**2))

@@ -1,0 +1,181 @@
+"""Deployment files and the command line: good files, bad files, the optimize contract."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from aiotlib.config import evaluation_grid
+from aiotlib.errors import ConfigError
+from aiotlib.experiments.optimize import run_optimize
+from aiotlib.model.coverage import evaluate_counts
+from aiotlib.model.deployment import deployment_from_dict, load_deployment
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "aiotlib", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def small_file(**extra):
+    data = {
+        "region_m": [4, 4],
+        "sensor": {"fov_deg": 90, "r_max_m": 1.5, "eta_per_m": 1},
+        "window_tti": 10,
+        "devices": [
+            {"x_m": 1.0, "y_m": 1.0, "orientation_deg": 45, "duty_cycle": 0.1},
+            {"x_m": 3.0, "y_m": 2.5, "orientation_deg": -135, "duty_cycle": 0.1},
+        ],
+    }
+    data.update(extra)
+    return data
+
+
+@pytest.fixture
+def optimized(tmp_path):
+    out = tmp_path / "dep.json"
+    args = ["method=grid", "scenario.fov_deg=60", "scenario.f_max=0.1", "scenario.n_devices=30", "seed=0",
+            f"output={out}", "profile.resolution_m=0.25"]
+    outcome, _ = run_optimize(args)
+    return out, outcome, args
+
+
+def test_optimize_writes_the_contract(optimized):
+    path, outcome, _ = optimized
+    data = json.loads(path.read_text())
+    for key in ("region_m", "sensor", "window_tti", "devices", "activity_counts", "reported"):
+        assert key in data
+    assert len(data["devices"]) == 30 and np.array(data["activity_counts"]).shape == (30, 10)
+    rep = data["reported"]
+    assert rep["resolution_m"] == 0.25 and rep["runtime_s"] >= 0
+    assert rep["mean_effective_coverage"] == pytest.approx(outcome.coverage.mean_effective_coverage)
+    assert all(d["duty_cycle"] <= 0.1 for d in data["devices"])
+
+
+def test_evaluate_reproduces_reported_coverage(optimized):
+    path, outcome, _ = optimized
+    res = cli("evaluate", str(path))
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["mean_effective_coverage"] == outcome.coverage.mean_effective_coverage
+    assert len(out["window_effective_coverage"]) == 10 and not out["simulated"]
+    finer = json.loads(cli("evaluate", str(path), "--resolution-m", "0.1").stdout)
+    assert finer["resolution_m"] == 0.1
+    assert abs(finer["mean_effective_coverage"] - out["mean_effective_coverage"]) < 0.05
+
+
+def test_optimize_is_deterministic(optimized, tmp_path):
+    path, _, args = optimized
+    again = tmp_path / "again.json"
+    run_optimize([a if not a.startswith("output=") else f"output={again}" for a in args])
+    a, b = json.loads(path.read_text()), json.loads(again.read_text())
+    for d in (a, b):
+        d["reported"].pop("runtime_s")
+        d["config"].pop("output")
+    assert a == b
+    other = tmp_path / "other.json"
+    run_optimize([*[x for x in args if not x.startswith(("output=", "seed="))], "seed=1", f"output={other}"])
+    assert json.loads(other.read_text())["activity_counts"] != a["activity_counts"]
+
+
+def test_evaluate_counts_exactly_and_simulates_without(tmp_path):
+    data = small_file(activity_counts=[[1, 0, 2], [0, 3, 1]])
+    p = tmp_path / "c.json"
+    p.write_text(json.dumps(data))
+    out = json.loads(cli("evaluate", str(p), "--resolution-m", "0.5").stdout)
+    dep = deployment_from_dict(data)
+    exact = evaluate_counts(dep.layout, dep.activity_counts, evaluation_grid(4.0, 0.5, "h"))
+    assert out["window_effective_coverage"] == list(exact.window_effective_coverage)
+    sim = small_file(energy={"harvest_probability": 0.1, "f_max": 0.1}, horizon_tti=100)
+    p2 = tmp_path / "s.json"
+    p2.write_text(json.dumps(sim))
+    r1 = json.loads(cli("evaluate", str(p2), "--resolution-m", "0.5", "--seed", "3").stdout)
+    r2 = json.loads(cli("evaluate", str(p2), "--resolution-m", "0.5", "--seed", "3").stdout)
+    assert r1 == r2 and r1["simulated"] and len(r1["window_effective_coverage"]) == 10
+
+
+@pytest.mark.parametrize(
+    "mutate,field",
+    [
+        (lambda d: d.update(colour="red"), "colour"),
+        (lambda d: d.pop("window_tti"), "window_tti"),
+        (lambda d: d["sensor"].update(fov_deg=400), "fov_deg"),
+        (lambda d: d["sensor"].update(fov_deg=0), "fov_deg"),
+        (lambda d: d["sensor"].pop("eta_per_m"), "eta_per_m"),
+        (lambda d: d["devices"][1].update(x_m=7.5), "devices[1]"),
+        (lambda d: d["devices"][0].update(y_m=-0.1), "devices[0]"),
+        (lambda d: d["devices"][0].update(duty_cycle="high"), "devices[0].duty_cycle"),
+        (lambda d: d["devices"][0].pop("orientation_deg"), "devices[0]"),
+        (lambda d: d.update(activity_counts=[[1, 2]]), "activity_counts"),
+        (lambda d: d.update(activity_counts=[[1, 2], [3]]), "activity_counts[1]"),
+        (lambda d: d.update(activity_counts=[[1, 2], [3, 11]]), "activity_counts[1][1]"),
+        (lambda d: d.update(activity_counts=[[1, 2.5], [3, 1]]), "activity_counts[0][1]"),
+        (lambda d: d.update(region_m=[4, 5]), "region_m"),
+        (lambda d: d.update(energy={"harvest_probability": 0.1, "f_max": 0.05}), "duty_cycle"),
+        (lambda d: d.update(energy={"harvest_probability": 0.1, "f_max": 1.5}), "f_max"),
+        (lambda d: d.update(devices=[]), "devices"),
+    ],
+)
+def test_bad_files_name_the_field(tmp_path, mutate, field):
+    data = small_file()
+    mutate(data)
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(data))
+    with pytest.raises(ConfigError, match=__import__("re").escape(field)):
+        load_deployment(p)
+    res = cli("evaluate", str(p))
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and field in lines[0]
+    assert "Traceback" not in res.stderr
+
+
+def test_nan_and_broken_json(tmp_path):
+    p = tmp_path / "nan.json"
+    p.write_text(json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": NaN'))
+    res = cli("evaluate", str(p))
+    assert res.returncode == 2 and "NaN" in res.stderr
+    p.write_text("{not json")
+    res = cli("evaluate", str(p))
+    assert res.returncode == 2 and "not valid JSON" in res.stderr
+    res = cli("evaluate", str(tmp_path / "missing.json"))
+    assert res.returncode == 2 and "cannot read" in res.stderr
+    data = small_file()
+    p.write_text(json.dumps(data))
+    res = cli("evaluate", str(p))  # no counts and no energy block: cannot simulate
+    assert res.returncode == 2 and "energy" in res.stderr
+    res = cli("evaluate", str(p), "--resolution-m", "0.3")
+    assert res.returncode == 2 and "--resolution-m" in res.stderr
+
+
+@pytest.mark.parametrize(
+    "override,needle",
+    [
+        ("scenario.fov_deg=400", "scenario.fov_deg"),
+        ("scenario.fov_deg=0", "(0, 360]"),
+        ("scenario.f_max=0", "scenario.f_max"),
+        ("scenario.f_max=1.5", "(0, 1]"),
+        ("scenario.density=-0.5", "scenario.density"),
+        ("scenario.n_devices=0", "scenario.n_devices"),
+        ("scenario.t_ev_s=0.0005", "scenario.t_ev_s"),
+        ("profile.resolution_m=0.3", "profile.resolution_m"),
+        ("profile.resolution_m=0.0001", "GiB"),
+        ("method.lattice=hexagonal", "method.lattice"),
+        ("method.duty_cycle_fraction=2", "method.duty_cycle_fraction"),
+        ("method=nonexistent", "method"),
+        ("scenario.fov_deg=wide", "scenario.fov_deg"),
+    ],
+)
+def test_optimize_rejects_bad_config(tmp_path, override, needle):
+    res = cli("optimize", override, f"output={tmp_path / 'x.json'}")
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], res.stderr
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_density_sets_device_count(tmp_path):
+    out = tmp_path / "d.json"
+    run_optimize(["scenario.density=0.05", f"output={out}", "profile.resolution_m=0.5"])
+    assert len(json.loads(out.read_text())["devices"]) == 20

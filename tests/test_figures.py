@@ -1,0 +1,73 @@
+"""The figure pipeline end to end under the tiny profile: cache, resume, notebook, files."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from aiotlib.experiments import coverage_vs_density as exp
+from aiotlib.experiments.run_figures import run
+
+
+@pytest.fixture
+def paths(tmp_path):
+    return [f"paths.data_dir={tmp_path / 'data'}", f"paths.figures_dir={tmp_path / 'figures'}"]
+
+
+def test_tiny_results_cache_and_resume(paths):
+    cfg = exp.figure_config("tiny", paths)
+    first = exp.load_or_compute(cfg, progress=False)
+    n_parts = 3 * 3 * len(cfg.profile.densities)
+    runs = cfg.profile.mc_runs
+    assert len(first) == n_parts * (runs + 1)
+    assert set(first.method) == {"grid", "upper_bound"}
+    assert first.mean_effective_coverage.between(0, 1).all()
+    # the bound (with its allowance for the coarse grid) is above every simulated mean
+    from aiotlib.model.coverage import paper_upper_bound
+    from aiotlib.model.geometry import Sensor
+
+    sims = first[first.method == "grid"]
+    for (fov, f_max, n), group in sims.groupby(["fov_deg", "f_max", "n_devices"]):
+        ub = paper_upper_bound([f_max] * n, 1000, Sensor(fov, 3.0, 1.0), 20.0, resolution_m=cfg.profile.resolution_m)
+        assert group.mean_effective_coverage.max() <= ub
+    store = exp.results_store(cfg)
+    # a killed sweep: the assembled table and one part are gone; only that part is recomputed
+    store.results_path.unlink()
+    victim = sorted((store.folder / "parts").glob("*.csv"))[3]
+    victim.unlink()
+    survivors = {p: p.stat().st_mtime_ns for p in (store.folder / "parts").glob("*.csv")}
+    second = exp.load_or_compute(cfg, progress=False)
+    pd.testing.assert_frame_equal(first.drop(columns="runtime_s"), second.drop(columns="runtime_s"))  # bit for bit
+    assert victim.exists()
+    assert all(p.stat().st_mtime_ns == t for p, t in survivors.items())
+    # another config lands in another folder
+    other = exp.figure_config("tiny", [*paths, "seed=1"])
+    assert exp.results_store(other).folder != store.folder
+
+
+def test_driver_executes_notebook_and_writes_figures(paths, tmp_path):
+    assert run(["profile=tiny", *paths]) == ["coverage_vs_density"]
+    fig_dir = tmp_path / "figures"
+    for suffix in (".pdf", ".png", ".json"):
+        assert (fig_dir / f"coverage_vs_density{suffix}").stat().st_size > 1000 or suffix == ".json"
+    prov = json.loads((fig_dir / "coverage_vs_density.json").read_text())
+    assert prov["profile"] == "tiny" and prov["config_hash"] and "numpy" in prov["packages"]
+    executed = json.loads((fig_dir / "executed" / "coverage_vs_density.ipynb").read_text())
+    assert executed["metadata"]["kernelspec"]["language"] == "python"
+    errors = [o for c in executed["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])
+              if o.get("output_type") == "error"]
+    assert not errors
+    png = (fig_dir / "coverage_vs_density.png").read_bytes()
+    # same config, same pixels: a second run reproduces the PNG byte for byte
+    run(["profile=tiny", *paths])
+    assert (fig_dir / "coverage_vs_density.png").read_bytes() == png
+
+
+def test_driver_rejects_bad_config_before_work(paths, tmp_path):
+    from aiotlib.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="scenario.fov_deg"):
+        run(["profile=tiny", *paths, "figure_configs.coverage_vs_density.fov_deg=[60,400]"])
+    with pytest.raises(ConfigError, match="profile.densities"):
+        run(["profile=tiny", *paths, "profile.densities=[-1]"])
+    assert not (tmp_path / "data").exists()

@@ -1,0 +1,65 @@
+"""Grid + static duty cycling (paper Sec. IV-A)."""
+
+import math
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from aiotlib.config import compose, method_from, scenario_from
+from aiotlib.methods.grid import lattice_orientations, lattice_positions, optimize_grid
+
+
+def configs(**method):
+    cfg = compose("optimize", [f"method.{k}={v}" for k, v in method.items()])
+    return scenario_from(cfg.scenario), method_from(cfg.method)
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 10, 37, 100, 101, 400])
+@pytest.mark.parametrize("lattice", ["square", "triangular"])
+@pytest.mark.parametrize("fill", ["centered", "row_major"])
+def test_lattice_has_n_distinct_points_inside(n, lattice, fill):
+    x, y, row, col = lattice_positions(n, 20.0, lattice, fill)
+    assert x.shape == (n,) and np.all((x >= 0) & (x <= 20) & (y >= 0) & (y <= 20))
+    assert len(set(zip(np.round(x, 9), np.round(y, 9)))) == n
+
+
+def test_square_lattice_of_a_square_number_is_regular():
+    x, y, _, _ = lattice_positions(100, 20.0, "square", "centered")
+    assert sorted(set(np.round(x, 9))) == pytest.approx([1 + 2 * i for i in range(10)])
+    assert sorted(set(np.round(y, 9))) == pytest.approx([1 + 2 * i for i in range(10)])
+
+
+def test_triangular_rows_are_offset_by_half_a_spacing():
+    x, y, row, _ = lattice_positions(16, 20.0, "triangular", "centered")
+    assert x[row == 1].min() - x[row == 0].min() == pytest.approx(2.5)
+
+
+def test_rotating_orientations_cover_all_directions():
+    x, y, row, col = lattice_positions(36, 20.0, "square", "centered")
+    o = lattice_orientations(x, y, row, col, 20.0, 60.0, "rotating", np.random.default_rng(0))
+    assert sorted(set(np.round(o, 9))) == [0, 60, 120, 180, 240, 300]
+    o180 = lattice_orientations(x, y, row, col, 20.0, 180.0, "rotating", np.random.default_rng(0))
+    assert sorted(set(o180)) == [0, 180]
+    inward = lattice_orientations(x, y, row, col, 20.0, 60.0, "inward", np.random.default_rng(0))
+    j = int(np.argmin(x + y))  # bottom-left device looks towards the centre (45 deg)
+    assert inward[j] == pytest.approx(45.0)
+
+
+def test_optimize_grid_uses_energy_neutral_duty_cycle():
+    scenario, method = configs(duty_cycle_fraction=0.5)
+    res = optimize_grid(scenario, method, np.random.default_rng(0))
+    dep = res.deployment
+    assert dep.n_devices == scenario.devices
+    np.testing.assert_allclose(dep.duty_cycle, 0.5 * scenario.f_max)
+    assert dep.energy == scenario.energy and dep.window_tti == 1000
+    assert res.runtime_s < 1.0
+
+
+def test_random_orientation_is_seeded():
+    scenario, method = configs(orientation="random")
+    a = optimize_grid(scenario, method, np.random.default_rng(5)).deployment
+    b = optimize_grid(scenario, method, np.random.default_rng(5)).deployment
+    np.testing.assert_array_equal(a.orientation_deg, b.orientation_deg)
+    assert math.isfinite(float(a.orientation_deg.sum()))
+    assert OmegaConf.is_config(compose("optimize", []))
