@@ -34,7 +34,7 @@ figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=q
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE)
 
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)]
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[]
 
 bench: $(STAMP) ## benchmarks of the hot paths (timings printed, never asserted)
 	$(PY) -m aiotlib.experiments.bench

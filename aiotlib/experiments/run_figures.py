@@ -15,20 +15,28 @@ import time
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.experiments import coverage_vs_density
+from aiotlib.experiments import coverage_vs_density, grid_ablation
 
 #: figure name -> experiment module (``load_or_compute(cfg)``, ``validate(cfg)``).
 FIGURES = {coverage_vs_density.FIGURE: coverage_vs_density}
+#: table name -> module (``load_or_compute(cfg)`` also writes ``figures/<name>.md``).
+TABLES = {grid_ablation.NAME: grid_ablation}
 
 
 def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     cfg = compose("figures", overrides)
     names = list(cfg.figures)
+    tables = list(cfg.tables)
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
         raise ConfigError(f"figures={unknown} not known; allowed: {sorted(FIGURES)}")
+    unknown = [n for n in tables if n not in TABLES]
+    if unknown:
+        raise ConfigError(f"tables={unknown} not known; allowed: {sorted(TABLES)}")
     for name in names:
         FIGURES[name].validate(cfg)
+    for name in tables:
+        TABLES[name].validate(cfg)
     profile = str(cfg.profile.name)
     passed = [o for o in overrides if not o.startswith(("profile=", "figures="))]
     done = []
@@ -40,6 +48,11 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
             execute_notebook(cfg, name, profile, passed)
         print(f"[{name}] results {t1 - t0:.1f} s, notebook {time.perf_counter() - t1:.1f} s "
               f"-> {resolve_path(cfg.paths.figures_dir) / name}.pdf", flush=True)
+        done.append(name)
+    for name in tables:
+        t0 = time.perf_counter()
+        TABLES[name].load_or_compute(cfg)
+        print(f"[{name}] {time.perf_counter() - t0:.1f} s -> {resolve_path(cfg.paths.figures_dir) / name}.md", flush=True)
         done.append(name)
     return done
 

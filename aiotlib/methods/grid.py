@@ -11,9 +11,9 @@ the phases; each is a config value (``conf/method/grid.yaml``) and the README sh
 * ``lattice``: ``square`` (``ceil(sqrt N)`` columns) or ``triangular`` (same rows, odd rows
   shifted by half a spacing, the always-on optimum of Dou et al. cited by the paper);
 * ``fill``: where the last, partly filled row puts its devices (``centered`` or ``row_major``);
-* ``orientation``: ``rotating`` (orientation index ``(row + col) mod ceil(360 / fov)``, so that
-  neighbours look different ways), ``aligned`` (all 0 deg), ``inward`` (towards the region's
-  centre) or ``random`` (uniform, redrawn per run);
+* ``orientation``: ``aligned`` (all 0 deg; the default, best on average in the ablation),
+  ``rotating`` (orientation index ``(row + col) mod ceil(360 / fov)``, so that neighbours look
+  different ways), ``inward`` (towards the region's centre) or ``random`` (uniform, redrawn per run);
 * ``phase``: ``random`` (uniform per device, redrawn per run), ``aligned`` or ``staggered``.
 """
 

@@ -10,9 +10,9 @@ with ``p_j`` the per-TTI detection probability of eq. (3). With ``W = 1`` and
 ``n_j = delta_j(t)`` the same expression is the per-TTI sensing probability ``s(x, y, t)`` of
 eq. (8), and its spatial mean is ``Cov(t)`` of eq. (9).
 
-The kernel visits each device once, touches only the evaluation points in the bounding box of its
-sector, and accumulates ``n_j(w) log(1 - p_j(i))`` into a ``(K, n_side, n_side)`` buffer, processed
-in chunks of windows that fit the memory budget. It never builds a points x devices matrix.
+The kernel cuts the grid into tiles, visits in each tile only the devices whose sector bounding box
+meets it, and accumulates ``n_j(w) log(1 - p_j(i))`` into a small per-tile buffer that stays in
+cache. It never builds a points x devices matrix.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bou
 #: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
 LOG_FLOOR = -745.0
 
-#: Default memory budget of the window accumulator, bytes.
+#: Default memory budget of the tile accumulator (and of cached footprints), bytes.
 DEFAULT_MEMORY_BUDGET = 512 * 2**20
 
 
@@ -70,11 +70,19 @@ class Footprint:
     log_miss: np.ndarray
 
 
-def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> Footprint:
-    """Footprint of one device on ``grid`` (eqs. 1-3 evaluated on its sector's bounding box)."""
+def device_box(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> tuple[int, int, int, int]:
+    """Half-open index ranges ``(iy0, iy1, ix0, ix1)`` of the grid points in a sector's bounding box."""
     x_lo, x_hi, y_lo, y_hi = sector_bounding_box(x_m, y_m, orientation_deg, sensor)
     ix0, ix1 = grid.index_range(x_lo, x_hi)
     iy0, iy1 = grid.index_range(y_lo, y_hi)
+    return iy0, iy1, ix0, ix1
+
+
+def log_miss_box(
+    x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid,
+    iy0: int, iy1: int, ix0: int, ix1: int,
+) -> np.ndarray:
+    """``log(1 - p_j(i))`` (eqs. 1-3) on the grid points ``[iy0, iy1) x [ix0, ix1)``; 0 outside the sector."""
     h = grid.resolution_m
     dx = ((np.arange(ix0, ix1, dtype=np.float64) + 0.5) * h - x_m)[None, :]
     dy = ((np.arange(iy0, iy1, dtype=np.float64) + 0.5) * h - y_m)[:, None]
@@ -89,7 +97,13 @@ def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sen
         np.log1p(r, out=r)
     np.maximum(r, LOG_FLOOR, out=r)
     r *= mask
-    return Footprint(iy0, iy1, ix0, ix1, r)
+    return r
+
+
+def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> Footprint:
+    """Footprint of one device on ``grid`` (eqs. 1-3 evaluated on its sector's bounding box)."""
+    box = device_box(x_m, y_m, orientation_deg, sensor, grid)
+    return Footprint(*box, log_miss_box(x_m, y_m, orientation_deg, sensor, grid, *box))
 
 
 def iter_footprints(layout: Layout, grid: EvaluationGrid) -> Iterator[Footprint]:
@@ -140,28 +154,78 @@ def os_sysconf(name: str) -> int:
     return int(os.sysconf(name))
 
 
-def _log_miss_sums(
-    fps: list[Footprint] | Iterator[Footprint],
+#: Side of the square tiles of grid points the kernel works on (the tile accumulator stays in cache).
+TILE = 128
+
+
+def _tiled_miss_sums(
+    layout: Layout,
     counts: np.ndarray,
     grid: EvaluationGrid,
-    k0: int,
-    k1: int,
-) -> np.ndarray:
-    """``S_k(i) = sum_j n_j(k) log(1 - p_j(i))`` for windows ``k0 <= k < k1``, shape ``(k1-k0, n, n)``."""
+    fps: list[Footprint] | None,
+    with_map: bool,
+    memory_budget_bytes: int,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Sum over points of the miss probability ``exp(S_k(i))`` per window, and per-point map sums.
+
+    ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``. The grid is cut into ``TILE x TILE`` tiles; for each
+    tile only the devices whose sector box meets it are visited, and ``S`` lives in a small
+    ``(K_chunk, tile)`` accumulator, so memory traffic stays in cache and nothing of size
+    points x devices is ever built. Within a point, devices are added in device order, so the
+    result does not depend on the tiling.
+    """
     n = grid.n_side
-    acc = np.zeros((k1 - k0, n, n), dtype=np.float64)
-    scratch = np.empty(n * n, dtype=np.float64)  # reused temporary: avoids a fresh page-faulting array per add
-    for j, fp in enumerate(fps):
-        c = counts[j, k0:k1]
-        nz = np.flatnonzero(c)
-        if nz.size == 0:
-            continue
-        view = acc[:, fp.iy0 : fp.iy1, fp.ix0 : fp.ix1]
-        tmp = scratch[: fp.log_miss.size].reshape(fp.log_miss.shape)
-        for k in nz:
-            np.multiply(fp.log_miss, float(c[k]), out=tmp)
-            view[k] += tmp
-    return acc
+    n_dev, n_win = counts.shape
+    sensor = layout.sensor
+    xs, ys, os_ = (np.asarray(v, dtype=np.float64) for v in (layout.x_m, layout.y_m, layout.orientation_deg))
+    if fps is not None:
+        boxes = np.array([(fp.iy0, fp.iy1, fp.ix0, fp.ix1) for fp in fps], dtype=np.int64).reshape(-1, 4)
+    else:
+        boxes = np.array([device_box(xs[j], ys[j], os_[j], sensor, grid) for j in range(n_dev)],
+                         dtype=np.int64).reshape(-1, 4)
+    active = counts.any(axis=1)
+    miss_sum = np.zeros(n_win, dtype=np.float64)
+    map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None
+    k_chunk = max(1, min(n_win, memory_budget_bytes // (8 * TILE * TILE)))
+    acc_buf = np.empty(k_chunk * TILE * TILE, dtype=np.float64)
+    scratch = np.empty(TILE * TILE, dtype=np.float64)
+    for ty0 in range(0, n, TILE):
+        ty1 = min(n, ty0 + TILE)
+        rows = active & (boxes[:, 0] < ty1) & (boxes[:, 1] > ty0)
+        for tx0 in range(0, n, TILE):
+            tx1 = min(n, tx0 + TILE)
+            hit = np.flatnonzero(rows & (boxes[:, 2] < tx1) & (boxes[:, 3] > tx0))
+            # (device, sub-box) pairs of this tile: local log-miss values, computed once per tile
+            pieces = []
+            for j in hit:
+                iy0, iy1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1])
+                ix0, ix1 = max(tx0, boxes[j, 2]), min(tx1, boxes[j, 3])
+                if fps is not None:
+                    fp = fps[j]
+                    lm = fp.log_miss[iy0 - fp.iy0 : iy1 - fp.iy0, ix0 - fp.ix0 : ix1 - fp.ix0]
+                else:
+                    lm = log_miss_box(xs[j], ys[j], os_[j], sensor, grid, iy0, iy1, ix0, ix1)
+                pieces.append((j, iy0 - ty0, iy1 - ty0, ix0 - tx0, ix1 - tx0, lm))
+            n_pts = (ty1 - ty0) * (tx1 - tx0)
+            if not pieces:
+                miss_sum += n_pts  # nobody covers this tile: every point misses (map stays 0)
+                continue
+            for k0 in range(0, n_win, k_chunk):
+                k1 = min(n_win, k0 + k_chunk)
+                acc = acc_buf[: (k1 - k0) * n_pts].reshape(k1 - k0, ty1 - ty0, tx1 - tx0)
+                acc.fill(0.0)
+                for j, y0, y1, x0, x1, lm in pieces:
+                    c = counts[j, k0:k1]
+                    view = acc[:, y0:y1, x0:x1]
+                    tmp = scratch[: lm.size].reshape(lm.shape)
+                    for k in np.flatnonzero(c):
+                        np.multiply(lm, float(c[k]), out=tmp)
+                        view[k] += tmp
+                np.exp(acc, out=acc)  # miss probability of each point in each window
+                miss_sum[k0:k1] += acc.reshape(k1 - k0, -1).sum(axis=1)
+                if map_sum is not None:
+                    map_sum[ty0:ty1, tx0:tx1] += (k1 - k0) - acc.sum(axis=0)
+    return miss_sum, map_sum
 
 
 @dataclass(frozen=True)
@@ -200,7 +264,7 @@ def evaluate_counts(
         grid: evaluation grid.
         with_map: also return the time-coverage map (mean over windows per point).
         fps: precomputed :func:`footprints` of ``layout`` on ``grid`` (reused across calls).
-        memory_budget_bytes: bound on the accumulator; windows are processed in chunks.
+        memory_budget_bytes: bound on the tile accumulator; windows are processed in chunks.
 
     Returns:
         A :class:`CoverageResult`.
@@ -213,23 +277,11 @@ def evaluate_counts(
     if np.any(counts < 0):
         raise ConfigError("counts must be >= 0")
     check_grid_memory(grid)
-    n_windows = counts.shape[1]
-    chunk = max(1, min(n_windows, memory_budget_bytes // (8 * grid.n_points)))
-    use_fps = fps
-    if use_fps is None and n_windows > chunk:
-        use_fps = footprints(layout, grid)
-    eff = np.empty(n_windows, dtype=np.float64)
-    cmap = np.zeros((grid.n_side, grid.n_side), dtype=np.float64) if with_map else None
-    for k0 in range(0, n_windows, chunk):
-        k1 = min(n_windows, k0 + chunk)
-        source = use_fps if use_fps is not None else iter_footprints(layout, grid)
-        acc = _log_miss_sums(source, counts, grid, k0, k1)
-        np.exp(acc, out=acc)  # acc now holds the miss probability of each point and window
-        eff[k0:k1] = 1.0 - acc.reshape(k1 - k0, -1).mean(axis=1)
-        if cmap is not None:
-            cmap += (k1 - k0) - acc.sum(axis=0)
-    if cmap is not None:
-        cmap /= n_windows
+    if fps is not None and len(fps) != layout.n_devices:
+        raise ConfigError(f"fps has {len(fps)} footprints for N={layout.n_devices} devices")
+    miss_sum, map_sum = _tiled_miss_sums(layout, counts, grid, fps, with_map, memory_budget_bytes)
+    eff = 1.0 - miss_sum / grid.n_points
+    cmap = None if map_sum is None else map_sum / counts.shape[1]
     return CoverageResult(window_effective_coverage=eff, time_coverage_map=cmap)
 
 
