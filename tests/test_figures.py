@@ -46,8 +46,10 @@ def test_tiny_results_cache_and_resume(paths):
 
 
 def test_driver_executes_notebook_and_writes_figures(paths, tmp_path):
-    assert run(["profile=tiny", *paths]) == ["coverage_vs_density"]
+    assert run(["profile=tiny", *paths]) == ["coverage_vs_density", "grid_ablation"]
     fig_dir = tmp_path / "figures"
+    ablation = (fig_dir / "grid_ablation.md").read_text()
+    assert "| default |" in ablation and "orientation=rotating" in ablation and "nan" not in ablation
     for suffix in (".pdf", ".png", ".json"):
         assert (fig_dir / f"coverage_vs_density{suffix}").stat().st_size > 1000 or suffix == ".json"
     prov = json.loads((fig_dir / "coverage_vs_density.json").read_text())
