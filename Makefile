@@ -1,5 +1,6 @@
 # aiot-coverage: every target creates/refreshes the virtual environment from environment.lock first.
 SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
 .DEFAULT_GOAL := help
 
 PYTHON_BOOT ?= python3.11
@@ -19,8 +20,8 @@ help: ## list the targets
 $(STAMP): environment.lock pyproject.toml
 	@echo ">> creating $(VENV) from environment.lock"
 	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock
-	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "Python (aiot-coverage)" >/dev/null
 	@if $(PY) -m pip list 2>/dev/null | grep -qi '^nvidia-'; then echo "error: CUDA (nvidia-*) wheels were installed; see README 'CPU-only torch'" >&2; exit 1; fi
 	@touch $(STAMP)
