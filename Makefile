@@ -40,8 +40,8 @@ figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
 bench: $(STAMP) ## benchmarks of the hot paths (timings printed, never asserted)
 	$(PY) -m aiotlib.experiments.bench
 
-lab: $(STAMP) ## open JupyterLab on notebooks/
-	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
+lab: $(STAMP) ## open JupyterLab on notebooks/ (extra flags: LAB_ARGS=--no-browser)
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
 # Refresh the lock from pyproject.toml (needs `pip install uv`). The CPU torch wheel is found where
 # pip finds it on this machine (pip's find-links), or on PyTorch's CPU index elsewhere.
