@@ -73,3 +73,11 @@ def test_driver_rejects_bad_config_before_work(paths, tmp_path):
     with pytest.raises(ConfigError, match="profile.densities"):
         run(["profile=tiny", *paths, "profile.densities=[-1]"])
     assert not (tmp_path / "data").exists()
+
+
+def test_notebook_refuses_a_config_the_driver_did_not_compute(paths):
+    from aiotlib.errors import ConfigError
+
+    cfg = exp.figure_config("tiny", paths)
+    with pytest.raises(ConfigError, match="parameters differ"):
+        exp.load_or_compute(cfg, progress=False, expected_key="0123456789abcdef")

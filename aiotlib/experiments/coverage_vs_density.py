@@ -119,9 +119,20 @@ def results_store(cfg: DictConfig) -> ResultStore:
     return store_for(resolve_path(cfg.paths.data_dir), FIGURE, _section(cfg))
 
 
-def load_or_compute(cfg: DictConfig, progress: bool = True) -> pd.DataFrame:
-    """The figure's tidy table: read from ``data/`` when this config was computed, else computed."""
+def load_or_compute(cfg: DictConfig, progress: bool = True, expected_key: str | None = None) -> pd.DataFrame:
+    """The figure's tidy table: read from ``data/`` when this config was computed, else computed.
+
+    ``expected_key`` (passed by the figure driver) makes sure a notebook resolved exactly the
+    config the driver computed; a mismatch is an error, not a silent recomputation.
+    """
     validate(cfg)
+    if expected_key and results_store(cfg).key != expected_key:
+        from aiotlib.errors import ConfigError
+
+        raise ConfigError(
+            f"the notebook's config resolves to results key {results_store(cfg).key}, "
+            f"but the driver computed {expected_key}: parameters differ"
+        )
     params = _part_params(cfg)
     return compute_parts(
         results_store(cfg),

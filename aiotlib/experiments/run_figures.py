@@ -45,7 +45,7 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
         FIGURES[name].load_or_compute(cfg)
         t1 = time.perf_counter()
         if execute_notebooks:
-            execute_notebook(cfg, name, profile, passed)
+            execute_notebook(cfg, name, profile, passed, FIGURES[name].results_store(cfg).key)
         print(f"[{name}] results {t1 - t0:.1f} s, notebook {time.perf_counter() - t1:.1f} s "
               f"-> {resolve_path(cfg.paths.figures_dir) / name}.pdf", flush=True)
         done.append(name)
@@ -57,7 +57,8 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     return done
 
 
-def execute_notebook(cfg, name: str, profile: str, overrides: list[str]) -> None:
+def execute_notebook(cfg, name: str, profile: str, overrides: list[str], expected_key: str) -> None:
+    """Run one figure's notebook; it recomposes the config and checks it resolves to ``expected_key``."""
     import papermill as pm
 
     nb_dir = resolve_path(cfg.paths.notebooks_dir)
@@ -67,7 +68,7 @@ def execute_notebook(cfg, name: str, profile: str, overrides: list[str]) -> None
     pm.execute_notebook(
         str(nb_dir / notebook),
         str(out_dir / notebook),
-        parameters={"profile": profile, "overrides": overrides},
+        parameters={"profile": profile, "overrides": overrides, "expected_key": expected_key},
         kernel_name=str(cfg.kernel_name),
         language="python",
         cwd=str(nb_dir),
