@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from aiotlib.config import GridMethodConfig, ScenarioConfig
-from aiotlib.model.coverage import Layout
 from aiotlib.model.deployment import Deployment
 
 
@@ -101,7 +100,3 @@ def optimize_grid(scenario: ScenarioConfig, method: GridMethodConfig, rng: np.ra
     )
     return GridResult(deployment=dep, runtime_s=runtime)
 
-
-def grid_layout(scenario: ScenarioConfig, method: GridMethodConfig, rng: np.random.Generator) -> Layout:
-    """Just the geometry of :func:`optimize_grid`."""
-    return optimize_grid(scenario, method, rng).deployment.layout

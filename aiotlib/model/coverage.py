@@ -18,6 +18,7 @@ cache. It never builds a points x devices matrix.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -143,15 +144,9 @@ def check_grid_memory(grid: EvaluationGrid, budget_bytes: int | None = None, nam
 def physical_memory_bytes() -> int:
     """Physical memory of this machine, bytes (falls back to 8 GiB where unknown)."""
     try:
-        return int(os_sysconf("SC_PAGE_SIZE") * os_sysconf("SC_PHYS_PAGES"))
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
     except (ValueError, OSError, AttributeError):
         return 8 * 2**30
-
-
-def os_sysconf(name: str) -> int:
-    import os
-
-    return int(os.sysconf(name))
 
 
 #: Side of the square tiles of grid points the kernel works on (the tile accumulator stays in cache).

@@ -210,8 +210,10 @@ def deployment_from_dict(data: Any) -> Deployment:
         t_on = int(_number(sch.get("t_on_tti", 1), "schedule.t_on_tti", integer=True))
         if t_on < 1:
             raise ConfigError(f"schedule.t_on_tti={t_on} must be >= 1")
-    if "reported" in data and not isinstance(data["reported"], dict):
-        raise ConfigError("reported must be a JSON object")
+    for key, kind, label in (("reported", dict, "a JSON object"), ("config", dict, "a JSON object"),
+                             ("method", str, "a string")):
+        if key in data and not isinstance(data[key], kind):
+            raise ConfigError(f"{key} must be {label}")
     return Deployment(
         region_m=lx,
         sensor=sensor,
