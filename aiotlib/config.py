@@ -165,8 +165,61 @@ class GridMethodConfig:
         _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
 
 
+LP_SOLVERS = ("highs-ipm", "highs-ds", "highs")
+
+
+@dataclass
+class LPMethodConfig:
+    """The LP method (paper Sec. IV-C); see ``conf/method/lp.yaml`` for the defaults and their reasons."""
+
+    name: str = "lp"
+    candidate_spacing_m: float = MISSING
+    orientation_step_deg: Optional[float] = None
+    optimisation_resolution_m: float = MISSING
+    budget: Optional[float] = None
+    one_per_position: bool = MISSING
+    exact_milp: bool = MISSING
+    milp_time_limit_s: float = MISSING
+    lp_solver: str = MISSING
+    k_avg_fraction: float = MISSING
+    t_on_tti: int = MISSING
+    phase: str = MISSING
+
+    def __post_init__(self) -> None:
+        _require(
+            _finite(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
+            f"method.candidate_spacing_m={self.candidate_spacing_m} must be > 0",
+        )
+        if self.orientation_step_deg is not None:
+            _require(
+                _finite(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
+                f"method.orientation_step_deg={self.orientation_step_deg} is outside the allowed range (0, 360]",
+            )
+        _require(
+            _finite(self.optimisation_resolution_m) and self.optimisation_resolution_m > 0,
+            f"method.optimisation_resolution_m={self.optimisation_resolution_m} must be > 0",
+        )
+        if self.budget is not None:
+            _require(_finite(self.budget) and self.budget > 0, f"method.budget={self.budget} must be > 0 (or null for N)")
+        _require(self.milp_time_limit_s > 0, f"method.milp_time_limit_s={self.milp_time_limit_s} must be > 0")
+        _require(self.lp_solver in LP_SOLVERS, f"method.lp_solver={self.lp_solver!r} must be one of {list(LP_SOLVERS)}")
+        _require(
+            _finite(self.k_avg_fraction) and self.k_avg_fraction > 0,
+            f"method.k_avg_fraction={self.k_avg_fraction} must be > 0",
+        )
+        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+        _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
+
+    def check_region(self, region_m: float) -> None:
+        evaluation_grid(region_m, self.optimisation_resolution_m, "method.optimisation_resolution_m")
+        _require(
+            self.candidate_spacing_m <= region_m,
+            f"method.candidate_spacing_m={self.candidate_spacing_m} exceeds the region ({region_m} m)",
+        )
+
+
 #: Schema of each method, by ``method.name``; the method issues add theirs here.
-METHOD_SCHEMAS: dict[str, type] = {"grid": GridMethodConfig}
+METHOD_SCHEMAS: dict[str, type] = {"grid": GridMethodConfig, "lp": LPMethodConfig}
 
 
 @dataclass
@@ -218,11 +271,15 @@ def scenario_from(node: Any) -> ScenarioConfig:
     return _to_dataclass(ScenarioConfig, node, "scenario")
 
 
-def method_from(node: Any) -> Any:
+def method_from(node: Any, region_m: float | None = None) -> Any:
+    """The method's dataclass (by ``name``); with ``region_m``, also its region-dependent checks."""
     name = node.get("name") if isinstance(node, (dict, DictConfig)) else None
     if name not in METHOD_SCHEMAS:
         raise ConfigError(f"method={name!r} is not a known method; allowed: {sorted(METHOD_SCHEMAS)}")
-    return _to_dataclass(METHOD_SCHEMAS[name], node, "method")
+    method = _to_dataclass(METHOD_SCHEMAS[name], node, "method")
+    if region_m is not None and hasattr(method, "check_region"):
+        method.check_region(region_m)
+    return method
 
 
 def profile_from(node: Any, region_m: float) -> ProfileConfig:

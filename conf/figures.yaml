@@ -4,10 +4,12 @@ defaults:
   - profile: quick
   - paths: default
   - method@methods.grid: grid
+  - method@methods.lp: lp
   - figure@figure_configs.coverage_vs_density: coverage_vs_density
   - table@table_configs.grid_ablation: grid_ablation
+  - table@table_configs.runtime: runtime
   - _self_
 seed: 0
 figures: [coverage_vs_density]    # which figures to (re)build, in order
-tables: [grid_ablation]           # Markdown tables written under figures/
+tables: [grid_ablation, runtime]  # Markdown tables written under figures/
 kernel_name: aiot-coverage        # Jupyter kernel registered by the Makefile

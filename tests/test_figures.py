@@ -19,14 +19,15 @@ def test_tiny_results_cache_and_resume(paths):
     first = exp.load_or_compute(cfg, progress=False)
     n_parts = 3 * 3 * len(cfg.profile.densities)
     runs = cfg.profile.mc_runs
-    assert len(first) == n_parts * (runs + 1)
-    assert set(first.method) == {"grid", "upper_bound"}
+    methods = list(cfg.figure_configs.coverage_vs_density.methods)
+    assert len(first) == n_parts * (runs * len(methods) + 1)
+    assert set(first.method) == {*methods, "upper_bound"} and {"grid", "lp"} <= set(methods)
     assert first.mean_effective_coverage.between(0, 1).all()
     # the bound (with its allowance for the coarse grid) is above every simulated mean
     from aiotlib.model.coverage import paper_upper_bound
     from aiotlib.model.geometry import Sensor
 
-    sims = first[first.method == "grid"]
+    sims = first[first.method != "upper_bound"]
     for (fov, f_max, n), group in sims.groupby(["fov_deg", "f_max", "n_devices"]):
         ub = paper_upper_bound([f_max] * n, 1000, Sensor(fov, 3.0, 1.0), 20.0, resolution_m=cfg.profile.resolution_m)
         assert group.mean_effective_coverage.max() <= ub
@@ -46,10 +47,12 @@ def test_tiny_results_cache_and_resume(paths):
 
 
 def test_driver_executes_notebook_and_writes_figures(paths, tmp_path):
-    assert run(["profile=tiny", *paths]) == ["coverage_vs_density", "grid_ablation"]
+    assert run(["profile=tiny", *paths]) == ["coverage_vs_density", "grid_ablation", "runtime"]
     fig_dir = tmp_path / "figures"
     ablation = (fig_dir / "grid_ablation.md").read_text()
     assert "| default |" in ablation and "orientation=rotating" in ablation and "nan" not in ablation
+    runtime = (fig_dir / "runtime.md").read_text()
+    assert "| grid |" in runtime and "| lp |" in runtime and "1.845" in runtime
     for suffix in (".pdf", ".png", ".json"):
         assert (fig_dir / f"coverage_vs_density{suffix}").stat().st_size > 1000 or suffix == ".json"
     prov = json.loads((fig_dir / "coverage_vs_density.json").read_text())

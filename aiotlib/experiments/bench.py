@@ -16,14 +16,11 @@ import numpy as np
 
 from aiotlib.config import compose, method_from, scenario_from
 from aiotlib.methods.grid import optimize_grid
+from aiotlib.methods.lp import optimize_lp
 from aiotlib.model.coverage import Layout, evaluate_counts
 from aiotlib.model.energy import EnergyModel, window_counts
 from aiotlib.model.geometry import EvaluationGrid, Sensor
 from aiotlib.model.operation import operate_static_schedule
-
-#: Paper Sec. V-D, MATLAB on an i7-12700H laptop, seconds per scenario.
-PAPER_RUNTIME_S = {"grid": 0.091, "lp": 1.845, "rl": 21.508, "lp_rl": 2.373}
-
 
 def timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
     times = []
@@ -60,11 +57,23 @@ def main(argv: list[str] | None = None) -> int:
     scenario, method = scenario_from(cfg.scenario), method_from(cfg.method)
     rows.append(("grid method (optimisation only), N=100, FoV 60, f_max=0.1",
                  *timed(lambda: optimize_grid(scenario, method, np.random.default_rng(0)), args.repeat)))
+    lp_cfg = compose("optimize", ["method=lp", "scenario.n_devices=100", "scenario.fov_deg=60", "scenario.f_max=0.1"])
+    lp_scenario, lp_method = scenario_from(lp_cfg.scenario), method_from(lp_cfg.method, 20.0)
+    breakdowns = []
+
+    def lp_run():
+        breakdowns.append(optimize_lp(lp_scenario, lp_method, None).runtime_breakdown_s)
+
+    rows.append(("LP method (matrix + relaxation + Algorithm 1 + knapsack), N=100, FoV 60, f_max=0.1",
+                 *timed(lp_run, args.repeat)))
     print(f"# aiot-coverage benchmarks ({platform.processor() or platform.machine()}, Python {platform.python_version()})")
-    print(f"{'case':<75} {'best s':>9} {'median s':>9}")
+    print(f"{'case':<90} {'best s':>9} {'median s':>9}")
     for name, best, med in rows:
-        print(f"{name:<75} {best:9.4f} {med:9.4f}")
-    print(f"paper's reported runtimes (MATLAB, laptop): {PAPER_RUNTIME_S}")
+        print(f"{name:<90} {best:9.4f} {med:9.4f}")
+    best = min(breakdowns, key=lambda b: sum(b.values()))
+    print("LP method, where the time goes (best run): " + ", ".join(f"{k} {v:.3f}" for k, v in best.items()))
+    paper = dict(compose("figures", []).table_configs.runtime.paper_runtime_s)
+    print(f"paper's reported runtimes (MATLAB, laptop; conf/table/runtime.yaml): {paper}")
     return 0
 
 

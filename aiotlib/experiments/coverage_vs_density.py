@@ -54,7 +54,7 @@ def validate(cfg: DictConfig) -> None:
     for m in fig.methods:
         if m not in cfg.methods:
             raise_missing(m)
-        method_from(cfg.methods[m])
+        method_from(cfg.methods[m], base.region_m)
     for fov in fig.fov_deg:
         for f_max in fig.f_max:
             scenario_from(OmegaConf.merge(cfg.scenario, {"fov_deg": fov, "f_max": f_max}))
@@ -99,12 +99,13 @@ def compute_part(cfg: DictConfig, fov: float, f_max: float, density: float) -> p
         "resolution_m": profile.resolution_m,
     }
     for name in fig.methods:
-        method = method_from(cfg.methods[name])
-        cache: dict = {}
+        method = method_from(cfg.methods[name], scenario.region_m)
+        fps_cache: dict = {}
+        result_cache: dict = {}
         for run in range(profile.mc_runs):
             out = optimize_and_evaluate(
                 scenario, method, profile.resolution_m, int(cfg.seed), FIGURE, fov, f_max, density, name, run,
-                footprint_cache=cache,
+                footprint_cache=fps_cache, result_cache=result_cache,
             )
             rows.append({**common, "method": name, "run": run,
                          "mean_effective_coverage": out.coverage.mean_effective_coverage,

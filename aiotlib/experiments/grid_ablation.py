@@ -36,7 +36,7 @@ def validate(cfg: DictConfig) -> None:
     base = scenario_from(cfg.scenario)
     profile_from(cfg.profile, base.region_m)
     for changes in _variants(cfg).values():
-        method_from(OmegaConf.merge(cfg.methods.grid, changes))
+        method_from(OmegaConf.merge(cfg.methods.grid, changes), base.region_m)
     for s in _scenarios(cfg):
         scenario_from(OmegaConf.merge(cfg.scenario, s))
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
+
+from dataclasses import dataclass, field
 
 from aiotlib.config import compose, config_hash, evaluation_grid, method_from, profile_from, resolved_dict, scenario_from
-from aiotlib.methods import METHODS
+from aiotlib.methods import DETERMINISTIC, METHODS
 from aiotlib.model.coverage import (
     DEFAULT_MEMORY_BUDGET,
     CoverageResult,
@@ -25,19 +27,28 @@ class OptimizeOutcome:
     deployment: Deployment
     coverage: CoverageResult
     runtime_s: float
+    runtime_breakdown_s: dict[str, float] = field(default_factory=dict)
 
 
 def optimize_and_evaluate(
-    scenario, method, resolution_m: float, seed: int, *keys: object, footprint_cache: dict | None = None
+    scenario, method, resolution_m: float, seed: int, *keys: object, footprint_cache: dict | None = None,
+    result_cache: dict | None = None,
 ) -> OptimizeOutcome:
     """Run ``method`` on ``scenario`` and evaluate it at ``resolution_m`` from empty batteries.
 
     Randomness: the method draws from ``derive_rng(seed, *keys, "method")`` and the operation
     (phases, harvests) from ``derive_rng(seed, *keys, "operation")``. ``footprint_cache`` (a
-    dict) lets Monte Carlo runs of an identical layout share the sector footprints.
+    dict) lets Monte Carlo runs of an identical layout share the sector footprints;
+    ``result_cache`` (a dict, one per scenario and method) lets them share one optimisation when
+    the method is deterministic (``DETERMINISTIC``), which changes no number.
     """
-    result = METHODS[method.name](scenario, method, derive_rng(seed, *keys, "method"))
-    dep = result.deployment
+    if result_cache is not None and DETERMINISTIC[method.name](method) and "result" in result_cache:
+        result = result_cache["result"]
+    else:
+        result = METHODS[method.name](scenario, method, derive_rng(seed, *keys, "method"))
+        if result_cache is not None and DETERMINISTIC[method.name](method):
+            result_cache["result"] = result
+    dep = copy.copy(result.deployment)
     phase_mode = getattr(method, "phase", "random")
     counts = simulate_counts(dep, derive_rng(seed, *keys, "operation"), phase_mode=phase_mode)
     grid = evaluation_grid(scenario.region_m, resolution_m, "profile.resolution_m")
@@ -51,14 +62,15 @@ def optimize_and_evaluate(
         fps = footprint_cache[key]
     coverage = evaluate_counts(layout, counts, grid, fps=fps)
     dep.activity_counts = counts
-    return OptimizeOutcome(deployment=dep, coverage=coverage, runtime_s=result.runtime_s)
+    return OptimizeOutcome(deployment=dep, coverage=coverage, runtime_s=result.runtime_s,
+                           runtime_breakdown_s=dict(getattr(result, "runtime_breakdown_s", {})))
 
 
 def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
     """Compose ``conf/optimize.yaml`` with ``overrides``, optimise, evaluate and write ``output``."""
     cfg = compose("optimize", overrides)
     scenario = scenario_from(cfg.scenario)
-    method = method_from(cfg.method)
+    method = method_from(cfg.method, scenario.region_m)
     profile = profile_from(cfg.profile, scenario.region_m)
     seed = int(cfg.seed)
     outcome = optimize_and_evaluate(scenario, method, profile.resolution_m, seed, "optimize")
@@ -70,6 +82,7 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
         "window_effective_coverage": [float(v) for v in outcome.coverage.window_effective_coverage],
         "resolution_m": profile.resolution_m,
         "runtime_s": outcome.runtime_s,
+        "runtime_breakdown_s": outcome.runtime_breakdown_s,
         "seed": seed,
         "config_hash": config_hash({k: v for k, v in resolved.items() if k != "output"}),
     }

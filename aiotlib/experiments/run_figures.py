@@ -15,12 +15,12 @@ import time
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.experiments import coverage_vs_density, grid_ablation
+from aiotlib.experiments import coverage_vs_density, grid_ablation, runtime_table
 
 #: figure name -> experiment module (``load_or_compute(cfg)``, ``validate(cfg)``).
 FIGURES = {coverage_vs_density.FIGURE: coverage_vs_density}
 #: table name -> module (``load_or_compute(cfg)`` also writes ``figures/<name>.md``).
-TABLES = {grid_ablation.NAME: grid_ablation}
+TABLES = {grid_ablation.NAME: grid_ablation, runtime_table.NAME: runtime_table}
 
 
 def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:

@@ -2,4 +2,4 @@
 name: paper
 resolution_m: 0.05          # evaluation grid spacing h (paper: 0.01); see README "Resolution"
 mc_runs: 150
-densities: [0.01, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+densities: [0.01, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]

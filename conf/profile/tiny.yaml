@@ -2,4 +2,4 @@
 name: tiny
 resolution_m: 0.5
 mc_runs: 2
-densities: [0.02, 0.1]
+densities: [0.02, 0.25]

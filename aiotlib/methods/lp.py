@@ -1,0 +1,429 @@
+"""The LP method (paper Sec. IV-C): max-coverage MILP, its relaxation, Algorithm 1, duty-cycle LP.
+
+Read top to bottom:
+
+1. **Candidates** ``m = (position, orientation)``: positions on a square lattice of spacing
+   ``candidate_spacing_m`` (cell centres), orientations every ``orientation_step_deg`` (default
+   FoV / 2; FoV 360 has one).
+2. **Coverage matrix** ``a_{i,m} = 1`` iff candidate ``m`` senses optimisation-grid point ``i``
+   (eqs. 1-3: inside the sector and range), built sparse (``scipy.sparse.csc_array``), touching only
+   each sector's bounding box, memory proportional to the non-zeros.
+3. **Max-coverage MILP (eq. 11)**: ``max (1/P) sum_i u_i`` s.t. ``u_i <= sum_m a_{i,m} x_m``,
+   ``sum_m c_m x_m <= C_budget``, ``x, u`` binary (optionally at most one configuration per
+   position). Its LP relaxation gives the priority scores ``x*`` of Algorithm 1; the exact MILP
+   (with a time limit, reporting the optimality gap) is an option.
+4. **Algorithm 1**: greedy by marginal gain (newly covered points) per unit cost, ties broken by
+   the relaxed score ``x*`` (then by the configuration's coordinates, so the result does not
+   depend on the candidate order), until no candidate fits the budget. Marginal gains of max
+   coverage are submodular, so lazy evaluation (CELF) returns the same selection as re-evaluating
+   every candidate each round; the tests check this against the plain loop.
+5. **Duty cycles (eq. 13)**: ``max sum_j alpha_j f_j`` s.t. ``0 <= f_j <= f_max``,
+   ``sum_j f_j <= K_avg``, ``alpha_j = sum_i a_{i,j}``: the continuous knapsack, solved greedily by
+   ``alpha`` (the tests check it against ``linprog``).
+
+Every LP/MILP solution is verified (bounds, constraints, objective recomputed from the solution,
+relaxation >= integer solution) before use; a failure raises :class:`~aiotlib.errors.SolverError`
+naming the instance. Solvers are HiGHS through ``scipy.optimize``.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+
+from aiotlib.config import LPMethodConfig, ScenarioConfig
+from aiotlib.errors import SolverError
+from aiotlib.model.deployment import Deployment
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_box
+
+# ----------------------------------------------------------------------------------------------
+# 1-2. Candidates and the sparse coverage matrix
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Candidates:
+    """Candidate configurations ``m``: positions (metres), orientations (degrees), position ids."""
+
+    x_m: np.ndarray
+    y_m: np.ndarray
+    orientation_deg: np.ndarray
+    position_id: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return int(self.x_m.shape[0])
+
+    def permuted(self, order: np.ndarray) -> "Candidates":
+        return Candidates(self.x_m[order], self.y_m[order], self.orientation_deg[order], self.position_id[order])
+
+
+def default_orientation_step_deg(fov_deg: float) -> float:
+    """FoV / 2 (60 deg -> 12 orientations, 180 deg -> 4); FoV 360 -> a single orientation."""
+    return 360.0 if fov_deg >= 360.0 else fov_deg / 2.0
+
+
+def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg: float | None) -> Candidates:
+    """Cell-centre lattice of spacing ``spacing_m`` times the orientation set."""
+    n = max(1, int(round(region_m / spacing_m)))
+    axis = (np.arange(n) + 0.5) * (region_m / n)
+    step = default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg)
+    n_orient = 1 if fov_deg >= 360.0 else max(1, int(round(360.0 / step)))
+    orients = np.arange(n_orient) * (360.0 / n_orient)
+    px, py = np.meshgrid(axis, axis)  # rows y, columns x
+    px, py = px.ravel(), py.ravel()
+    pos = np.arange(px.size)
+    return Candidates(
+        x_m=np.repeat(px, n_orient),
+        y_m=np.repeat(py, n_orient),
+        orientation_deg=np.tile(orients, px.size),
+        position_id=np.repeat(pos, n_orient),
+    )
+
+
+def coverage_matrix(cands: Candidates, sensor: Sensor, grid: EvaluationGrid) -> sp.csc_array:
+    """Binary ``a_{i,m}`` (P x M, CSC, uint8): candidate ``m`` senses grid point ``i`` (row-major index).
+
+    Work is proportional to the sum over candidates of their sector bounding boxes (<= O(P M)).
+    """
+    n = grid.n_side
+    h = grid.resolution_m
+    indices: list[np.ndarray] = []
+    counts = np.zeros(cands.size, dtype=np.int64)
+    for m in range(cands.size):
+        x, y, o = float(cands.x_m[m]), float(cands.y_m[m]), float(cands.orientation_deg[m])
+        x_lo, x_hi, y_lo, y_hi = sector_bounding_box(x, y, o, sensor)
+        ix0, ix1 = grid.index_range(x_lo, x_hi)
+        iy0, iy1 = grid.index_range(y_lo, y_hi)
+        dx = ((np.arange(ix0, ix1) + 0.5) * h - x)[None, :]
+        dy = ((np.arange(iy0, iy1) + 0.5) * h - y)[:, None]
+        ry, rx = np.nonzero(in_sector(dx, dy, o, sensor))
+        idx = (ry + iy0) * n + (rx + ix0)
+        indices.append(idx)
+        counts[m] = idx.size
+    indptr = np.concatenate(([0], np.cumsum(counts)))
+    rows = np.concatenate(indices) if indices else np.zeros(0, dtype=np.int64)
+    data = np.ones(rows.size, dtype=np.uint8)
+    return sp.csc_array((data, rows.astype(np.int32), indptr), shape=(grid.n_points, cands.size))
+
+
+# ----------------------------------------------------------------------------------------------
+# 3. The max-coverage model (eq. 11), its relaxation and the exact MILP
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MaxCoverageModel:
+    """Plain data of eq. (11): matrix ``a`` (P x M), costs ``c`` (M,), budget, optional groups."""
+
+    a: sp.csc_array
+    cost: np.ndarray
+    budget: float
+    groups: np.ndarray | None = None  # group id per candidate: at most one selected per group
+    name: str = "max-coverage"
+
+    @property
+    def n_points(self) -> int:
+        return int(self.a.shape[0])
+
+    @property
+    def n_candidates(self) -> int:
+        return int(self.a.shape[1])
+
+    def coverage_of(self, selected: np.ndarray) -> float:
+        """``(1/P) #{i : sum_{m in S} a_{i,m} >= 1}`` for a set of candidate indices."""
+        if len(selected) == 0:
+            return 0.0
+        covered = np.asarray(self.a[:, np.asarray(selected)].sum(axis=1)).ravel() > 0
+        return float(covered.mean())
+
+    def _group_matrix(self) -> sp.csr_array | None:
+        if self.groups is None:
+            return None
+        _, g = np.unique(self.groups, return_inverse=True)
+        return sp.csr_array((np.ones(g.size), (g, np.arange(g.size))), shape=(int(g.max()) + 1, g.size))
+
+
+@dataclass(frozen=True)
+class RelaxationResult:
+    """LP relaxation of eq. (11): scores ``x*`` (M,), ``u*`` (P,), objective (fraction of points)."""
+
+    x: np.ndarray
+    u: np.ndarray
+    objective: float
+    runtime_s: float
+
+
+@dataclass(frozen=True)
+class MILPResult:
+    """Exact eq. (11): selected indices, objective, HiGHS dual bound and relative gap."""
+
+    selected: np.ndarray
+    objective: float
+    dual_bound: float
+    gap: float
+    optimal: bool
+    runtime_s: float
+
+
+def _lp_matrices(model: MaxCoverageModel):
+    """Variables ``[x (M), u (P)]``; rows ``-A x + u <= 0``, ``c x <= B``, group rows ``<= 1``."""
+    p, m = model.n_points, model.n_candidates
+    a = model.a.astype(np.float64)
+    top = sp.hstack([-a, sp.eye_array(p, format="csc")], format="csr")
+    rows = [top, sp.csr_array(np.concatenate([model.cost, np.zeros(p)])[None, :])]
+    rhs = [np.zeros(p), np.array([model.budget], dtype=np.float64)]
+    g = model._group_matrix()
+    if g is not None:
+        rows.append(sp.hstack([g, sp.csr_array((g.shape[0], p))], format="csr"))
+        rhs.append(np.ones(g.shape[0]))
+    obj = np.concatenate([np.zeros(m), -np.ones(p) / p])
+    return obj, sp.vstack(rows, format="csr"), np.concatenate(rhs)
+
+
+def _verify(model: MaxCoverageModel, z: np.ndarray, fun: float, what: str, tol: float = 1e-6) -> None:
+    """Bounds, constraints and objective of a solution ``z = [x, u]``; raises SolverError."""
+    obj, a_ub, b_ub = _lp_matrices(model)
+    if not np.all(np.isfinite(z)):
+        raise SolverError(f"{what} of {model.name}: non-finite solution")
+    if z.min() < -tol or z.max() > 1 + tol:
+        raise SolverError(f"{what} of {model.name}: solution outside [0, 1] (min {z.min():.3g}, max {z.max():.3g})")
+    slack = a_ub @ z - b_ub
+    if slack.max(initial=-np.inf) > tol * max(1.0, model.budget):
+        raise SolverError(f"{what} of {model.name}: a constraint is violated by {slack.max():.3g}")
+    if abs(obj @ z - fun) > tol:
+        raise SolverError(f"{what} of {model.name}: reported objective {fun} != recomputed {obj @ z}")
+
+
+def solve_relaxation(model: MaxCoverageModel, method: str = "highs-ipm") -> RelaxationResult:
+    """LP relaxation of eq. (11) (``x, u`` in [0, 1]) with HiGHS; verified before returning."""
+    t0 = time.perf_counter()
+    obj, a_ub, b_ub = _lp_matrices(model)
+    res = linprog(obj, A_ub=a_ub, b_ub=b_ub, bounds=(0.0, 1.0), method=method)
+    if res.status != 0:
+        raise SolverError(f"LP relaxation of {model.name} failed: {res.message}")
+    z = np.clip(res.x, 0.0, 1.0)
+    _verify(model, z, float(obj @ z), "LP relaxation")
+    m = model.n_candidates
+    return RelaxationResult(x=z[:m], u=z[m:], objective=float(-(obj @ z)), runtime_s=time.perf_counter() - t0)
+
+
+def solve_milp(model: MaxCoverageModel, time_limit_s: float = 60.0, mip_rel_gap: float = 1e-4) -> MILPResult:
+    """Exact eq. (11) with HiGHS branch and bound (``x`` integral; ``u`` is then integral at the optimum)."""
+    t0 = time.perf_counter()
+    obj, a_ub, b_ub = _lp_matrices(model)
+    m = model.n_candidates
+    integrality = np.concatenate([np.ones(m), np.zeros(model.n_points)])
+    res = milp(
+        obj,
+        integrality=integrality,
+        bounds=Bounds(0.0, 1.0),
+        constraints=[LinearConstraint(a_ub, -np.inf, b_ub)],
+        options={"time_limit": float(time_limit_s), "mip_rel_gap": float(mip_rel_gap)},
+    )
+    if res.x is None:
+        raise SolverError(f"MILP of {model.name} found no feasible solution: {res.message}")
+    x = np.round(res.x[:m])
+    if np.abs(res.x[:m] - x).max() > 1e-6:
+        raise SolverError(f"MILP of {model.name}: x is not integral")
+    selected = np.flatnonzero(x > 0.5)
+    objective = model.coverage_of(selected)
+    if objective + 1e-9 < -float(res.fun):
+        raise SolverError(f"MILP of {model.name}: reported coverage {-res.fun} exceeds the selection's {objective}")
+    if model.cost[selected].sum() > model.budget + 1e-9:
+        raise SolverError(f"MILP of {model.name}: selection exceeds the budget")
+    dual = -float(res.mip_dual_bound) if res.mip_dual_bound is not None else math.nan
+    gap = float(res.mip_gap) if res.mip_gap is not None else math.nan
+    return MILPResult(selected=selected, objective=objective, dual_bound=dual, gap=gap,
+                      optimal=res.status == 0, runtime_s=time.perf_counter() - t0)
+
+
+# ----------------------------------------------------------------------------------------------
+# 4. Algorithm 1: greedy by marginal gain per unit cost, ties by x*, lazy evaluation
+# ----------------------------------------------------------------------------------------------
+
+
+def tie_keys(cands: Candidates, scores: np.ndarray) -> np.ndarray:
+    """Rank of each candidate under the tie-break (higher x*, then lower x, y, orientation).
+
+    ``x*`` is rounded to 1e-9 so that solver noise does not decide a tie.
+    """
+    order = np.lexsort((cands.orientation_deg, cands.y_m, cands.x_m, -np.round(scores, 9)))
+    rank = np.empty(cands.size, dtype=np.int64)
+    rank[order] = np.arange(cands.size)
+    return rank
+
+
+def greedy_select(model: MaxCoverageModel, tie_rank: np.ndarray, lazy: bool = True) -> np.ndarray:
+    """Algorithm 1: selected candidate indices, in selection order.
+
+    Each round picks, among the unselected candidates that fit the remaining budget (and whose
+    group is still free), the one with the largest ``(newly covered points) / c_m``, ties to the
+    lowest ``tie_rank``. Stops when no candidate fits.
+    """
+    a = model.a
+    indptr, rows = a.indptr, a.indices
+    cost = model.cost.astype(np.float64)
+    covered = np.zeros(model.n_points, dtype=bool)
+    used_groups: set[int] = set()
+    budget_left = float(model.budget)
+    selected: list[int] = []
+
+    def gain(m: int) -> int:
+        col = rows[indptr[m] : indptr[m + 1]]
+        return int(col.size - np.count_nonzero(covered[col]))
+
+    def feasible(m: int) -> bool:
+        if cost[m] > budget_left + 1e-12:
+            return False
+        return model.groups is None or int(model.groups[m]) not in used_groups
+
+    def take(m: int) -> None:
+        nonlocal budget_left
+        selected.append(m)
+        covered[rows[indptr[m] : indptr[m + 1]]] = True
+        budget_left -= cost[m]
+        if model.groups is not None:
+            used_groups.add(int(model.groups[m]))
+
+    if not lazy:
+        remaining = set(range(model.n_candidates))
+        while True:
+            best, best_key = -1, None
+            for m in remaining:
+                if not feasible(m):
+                    continue
+                key = (-gain(m) / cost[m], tie_rank[m])
+                if best_key is None or key < best_key:
+                    best, best_key = m, key
+            if best < 0:
+                return np.asarray(selected, dtype=np.int64)
+            take(best)
+            remaining.discard(best)
+
+    # CELF: the heap holds (-(stale gain)/cost, tie rank, m); a stale gain is an upper bound.
+    heap = [(-(indptr[m + 1] - indptr[m]) / cost[m], int(tie_rank[m]), m) for m in range(model.n_candidates)]
+    heapq.heapify(heap)
+    while heap:
+        _, rank, m = heapq.heappop(heap)
+        if not feasible(m):
+            # Budget and groups only shrink: an infeasible candidate never becomes feasible again.
+            continue
+        key = (-gain(m) / cost[m], rank, m)
+        if not heap or key <= heap[0]:
+            take(m)
+        else:
+            heapq.heappush(heap, key)
+    return np.asarray(selected, dtype=np.int64)
+
+
+# ----------------------------------------------------------------------------------------------
+# 5. Duty cycles: the continuous knapsack of eq. (13)
+# ----------------------------------------------------------------------------------------------
+
+
+def knapsack_duty_cycles(alpha: np.ndarray, f_max: float, k_avg: float) -> np.ndarray:
+    """Optimal ``f`` of ``max sum alpha_j f_j`` s.t. ``0 <= f_j <= f_max``, ``sum f_j <= K_avg``.
+
+    Devices in order of decreasing ``alpha`` (ties by index) get ``f_max`` until ``K_avg`` is
+    spent; the next gets the remainder (the classic greedy optimum of the continuous knapsack).
+    Devices with ``alpha = 0`` get 0 (they cover nothing).
+    """
+    alpha = np.asarray(alpha, dtype=np.float64)
+    f = np.zeros(alpha.shape[0])
+    left = float(k_avg)
+    for j in np.argsort(-alpha, kind="stable"):
+        if left <= 0 or alpha[j] <= 0:
+            break
+        f[j] = min(f_max, left)
+        left -= f[j]
+    return f
+
+
+# ----------------------------------------------------------------------------------------------
+# The method
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LPResult:
+    """Output of :func:`optimize_lp`: deployment, total runtime and where the time went."""
+
+    deployment: Deployment
+    runtime_s: float
+    runtime_breakdown_s: dict[str, float] = field(default_factory=dict)
+    relaxation_objective: float = math.nan
+    greedy_objective: float = math.nan
+    milp: MILPResult | None = None
+
+
+def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:
+    """Candidates and eq. (11) for a scenario (unit cost, budget N unless configured)."""
+    sensor = scenario.sensor
+    cands = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, method.orientation_step_deg)
+    grid = EvaluationGrid(scenario.region_m, method.optimisation_resolution_m)
+    a = coverage_matrix(cands, sensor, grid)
+    budget = float(scenario.devices if method.budget is None else method.budget)
+    model = MaxCoverageModel(
+        a=a,
+        cost=np.ones(cands.size),
+        budget=budget,
+        groups=cands.position_id if method.one_per_position else None,
+        name=f"eq.11[FoV={scenario.fov_deg:g}, N={scenario.devices}, M={cands.size}, P={grid.n_points}]",
+    )
+    return cands, model
+
+
+def optimize_lp(scenario: ScenarioConfig, method: LPMethodConfig, rng: np.random.Generator) -> LPResult:
+    """The LP method end to end: matrix, relaxation, Algorithm 1 (or the exact MILP), duty cycles.
+
+    ``rng`` is unused (the method is deterministic); it is accepted for a uniform interface.
+    """
+    times: dict[str, float] = {}
+    t0 = time.perf_counter()
+    cands, model = build_model(scenario, method)
+    times["matrix_s"] = time.perf_counter() - t0
+    relax = solve_relaxation(model, method=method.lp_solver)
+    times["lp_s"] = relax.runtime_s
+    t1 = time.perf_counter()
+    milp_result = None
+    if method.exact_milp:
+        milp_result = solve_milp(model, time_limit_s=method.milp_time_limit_s)
+        selected = milp_result.selected
+        times["milp_s"] = milp_result.runtime_s
+    else:
+        selected = greedy_select(model, tie_keys(cands, relax.x), lazy=True)
+        times["greedy_s"] = time.perf_counter() - t1
+    objective = model.coverage_of(selected)
+    if objective > relax.objective + 1e-6:
+        raise SolverError(
+            f"{model.name}: the LP relaxation ({relax.objective:.6f}) is below a feasible selection "
+            f"({objective:.6f}); the LP solution is wrong"
+        )
+    t2 = time.perf_counter()
+    alpha = np.diff(model.a.indptr)[selected].astype(np.float64)
+    k_avg = method.k_avg_fraction * scenario.devices * scenario.f_max
+    duty = knapsack_duty_cycles(alpha, scenario.f_max, k_avg)
+    times["duty_cycles_s"] = time.perf_counter() - t2
+    runtime = time.perf_counter() - t0
+    dep = Deployment(
+        region_m=scenario.region_m,
+        sensor=scenario.sensor,
+        window_tti=scenario.window_tti,
+        x_m=cands.x_m[selected].astype(np.float64),
+        y_m=cands.y_m[selected].astype(np.float64),
+        orientation_deg=cands.orientation_deg[selected].astype(np.float64),
+        duty_cycle=duty,
+        energy=scenario.energy,
+        horizon_tti=scenario.horizon_tti,
+        t_on_tti=method.t_on_tti,
+        method="lp",
+    )
+    return LPResult(deployment=dep, runtime_s=runtime, runtime_breakdown_s=times,
+                    relaxation_objective=relax.objective, greedy_objective=objective, milp=milp_result)

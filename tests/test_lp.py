@@ -1,0 +1,206 @@
+"""The LP method (Sec. IV-C): matrix, relaxation, MILP, Algorithm 1 and the knapsack, checked
+against brute force, a plain transcription of Algorithm 1, and linprog."""
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+
+from aiotlib.config import compose, method_from, scenario_from
+from aiotlib.errors import SolverError
+from aiotlib.experiments.optimize import run_optimize
+from aiotlib.methods.lp import (
+    MaxCoverageModel,
+    _lp_matrices,
+    _verify,
+    coverage_matrix,
+    greedy_select,
+    knapsack_duty_cycles,
+    make_candidates,
+    optimize_lp,
+    solve_milp,
+    solve_relaxation,
+    tie_keys,
+)
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector
+
+
+def random_model(seed, p=14, m=9, budget=3.0, density=0.3, costs=False, groups=False):
+    g = np.random.default_rng(seed)
+    a = (g.random((p, m)) < density).astype(np.uint8)
+    cost = g.integers(1, 3, m).astype(float) if costs else np.ones(m)
+    grp = g.integers(0, max(1, m // 2), m) if groups else None
+    return MaxCoverageModel(sp.csc_array(a), cost, budget, grp, name=f"random[{seed}]")
+
+
+def brute_force_optimum(model):
+    best = 0.0
+    m = model.n_candidates
+    for k in range(m + 1):
+        for subset in itertools.combinations(range(m), k):
+            s = np.array(subset, dtype=int)
+            if model.cost[s].sum() > model.budget + 1e-12:
+                continue
+            if model.groups is not None and len(set(model.groups[s])) < len(s):
+                continue
+            best = max(best, model.coverage_of(s))
+    return best
+
+
+def reference_algorithm_1(a_dense, cost, budget, rank):
+    """Algorithm 1 as printed: every round, evaluate every unselected candidate that fits."""
+    p, m = a_dense.shape
+    covered = np.zeros(p, dtype=bool)
+    selected, used = [], 0.0
+    while True:
+        fits = [j for j in range(m) if j not in selected and used + cost[j] <= budget + 1e-12]
+        if not fits:
+            return selected
+        gains = {j: np.sum(a_dense[:, j].astype(bool) & ~covered) / cost[j] for j in fits}
+        best = max(gains.values())
+        j = min((j for j in fits if gains[j] == best), key=lambda j: rank[j])
+        selected.append(j)
+        covered |= a_dense[:, j].astype(bool)
+        used += cost[j]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_milp_matches_brute_force_and_bounds_hold(seed):
+    model = random_model(seed, groups=seed % 2 == 1)
+    exact = brute_force_optimum(model)
+    milp = solve_milp(model, time_limit_s=30)
+    relax = solve_relaxation(model)
+    rank = np.arange(model.n_candidates)
+    greedy = model.coverage_of(greedy_select(model, rank))
+    assert milp.optimal and milp.objective == pytest.approx(exact, abs=1e-12)
+    assert relax.objective >= milp.objective - 1e-9  # relaxation bounds the integer optimum
+    assert greedy <= milp.objective + 1e-12
+    assert greedy >= (1 - 1 / np.e) * milp.objective - 1e-12 or model.groups is not None
+
+
+@given(st.integers(0, 10**6), st.booleans(), st.integers(1, 5))
+def test_lazy_greedy_equals_algorithm_1(seed, costs, budget):
+    model = random_model(seed, p=20, m=10, budget=float(budget), costs=costs)
+    rank = np.random.default_rng(seed).permutation(model.n_candidates)
+    lazy = greedy_select(model, rank, lazy=True).tolist()
+    plain = greedy_select(model, rank, lazy=False).tolist()
+    ref = reference_algorithm_1(model.a.toarray(), model.cost, model.budget, rank)
+    assert lazy == plain == ref
+
+
+def test_greedy_respects_groups_and_budget():
+    model = random_model(3, p=30, m=12, budget=6.0, groups=True)
+    sel = greedy_select(model, np.arange(12))
+    assert len(set(model.groups[sel])) == len(sel) and model.cost[sel].sum() <= 6.0
+
+
+@given(st.integers(0, 10**6))
+def test_knapsack_matches_linprog(seed):
+    g = np.random.default_rng(seed)
+    n = int(g.integers(1, 12))
+    alpha = g.integers(0, 50, n).astype(float)
+    f_max = float(g.choice([0.001, 0.01, 0.1]))
+    k_avg = float(g.random() * n * f_max * 1.2)
+    f = knapsack_duty_cycles(alpha, f_max, k_avg)
+    assert np.all(f >= 0) and np.all(f <= f_max + 1e-15) and f.sum() <= k_avg + 1e-12
+    res = linprog(-alpha, A_ub=np.ones((1, n)), b_ub=[k_avg], bounds=(0, f_max), method="highs")
+    assert alpha @ f == pytest.approx(-res.fun, rel=1e-9, abs=1e-12)
+
+
+def test_coverage_matrix_matches_in_sector():
+    sensor = Sensor(60.0, 1.5, 1.0)
+    grid = EvaluationGrid(4.0, 0.25)
+    cands = make_candidates(4.0, 2.0, 60.0, None)
+    assert cands.size == 4 * 12
+    a = coverage_matrix(cands, sensor, grid).toarray()
+    axis = grid.axis_m()
+    px, py = np.meshgrid(axis, axis)
+    for m in range(cands.size):
+        expect = in_sector(px - cands.x_m[m], py - cands.y_m[m], cands.orientation_deg[m], sensor).ravel()
+        np.testing.assert_array_equal(a[:, m].astype(bool), expect)
+    assert make_candidates(4.0, 1.0, 360.0, None).size == 16  # one orientation at 360 deg
+
+
+def test_selection_does_not_depend_on_candidate_order():
+    sensor = Sensor(90.0, 1.5, 1.0)
+    grid = EvaluationGrid(6.0, 0.5)
+    cands = make_candidates(6.0, 1.0, 90.0, None)
+    a = coverage_matrix(cands, sensor, grid)
+    model = MaxCoverageModel(a, np.ones(cands.size), 7.0)
+    relax = solve_relaxation(model)
+    sel = greedy_select(model, tie_keys(cands, relax.x))
+    chosen = {(cands.x_m[m], cands.y_m[m], cands.orientation_deg[m]) for m in sel}
+    order = np.random.default_rng(1).permutation(cands.size)
+    pc = cands.permuted(order)
+    pmodel = MaxCoverageModel(a[:, order], np.ones(cands.size), 7.0)
+    prelax = solve_relaxation(pmodel)
+    assert prelax.objective == pytest.approx(relax.objective, abs=1e-7)
+    psel = greedy_select(pmodel, tie_keys(pc, relax.x[order]))  # same scores, permuted
+    assert {(pc.x_m[m], pc.y_m[m], pc.orientation_deg[m]) for m in psel} == chosen
+
+
+def test_verification_catches_a_wrong_solution():
+    model = random_model(0)
+    obj, a_ub, b_ub = _lp_matrices(model)
+    z = np.ones(model.n_candidates + model.n_points)  # every x = 1 breaks the budget
+    with pytest.raises(SolverError, match="random\\[0\\]"):
+        _verify(model, z, float(obj @ z), "test")
+    relax = solve_relaxation(model)
+    z = np.concatenate([relax.x, relax.u])
+    with pytest.raises(SolverError, match="objective"):
+        _verify(model, z, float(obj @ z) - 0.5, "test")
+
+
+def lp_configs(*overrides):
+    cfg = compose("optimize", ["method=lp", "scenario.n_devices=12", "scenario.fov_deg=60",
+                               "method.candidate_spacing_m=2.0", "method.optimisation_resolution_m=0.5", *overrides])
+    return scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
+
+
+def test_optimize_lp_deterministic_and_energy_neutral():
+    scenario, method = lp_configs("method.k_avg_fraction=0.5")
+    a = optimize_lp(scenario, method, None)
+    b = optimize_lp(scenario, method, None)
+    for key in ("x_m", "y_m", "orientation_deg", "duty_cycle"):
+        np.testing.assert_array_equal(getattr(a.deployment, key), getattr(b.deployment, key))
+    d = a.deployment
+    assert d.n_devices == 12 and np.all(d.duty_cycle <= scenario.f_max)
+    assert d.duty_cycle.sum() == pytest.approx(0.5 * 12 * scenario.f_max)  # K_avg binds at 0.5
+    assert a.relaxation_objective >= a.greedy_objective
+    assert set(a.runtime_breakdown_s) == {"matrix_s", "lp_s", "greedy_s", "duty_cycles_s"}
+
+
+def test_exact_milp_option_reports_gap_and_is_not_worse_than_greedy():
+    scenario, method = lp_configs("method.exact_milp=true", "method.milp_time_limit_s=20",
+                                  "scenario.n_devices=4", "method.candidate_spacing_m=4.0")
+    greedy = optimize_lp(*lp_configs("scenario.n_devices=4", "method.candidate_spacing_m=4.0"), None)
+    exact = optimize_lp(scenario, method, None)
+    assert exact.milp is not None and exact.milp.gap >= 0
+    assert exact.greedy_objective >= greedy.greedy_objective - 1e-12
+    assert exact.milp.dual_bound >= exact.milp.objective - 1e-9
+
+
+def test_cli_optimize_lp(tmp_path):
+    out = tmp_path / "lp.json"
+    run_optimize(["method=lp", "scenario.n_devices=20", "method.candidate_spacing_m=2.0",
+                  "profile.resolution_m=0.25", f"output={out}"])
+    data = json.loads(out.read_text())
+    assert data["method"] == "lp" and len(data["devices"]) == 20
+    assert set(data["reported"]["runtime_breakdown_s"]) >= {"matrix_s", "lp_s", "greedy_s", "duty_cycles_s"}
+    assert all(d["duty_cycle"] <= 0.1 + 1e-15 for d in data["devices"])
+
+
+def test_lp_config_errors():
+    from aiotlib.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="method.optimisation_resolution_m"):
+        lp_configs("method.optimisation_resolution_m=0.3")
+    with pytest.raises(ConfigError, match="method.lp_solver"):
+        lp_configs("method.lp_solver=cplex")
+    with pytest.raises(ConfigError, match="method.orientation_step_deg"):
+        lp_configs("method.orientation_step_deg=0")
