@@ -218,8 +218,78 @@ class LPMethodConfig:
         )
 
 
+DEVICES = ("cpu", "auto")
+
+
+@dataclass
+class RLMethodConfig:
+    """RL (Sec. IV-B, ``init`` = grid) and LP+RL (Sec. IV-D, ``init`` = lp); ``conf/rl/base.yaml``."""
+
+    name: str = MISSING
+    init: Any = MISSING
+    mu: float = MISSING
+    gamma: float = MISSING
+    episodes: int = MISSING
+    batch_episodes: int = MISSING
+    early_stop: bool = MISSING
+    learning_rate: float = MISSING
+    move_step_m: float = MISSING
+    max_offset_steps: int = MISSING
+    orientation_step_deg: Optional[float] = None
+    duty_levels: int = MISSING
+    init_logit: float = MISSING
+    training_resolution_m: float = MISSING
+    training_horizon_s: float = MISSING
+    smoothing_window: int = MISSING
+    final_window: int = MISSING
+    patience: int = MISSING
+    tolerance: float = MISSING
+    t_on_tti: int = MISSING
+    phase: str = MISSING
+    device: str = MISSING
+
+    def __post_init__(self) -> None:
+        _require(self.name in ("rl", "lp_rl"), f"method.name={self.name!r} must be rl or lp_rl for this schema")
+        _require(_finite(self.mu) and self.mu > 0, f"method.mu={self.mu} must be > 0 (eq. 10)")
+        _require(_finite(self.gamma) and 0 < self.gamma <= 1, f"method.gamma={self.gamma} is outside the allowed range (0, 1]")
+        _require(self.episodes >= 1, f"method.episodes={self.episodes} must be >= 1")
+        _require(self.batch_episodes >= 2, f"method.batch_episodes={self.batch_episodes} must be >= 2 (baseline)")
+        _require(_finite(self.learning_rate) and self.learning_rate > 0, f"method.learning_rate={self.learning_rate} must be > 0")
+        _require(_finite(self.move_step_m) and self.move_step_m > 0, f"method.move_step_m={self.move_step_m} must be > 0")
+        _require(self.max_offset_steps >= 0, f"method.max_offset_steps={self.max_offset_steps} must be >= 0")
+        if self.orientation_step_deg is not None:
+            _require(
+                _finite(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
+                f"method.orientation_step_deg={self.orientation_step_deg} is outside the allowed range (0, 360]",
+            )
+        _require(self.duty_levels >= 2, f"method.duty_levels={self.duty_levels} must be >= 2 (0 and f_max)")
+        _require(_finite(self.init_logit) and self.init_logit >= 0, f"method.init_logit={self.init_logit} must be >= 0")
+        _require(
+            _finite(self.training_horizon_s) and self.training_horizon_s > 0,
+            f"method.training_horizon_s={self.training_horizon_s} must be > 0",
+        )
+        for key in ("smoothing_window", "final_window", "patience"):
+            _require(getattr(self, key) >= 1, f"method.{key}={getattr(self, key)} must be >= 1")
+        _require(_finite(self.tolerance) and self.tolerance > 0, f"method.tolerance={self.tolerance} must be > 0")
+        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+        _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
+        _require(self.device in DEVICES, f"method.device={self.device!r} must be one of {list(DEVICES)}")
+        init = self.init.get("name") if isinstance(self.init, dict) else None
+        _require(init == ("grid" if self.name == "rl" else "lp"),
+                 f"method.init.name={init!r}: rl starts from grid, lp_rl from lp")
+
+    def check_region(self, region_m: float) -> None:
+        evaluation_grid(region_m, self.training_resolution_m, "method.training_resolution_m")
+        method_from(self.init, region_m)
+
+
 #: Schema of each method, by ``method.name``; the method issues add theirs here.
-METHOD_SCHEMAS: dict[str, type] = {"grid": GridMethodConfig, "lp": LPMethodConfig}
+METHOD_SCHEMAS: dict[str, type] = {
+    "grid": GridMethodConfig,
+    "lp": LPMethodConfig,
+    "rl": RLMethodConfig,
+    "lp_rl": RLMethodConfig,
+}
 
 
 @dataclass

@@ -195,3 +195,17 @@ def test_bad_counts_and_memory_guard():
         evaluate_counts(layout, -np.ones((1, 3)), grid)
     with pytest.raises(ConfigError, match="resolution_m"):
         check_grid_memory(EvaluationGrid(20.0, 0.001), budget_bytes=2**30)
+
+
+@given(st.integers(0, 2**31), st.sampled_from([30.0, 60.0, 180.0, 300.0, 360.0]))
+def test_vectorised_boxes_equal_scalar_boxes(seed, fov):
+    from aiotlib.model.coverage import device_box, device_boxes
+
+    g = np.random.default_rng(seed)
+    s = Sensor(fov, 3.0, 1.0)
+    grid = EvaluationGrid(20.0, 0.25)
+    x, y, o = g.random(20) * 20, g.random(20) * 20, g.random(20) * 720 - 360
+    o[:4] = [0.0, 90.0, -180.0, 45.0]
+    many = device_boxes(x, y, o, s, grid)
+    for j in range(20):
+        assert tuple(many[j]) == device_box(x[j], y[j], o[j], s, grid)

@@ -66,12 +66,29 @@ def main(argv: list[str] | None = None) -> int:
 
     rows.append(("LP method (matrix + relaxation + Algorithm 1 + knapsack), N=100, FoV 60, f_max=0.1",
                  *timed(lp_run, args.repeat)))
+    from aiotlib.methods.rl import optimize_rl
+    from aiotlib.rng import derive_rng
+
+    rl_reports = {}
+    for name in ("rl", "lp_rl"):
+        rl_cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
+                                      "scenario.f_max=0.1"])
+        rl_scenario, rl_method = scenario_from(rl_cfg.scenario), method_from(rl_cfg.method, 20.0)
+
+        def rl_run(s=rl_scenario, m=rl_method, key=name):
+            rl_reports[key] = optimize_rl(s, m, derive_rng(0, "bench", key))
+
+        rows.append((f"{name} method ({rl_method.episodes} episodes), N=100, FoV 60, f_max=0.1", *timed(rl_run, 1)))
     print(f"# aiot-coverage benchmarks ({platform.processor() or platform.machine()}, Python {platform.python_version()})")
     print(f"{'case':<90} {'best s':>9} {'median s':>9}")
     for name, best, med in rows:
         print(f"{name:<90} {best:9.4f} {med:9.4f}")
     best = min(breakdowns, key=lambda b: sum(b.values()))
     print("LP method, where the time goes (best run): " + ", ".join(f"{k} {v:.3f}" for k, v in best.items()))
+    for key, res in rl_reports.items():
+        conv = res.convergence_episode
+        print(f"{key}: " + ", ".join(f"{k} {v:.3f}" for k, v in res.runtime_breakdown_s.items())
+              + f"; eq. (14) convergence at episode {conv} after {res.convergence_time_s:.2f} s")
     paper = dict(compose("figures", []).table_configs.runtime.paper_runtime_s)
     print(f"paper's reported runtimes (MATLAB, laptop; conf/table/runtime.yaml): {paper}")
     return 0

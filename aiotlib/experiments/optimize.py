@@ -28,6 +28,7 @@ class OptimizeOutcome:
     coverage: CoverageResult
     runtime_s: float
     runtime_breakdown_s: dict[str, float] = field(default_factory=dict)
+    method_report: dict = field(default_factory=dict)
 
 
 def optimize_and_evaluate(
@@ -63,7 +64,8 @@ def optimize_and_evaluate(
     coverage = evaluate_counts(layout, counts, grid, fps=fps)
     dep.activity_counts = counts
     return OptimizeOutcome(deployment=dep, coverage=coverage, runtime_s=result.runtime_s,
-                           runtime_breakdown_s=dict(getattr(result, "runtime_breakdown_s", {})))
+                           runtime_breakdown_s=dict(getattr(result, "runtime_breakdown_s", {})),
+                           method_report=result.report() if hasattr(result, "report") else {})
 
 
 def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
@@ -83,6 +85,7 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
         "resolution_m": profile.resolution_m,
         "runtime_s": outcome.runtime_s,
         "runtime_breakdown_s": outcome.runtime_breakdown_s,
+        "method": outcome.method_report,
         "seed": seed,
         "config_hash": config_hash({k: v for k, v in resolved.items() if k != "output"}),
     }

@@ -7,13 +7,23 @@ returns a result record holding a :class:`~aiotlib.model.deployment.Deployment` 
 from aiotlib.methods.grid import optimize_grid
 from aiotlib.methods.lp import optimize_lp
 
-METHODS = {"grid": optimize_grid, "lp": optimize_lp}
+
+def optimize_rl(scenario, method, rng):
+    """RL / LP+RL (``aiotlib.methods.rl``), imported on first use so that torch loads only when needed."""
+    from aiotlib.methods.rl import optimize_rl as _optimize_rl
+
+    return _optimize_rl(scenario, method, rng)
+
+
+METHODS = {"grid": optimize_grid, "lp": optimize_lp, "rl": optimize_rl, "lp_rl": optimize_rl}
 
 #: Whether a method's result depends only on its config and scenario (not on its generator), so
 #: that Monte Carlo runs of one scenario may share a single optimisation.
 DETERMINISTIC = {
     "grid": lambda cfg: cfg.orientation != "random",
     "lp": lambda cfg: True,
+    "rl": lambda cfg: False,
+    "lp_rl": lambda cfg: False,
 }
 
-__all__ = ["DETERMINISTIC", "METHODS", "optimize_grid", "optimize_lp"]
+__all__ = ["DETERMINISTIC", "METHODS", "optimize_grid", "optimize_lp", "optimize_rl"]

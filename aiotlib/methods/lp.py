@@ -362,6 +362,13 @@ class LPResult:
     greedy_objective: float = math.nan
     milp: MILPResult | None = None
 
+    def report(self) -> dict:
+        """Scalars for the deployment file's ``reported`` block (binary coverage on the optimisation grid)."""
+        out = {"relaxation_objective": self.relaxation_objective, "selection_objective": self.greedy_objective}
+        if self.milp is not None:
+            out.update(milp_gap=self.milp.gap, milp_dual_bound=self.milp.dual_bound, milp_optimal=self.milp.optimal)
+        return out
+
 
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:
     """Candidates and eq. (11) for a scenario (unit cost, budget N unless configured)."""

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aiotlib.errors import ConfigError
-from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_box
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_box, sector_bounding_boxes
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
 #: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
@@ -77,6 +77,18 @@ def device_box(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, g
     ix0, ix1 = grid.index_range(x_lo, x_hi)
     iy0, iy1 = grid.index_range(y_lo, y_hi)
     return iy0, iy1, ix0, ix1
+
+
+def device_boxes(x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor,
+                 grid: EvaluationGrid) -> np.ndarray:
+    """:func:`device_box` of many devices at once, int64 array of shape ``(N, 4)``."""
+    b = sector_bounding_boxes(x_m, y_m, orientation_deg, sensor)
+    h, n = grid.resolution_m, grid.n_side
+    ix0 = np.clip(np.ceil(b[:, 0] / h - 0.5 - 1e-9), 0, n).astype(np.int64)
+    ix1 = np.clip(np.floor(b[:, 1] / h - 0.5 + 1e-9) + 1, 0, n).astype(np.int64)
+    iy0 = np.clip(np.ceil(b[:, 2] / h - 0.5 - 1e-9), 0, n).astype(np.int64)
+    iy1 = np.clip(np.floor(b[:, 3] / h - 0.5 + 1e-9) + 1, 0, n).astype(np.int64)
+    return np.stack([iy0, np.maximum(iy0, iy1), ix0, np.maximum(ix0, ix1)], axis=1).reshape(-1, 4)
 
 
 def log_miss_box(
@@ -176,8 +188,7 @@ def _tiled_miss_sums(
     if fps is not None:
         boxes = np.array([(fp.iy0, fp.iy1, fp.ix0, fp.ix1) for fp in fps], dtype=np.int64).reshape(-1, 4)
     else:
-        boxes = np.array([device_box(xs[j], ys[j], os_[j], sensor, grid) for j in range(n_dev)],
-                         dtype=np.int64).reshape(-1, 4)
+        boxes = device_boxes(xs, ys, os_, sensor, grid)
     active = counts.any(axis=1)
     miss_sum = np.zeros(n_win, dtype=np.float64)
     map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None

@@ -145,8 +145,9 @@ def simulate_energy(
     # The loop therefore runs over the k-th request of every device at once (at most f T steps),
     # not over the T TTIs; it is exactly eq. (4) evaluated at the TTIs where it matters.
     cum_dtype = np.int32 if n_tti < 2**31 else np.int64  # harvest counts; int32 halves the memory traffic
-    cum = np.zeros((n_tti + 1, n_dev), dtype=cum_dtype)
-    np.cumsum(harvests, axis=0, dtype=cum_dtype, out=cum[1:])
+    # cumulative harvests per device, laid out (N, T + 1) so that the scan runs along contiguous memory
+    cum = np.zeros((n_dev, n_tti + 1), dtype=cum_dtype)
+    np.cumsum(np.ascontiguousarray(harvests.T), axis=1, dtype=cum_dtype, out=cum[:, 1:])
     dev_idx, t_idx = np.nonzero(requests.T)  # sorted by device, then time
     per_dev = np.bincount(dev_idx, minlength=n_dev)
     k_max = int(per_dev.max()) if n_dev else 0
@@ -163,14 +164,14 @@ def simulate_energy(
     for k in range(k_max):
         t_k = times[:, k]
         valid = t_k < n_tti
-        battery = np.minimum(cap, battery + q_h * (cum[t_k, cols] - cum[prev, cols]).astype(np.int64))
+        battery = np.minimum(cap, battery + q_h * (cum[cols, t_k] - cum[cols, prev]).astype(np.int64))
         np.maximum(high, battery, out=high)
         act = valid & (battery >= q_act)
         battery -= act * q_act
         np.minimum(low, battery, out=low)
         sensed[t_k[act], cols[act]] = True
         prev = t_k  # a sentinel (T) adds the harvests up to the horizon once, then nothing
-    battery = np.minimum(cap, battery + q_h * (cum[n_tti] - cum[prev, cols]).astype(np.int64))
+    battery = np.minimum(cap, battery + q_h * (cum[:, n_tti] - cum[cols, prev]).astype(np.int64))
     np.maximum(high, battery, out=high)
     return EnergyTrace(
         sensed=sensed,

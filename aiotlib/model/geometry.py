@@ -174,3 +174,27 @@ def sector_bounding_box(
     xs = [x_m] + [x_m + r * math.cos(math.radians(a)) for a in angles]
     ys = [y_m] + [y_m + r * math.sin(math.radians(a)) for a in angles]
     return min(xs), max(xs), min(ys), max(ys)
+
+
+def sector_bounding_boxes(
+    x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor
+) -> np.ndarray:
+    """:func:`sector_bounding_box` for many devices at once; shape ``(N, 4)``: x_lo, x_hi, y_lo, y_hi."""
+    x = np.asarray(x_m, dtype=np.float64)
+    y = np.asarray(y_m, dtype=np.float64)
+    o = np.asarray(orientation_deg, dtype=np.float64)
+    r = sensor.r_max_m * (1.0 + BOUNDARY_TOL)
+    if sensor.fov_deg >= 360.0:
+        return np.stack([x - r, x + r, y - r, y + r], axis=1)
+    half = sensor.fov_deg / 2.0
+    angles = [o - half, o + half]
+    inside = [np.ones_like(o, dtype=bool)] * 2
+    for axis_deg in (0.0, 90.0, 180.0, 270.0):
+        angles.append(np.full_like(o, axis_deg))
+        inside.append(np.abs(wrap_angle_deg(axis_deg - o)) <= half)
+    a = np.radians(np.stack(angles, axis=1))
+    ok = np.stack(inside, axis=1)
+    px = np.where(ok, x[:, None] + r * np.cos(a), x[:, None])
+    py = np.where(ok, y[:, None] + r * np.sin(a), y[:, None])
+    return np.stack([np.minimum(px.min(axis=1), x), np.maximum(px.max(axis=1), x),
+                     np.minimum(py.min(axis=1), y), np.maximum(py.max(axis=1), y)], axis=1)

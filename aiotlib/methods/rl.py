@@ -1,0 +1,272 @@
+"""The RL method (paper Sec. IV-B) and the LP+RL hybrid (Sec. IV-D): centralised episodic REINFORCE.
+
+One readable file, top to bottom (cleanrl style):
+
+* **Policy.** The base station is one agent with a stochastic policy of independent categorical
+  softmax distributions per device over (i) a position move, an offset of ``(dx, dy)`` steps of
+  ``move_step_m`` from the device's starting position, ``|dx|, |dy| <= max_offset_steps``;
+  (ii) the FoV orientation, one of ``360 / orientation_step_deg`` directions (one for FoV 360);
+  (iii) the duty-cycle level ``f_max * l / (duty_levels - 1)``, ``l = 0 .. duty_levels - 1``, so it
+  never exceeds ``f_max``. The logits are the parameters (``torch`` tensors); the starting
+  configuration (grid for RL, the LP method's deployment and duty cycles for LP+RL) gets a logit
+  bonus ``init_logit``, so it is the policy's most likely action at episode 0.
+* **Environment.** An episode samples one configuration, operates it for ``training_horizon_s``
+  with the paper's model (static pattern at the sampled duty cycles, random phases, Bernoulli
+  harvests, batteries from empty, no sensing without energy) and scores each event window ``w``
+  with eq. (10) on the coarse training grid: ``r_w = (1 - mean_j n_j(w) / W) + mu EffCov(w)``, the
+  energy term being the mean fraction of TTIs devices spent asleep. The return is
+  ``G = sum_w gamma^w r_w`` (eq. 11).
+* **Learning.** ``batch_episodes`` episodes per step are simulated at once (one vectorised
+  energy simulation of all their devices); REINFORCE with the batch-mean return as baseline:
+  loss ``= -mean_b (G_b - mean G) sum log pi(a_b)``, gradients by autograd, ``torch.optim.Adam``.
+* **Result.** After training the deployment is fixed to the policy's most likely action and the
+  learned duty cycles are applied in operation (Sec. IV-D); the per-episode returns give the
+  reward curve, and eq. (14) gives the convergence episode.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from aiotlib.config import RLMethodConfig, ScenarioConfig, method_from
+from aiotlib.model.coverage import Layout, evaluate_counts
+from aiotlib.model.deployment import Deployment
+from aiotlib.model.energy import periodic_requests, simulate_energy, window_counts
+from aiotlib.model.geometry import EvaluationGrid
+from aiotlib.model.operation import draw_phases
+
+# ----------------------------------------------------------------------------------------------
+# Convergence (paper eq. 14)
+# ----------------------------------------------------------------------------------------------
+
+
+def smooth(rewards: np.ndarray, window: int) -> np.ndarray:
+    """Trailing moving average ``r_bar_ep`` over the last ``window`` episodes (shorter at the start)."""
+    r = np.asarray(rewards, dtype=np.float64)
+    c = np.concatenate(([0.0], np.cumsum(r)))
+    idx = np.arange(1, r.size + 1)
+    lo = np.maximum(0, idx - window)
+    return (c[idx] - c[lo]) / (idx - lo)
+
+
+def convergence_episode(
+    rewards: np.ndarray, smoothing_window: int = 10, final_window: int = 20, tol: float = 0.01,
+    patience: int = 10, eps: float = 1e-5,
+) -> int | None:
+    """First episode from which the smoothed reward stays within ``tol`` of its final reference.
+
+    Eq. (14): ``|r_bar_ep - r_ref| / max(|r_ref|, eps) <= tol`` for ``patience`` consecutive
+    episodes, with ``r_ref`` the mean smoothed reward over the last ``final_window`` episodes.
+    Returns the 0-based episode index, or None if no run of ``patience`` such episodes exists.
+    """
+    r_bar = smooth(rewards, smoothing_window)
+    if r_bar.size < patience:
+        return None
+    r_ref = float(r_bar[-final_window:].mean())
+    ok = np.abs(r_bar - r_ref) / max(abs(r_ref), eps) <= tol
+    run = 0
+    for ep, good in enumerate(ok):
+        run = run + 1 if good else 0
+        if run == patience:
+            return ep - patience + 1
+    return None
+
+
+def plateaued(returns: np.ndarray, method: RLMethodConfig) -> bool:
+    """Online form of eq. (14): the last ``patience`` smoothed returns are within ``tolerance`` of
+    the mean smoothed return over the latest ``final_window`` episodes."""
+    if returns.size < method.final_window + method.patience:
+        return False
+    r_bar = smooth(returns, method.smoothing_window)
+    r_ref = float(r_bar[-method.final_window:].mean())
+    recent = r_bar[-method.patience:]
+    return bool(np.all(np.abs(recent - r_ref) / max(abs(r_ref), 1e-5) <= method.tolerance))
+
+
+# ----------------------------------------------------------------------------------------------
+# Action spaces
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ActionSpace:
+    """Per-device choices: position offsets (metres), orientations (degrees), duty levels."""
+
+    offsets_m: np.ndarray  # (n_moves, 2)
+    orientations_deg: np.ndarray  # (n_orient,)
+    duty_levels: np.ndarray  # (n_levels,)
+
+
+def action_space(scenario: ScenarioConfig, method: RLMethodConfig) -> ActionSpace:
+    k = method.max_offset_steps
+    steps = np.arange(-k, k + 1, dtype=np.float64) * method.move_step_m
+    ox, oy = np.meshgrid(steps, steps)
+    offsets = np.stack([ox.ravel(), oy.ravel()], axis=1)
+    if scenario.fov_deg >= 360.0:
+        orients = np.zeros(1)
+    else:
+        step = scenario.fov_deg / 2.0 if method.orientation_step_deg is None else method.orientation_step_deg
+        n = max(1, int(round(360.0 / step)))
+        orients = np.arange(n) * (360.0 / n)
+    levels = scenario.f_max * np.arange(method.duty_levels) / (method.duty_levels - 1)
+    return ActionSpace(offsets, orients, levels)
+
+
+def nearest_index(values: np.ndarray, targets: np.ndarray, period: float | None = None) -> np.ndarray:
+    """Index of the closest entry of ``values`` for each target (angles wrap with ``period``)."""
+    d = targets[:, None] - values[None, :]
+    if period is not None:
+        d = (d + period / 2) % period - period / 2
+    return np.argmin(np.abs(d), axis=1)
+
+
+# ----------------------------------------------------------------------------------------------
+# Environment: one batch of episodes
+# ----------------------------------------------------------------------------------------------
+
+
+def run_episodes(
+    start: Deployment, space: ActionSpace, moves: np.ndarray, orients: np.ndarray, levels: np.ndarray,
+    scenario: ScenarioConfig, method: RLMethodConfig, grid: EvaluationGrid, rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Operate B sampled configurations (action indices of shape ``(B, N)``) and score them.
+
+    Returns ``(returns (B,), mean coverage (B,), mean active fraction (B,))``.
+    """
+    b, n = moves.shape
+    region = scenario.region_m
+    x = np.clip(start.x_m[None, :] + space.offsets_m[moves, 0], 0.0, region)
+    y = np.clip(start.y_m[None, :] + space.offsets_m[moves, 1], 0.0, region)
+    o = space.orientations_deg[orients]
+    f = space.duty_levels[levels]
+    horizon = int(round(method.training_horizon_s / scenario.tti_s))
+    w = scenario.window_tti
+    phases = draw_phases(b * n, method.phase, rng)
+    requests = periodic_requests(f.ravel(), phases, horizon, method.t_on_tti)
+    sensed = simulate_energy(requests, scenario.energy, rng=rng).sensed
+    counts = window_counts(sensed, w).reshape(b, n, -1)  # (B, N, K)
+    k = counts.shape[2]
+    discount = method.gamma ** np.arange(k)
+    returns = np.empty(b)
+    coverage = np.empty(b)
+    for e in range(b):
+        layout = Layout(x[e], y[e], o[e], scenario.sensor)
+        eff = evaluate_counts(layout, counts[e], grid).window_effective_coverage
+        energy_term = 1.0 - counts[e].mean(axis=0) / w  # eq. (10), first term, per window
+        returns[e] = float(np.sum(discount * (energy_term + method.mu * eff)))
+        coverage[e] = float(eff.mean())
+    return returns, coverage, counts.mean(axis=(1, 2)) / w
+
+
+# ----------------------------------------------------------------------------------------------
+# Training
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RLResult:
+    """Output of :func:`optimize_rl`: final deployment, runtimes, reward curve, convergence."""
+
+    deployment: Deployment
+    runtime_s: float
+    runtime_breakdown_s: dict[str, float] = field(default_factory=dict)
+    episode_returns: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    episode_coverage: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    convergence_episode: int | None = None
+    convergence_time_s: float = math.nan
+    start: Deployment | None = None
+
+    def report(self) -> dict:
+        """Scalars for the deployment file's ``reported`` block."""
+        return {
+            "episodes": int(self.episode_returns.size),
+            "convergence_episode": self.convergence_episode,
+            "convergence_time_s": None if math.isnan(self.convergence_time_s) else self.convergence_time_s,
+            "final_smoothed_return": float(self.episode_returns[-16:].mean()) if self.episode_returns.size else None,
+        }
+
+
+def starting_deployment(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator):
+    """The grid (RL) or LP (LP+RL) deployment the policy starts from, with that method's runtime."""
+    from aiotlib.methods import METHODS
+
+    init = method_from(method.init, scenario.region_m)
+    result = METHODS[init.name](scenario, init, rng)
+    return result.deployment, result.runtime_s
+
+
+def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator) -> RLResult:
+    """Train the policy from its starting deployment and return the fixed final deployment."""
+    t0 = time.perf_counter()
+    start, init_runtime = starting_deployment(scenario, method, rng)
+    space = action_space(scenario, method)
+    n = start.n_devices
+    grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
+    device = torch.device("cuda" if method.device == "auto" and torch.cuda.is_available() else "cpu")
+    gen = torch.Generator(device="cpu").manual_seed(int(rng.integers(2**62)))
+
+    # Parameters: logits per device and head, biased towards the starting configuration.
+    stay = int(np.flatnonzero(np.all(space.offsets_m == 0.0, axis=1))[0])
+    o0 = nearest_index(space.orientations_deg, start.orientation_deg, period=360.0)
+    l0 = nearest_index(space.duty_levels, start.duty_cycle)
+    heads = []
+    for size, first in ((len(space.offsets_m), np.full(n, stay)), (len(space.orientations_deg), o0),
+                        (len(space.duty_levels), l0)):
+        logits = torch.zeros((n, size), dtype=torch.float64)
+        logits[torch.arange(n), torch.as_tensor(first)] = method.init_logit
+        heads.append(logits.to(device).requires_grad_(True))
+    optimiser = torch.optim.Adam(heads, lr=method.learning_rate)
+
+    returns_log, coverage_log, times_log = [], [], []
+    n_steps = max(1, math.ceil(method.episodes / method.batch_episodes))
+    env_time = 0.0
+    for _ in range(n_steps):
+        dists = [torch.distributions.Categorical(logits=h) for h in heads]
+        actions = [torch.multinomial(d.probs.cpu(), method.batch_episodes, replacement=True, generator=gen).T
+                   for d in dists]  # each (B, N)
+        t_env = time.perf_counter()
+        g, cov, _ = run_episodes(start, space, *(a.numpy() for a in actions), scenario, method, grid, rng)
+        env_time += time.perf_counter() - t_env
+        logp = sum(d.log_prob(a.to(device)).sum(dim=1) for d, a in zip(dists, actions))  # (B,)
+        adv = torch.as_tensor(g - g.mean(), dtype=torch.float64, device=device)
+        loss = -(adv * logp).mean()
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+        returns_log.extend(g.tolist())
+        coverage_log.extend(cov.tolist())
+        times_log.extend([time.perf_counter() - t0] * len(g))
+        if method.early_stop and plateaued(np.asarray(returns_log), method):
+            break
+
+    # Final deployment: the most likely action of each head; learned duty cycles in operation.
+    with torch.no_grad():
+        best = [int_array(h.argmax(dim=1)) for h in heads]
+    x = np.clip(start.x_m + space.offsets_m[best[0], 0], 0.0, scenario.region_m)
+    y = np.clip(start.y_m + space.offsets_m[best[0], 1], 0.0, scenario.region_m)
+    dep = Deployment(
+        region_m=scenario.region_m, sensor=scenario.sensor, window_tti=scenario.window_tti,
+        x_m=x, y_m=y, orientation_deg=space.orientations_deg[best[1]].copy(),
+        duty_cycle=space.duty_levels[best[2]].copy(), energy=scenario.energy,
+        horizon_tti=scenario.horizon_tti, t_on_tti=method.t_on_tti, method=method.name,
+    )
+    runtime = time.perf_counter() - t0
+    rets = np.asarray(returns_log)
+    conv = convergence_episode(rets, method.smoothing_window, method.final_window, method.tolerance, method.patience)
+    conv_time = times_log[conv] if conv is not None else math.nan
+    return RLResult(
+        deployment=dep, runtime_s=runtime,
+        runtime_breakdown_s={"init_s": init_runtime, "environment_s": env_time,
+                             "learning_s": runtime - init_runtime - env_time},
+        episode_returns=rets, episode_coverage=np.asarray(coverage_log), convergence_episode=conv,
+        convergence_time_s=conv_time, start=start,
+    )
+
+
+def int_array(t: torch.Tensor) -> np.ndarray:
+    return t.detach().cpu().numpy().astype(np.int64)
