@@ -8,6 +8,7 @@ once with one line naming the parameter and the allowed range.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -176,6 +177,7 @@ class LPMethodConfig:
     candidate_spacing_m: float = MISSING
     orientation_step_deg: Optional[float] = None
     optimisation_resolution_m: float = MISSING
+    cost_per_device: float = MISSING
     budget: Optional[float] = None
     one_per_position: bool = MISSING
     exact_milp: bool = MISSING
@@ -199,6 +201,8 @@ class LPMethodConfig:
             _finite(self.optimisation_resolution_m) and self.optimisation_resolution_m > 0,
             f"method.optimisation_resolution_m={self.optimisation_resolution_m} must be > 0",
         )
+        _require(_finite(self.cost_per_device) and self.cost_per_device > 0,
+                 f"method.cost_per_device={self.cost_per_device} must be > 0")
         if self.budget is not None:
             _require(_finite(self.budget) and self.budget > 0, f"method.budget={self.budget} must be > 0 (or null for N)")
         _require(self.milp_time_limit_s > 0, f"method.milp_time_limit_s={self.milp_time_limit_s} must be > 0")
@@ -299,16 +303,29 @@ class ProfileConfig:
     name: str = MISSING
     resolution_m: float = MISSING
     mc_runs: int = MISSING
+    training_runs: int = MISSING
     densities: list[float] = field(default_factory=list)
+    method_overrides: dict[str, Any] = field(default_factory=dict)
 
     def validate(self, region_m: float) -> None:
         _require(self.mc_runs >= 1, f"profile.mc_runs={self.mc_runs} must be >= 1")
+        _require(self.training_runs >= 1, f"profile.training_runs={self.training_runs} must be >= 1")
+        for name in self.method_overrides:
+            _require(name in METHOD_SCHEMAS, f"profile.method_overrides.{name}: unknown method; allowed: {sorted(METHOD_SCHEMAS)}")
         _require(len(self.densities) >= 1, "profile.densities must list at least one density")
         for d in self.densities:
             _require(_finite(d) and d > 0, f"profile.densities has {d}; every density must be > 0 (devices per m^2)")
             _require(round(d * region_m**2) >= 1, f"profile.densities has {d}, which gives no device on the region")
         grid = evaluation_grid(region_m, self.resolution_m, "profile.resolution_m")
         check_grid_memory(grid, name="profile.resolution_m")
+
+
+def profile_method(methods: Any, profile: Any, name: str, region_m: float) -> Any:
+    """Method ``name`` of a figure config (``methods.<name>``) with the profile's overrides applied."""
+    if name not in methods:
+        raise ConfigError(f"method {name!r} has no config under methods (add '- method@methods.{name}: {name}')")
+    overrides = (profile.get("method_overrides") or {}).get(name, {})
+    return method_from(OmegaConf.merge(methods[name], overrides), region_m)
 
 
 def evaluation_grid(region_m: float, resolution_m: float, name: str) -> EvaluationGrid:
@@ -382,8 +399,12 @@ def config_hash(obj: Any) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+@functools.lru_cache(maxsize=1)
 def code_version() -> str:
-    """Hash of the library's source files: results computed by other code are never reused."""
+    """Hash of the library's source files: results computed by other code are never reused.
+
+    Computed once per process, so a file edited while a sweep runs cannot split its results.
+    """
     h = hashlib.sha256()
     for path in sorted(PACKAGE_DIR.rglob("*.py")):
         h.update(path.relative_to(PACKAGE_DIR).as_posix().encode())

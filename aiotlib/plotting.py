@@ -115,6 +115,28 @@ def plot_density_panels(
     return fig
 
 
+def plot_reward_curve(episode_returns, smoothing_window: int = 16, convergence_episode: int | None = None,
+                      label: str = "", ax=None):
+    """Episode returns (light), their moving average (eq. 14's smoothed reward) and the convergence episode."""
+    import numpy as np
+
+    from aiotlib.methods.rl import smooth
+
+    with journal_style():
+        if ax is None:
+            _, ax = plt.subplots(figsize=(COLUMN_WIDTH_IN, 0.62 * COLUMN_WIDTH_IN))
+        r = np.asarray(episode_returns, dtype=float)
+        line = ax.plot(np.arange(r.size), r, alpha=0.25, linewidth=0.6)[0]
+        ax.plot(np.arange(r.size), smooth(r, smoothing_window), color=line.get_color(), label=label or None)
+        if convergence_episode is not None:
+            ax.axvline(convergence_episode, color=line.get_color(), linestyle=":", linewidth=0.8)
+        ax.set_xlabel("Episode")
+        ax.set_ylabel(r"Return $\sum_w \gamma^w r_w$")
+        if label:
+            ax.legend(frameon=False)
+    return ax.figure
+
+
 def git_commit() -> str:
     """The repository's HEAD commit (with ``-dirty`` when the tree has changes), or ``unknown``."""
     try:

@@ -5,6 +5,8 @@ defaults:
   - paths: default
   - method@methods.grid: grid
   - method@methods.lp: lp
+  - method@methods.rl: rl
+  - method@methods.lp_rl: lp_rl
   - figure@figure_configs.coverage_vs_density: coverage_vs_density
   - table@table_configs.grid_ablation: grid_ablation
   - table@table_configs.runtime: runtime

@@ -209,3 +209,16 @@ def test_vectorised_boxes_equal_scalar_boxes(seed, fov):
     many = device_boxes(x, y, o, s, grid)
     for j in range(20):
         assert tuple(many[j]) == device_box(x[j], y[j], o[j], s, grid)
+
+
+def test_sparse_kernel_equals_tiled_kernel():
+    from aiotlib.model.coverage import effective_coverage_sparse, sparse_footprint
+
+    g = np.random.default_rng(8)
+    grid = EvaluationGrid(6.0, 0.25)
+    layout = random_layout(g, 7, 60.0, region=6.0)
+    counts = g.integers(0, 6, size=(7, 4))
+    fps = [sparse_footprint(layout.x_m[j], layout.y_m[j], layout.orientation_deg[j], layout.sensor, grid)
+           for j in range(7)]
+    np.testing.assert_allclose(effective_coverage_sparse(fps, counts, grid.n_points),
+                               evaluate_counts(layout, counts, grid).window_effective_coverage, rtol=1e-12, atol=1e-15)

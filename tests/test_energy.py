@@ -131,3 +131,24 @@ def test_window_counts_shape_and_tail():
 def test_energy_model_rejects_bad_values(lam, f, match):
     with pytest.raises(ConfigError, match=match):
         EnergyModel(lam, f, 10)
+
+
+@pytest.mark.parametrize("f_max,duty,t_on", [(0.1, 0.1, 1), (0.01, 0.01, 1), (0.1, 0.05, 3), (0.001, 0.001, 1)])
+def test_binomial_gap_simulator_has_the_same_distribution(f_max, duty, t_on):
+    """simulate_periodic_counts vs the TTI-level simulator: same mean counts per window."""
+    from aiotlib.model.energy import simulate_periodic_counts
+
+    e = EnergyModel(0.1, f_max, 10)
+    n_dev, n_tti, w = 400, 4000, 500
+    g = np.random.default_rng(11)
+    ph = g.random(n_dev)
+    f = np.full(n_dev, duty)
+    fast = simulate_periodic_counts(f, ph, n_tti, w, e, g, t_on_tti=t_on)
+    req = periodic_requests(f, ph, n_tti, t_on)
+    slow = window_counts(simulate_energy(req, e, rng=g).sensed, w)
+    assert fast.shape == slow.shape == (n_dev, n_tti // w)
+    assert np.all(fast <= window_counts(req, w))  # never more than requested
+    for k in range(fast.shape[1]):
+        a, b = fast[:, k], slow[:, k]
+        se = np.sqrt((a.var() + b.var()) / n_dev) + 1e-9
+        assert abs(a.mean() - b.mean()) < 4.5 * se + 1e-9, (k, a.mean(), b.mean())

@@ -204,3 +204,13 @@ def test_lp_config_errors():
         lp_configs("method.lp_solver=cplex")
     with pytest.raises(ConfigError, match="method.orientation_step_deg"):
         lp_configs("method.orientation_step_deg=0")
+
+
+def test_cost_per_device_scales_the_budget():
+    from aiotlib.methods.lp import build_model
+
+    scenario, method = lp_configs("method.cost_per_device=2.5")
+    _, model = build_model(scenario, method)
+    assert np.all(model.cost == 2.5) and model.budget == pytest.approx(2.5 * scenario.devices)
+    res = optimize_lp(scenario, method, None)
+    assert res.deployment.n_devices == scenario.devices

@@ -99,3 +99,15 @@ def test_rl_config_errors():
         tiny("rl", "method.duty_levels=1")
     with pytest.raises(ConfigError, match="method.training_resolution_m"):
         tiny("rl", "method.training_resolution_m=0.7")
+
+
+def test_reward_curve_can_be_plotted(tmp_path):
+    from aiotlib.plotting import plot_reward_curve
+
+    scenario, method = tiny()
+    res = optimize_rl(scenario, method, derive_rng(0, "rl"))
+    fig = plot_reward_curve(res.episode_returns, method.smoothing_window, res.convergence_episode, label="RL")
+    fig.savefig(tmp_path / "curve.png")
+    assert (tmp_path / "curve.png").stat().st_size > 1000
+    ax = fig.axes[0]
+    assert len(ax.lines) >= 2 and len(ax.lines[0].get_xdata()) == res.episode_returns.size

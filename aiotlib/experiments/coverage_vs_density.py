@@ -16,8 +16,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from aiotlib.config import (
     compose,
-    method_from,
     profile_from,
+    profile_method,
     resolve_path,
     resolved_dict,
     scenario_from,
@@ -41,7 +41,7 @@ def _section(cfg: DictConfig) -> dict[str, Any]:
         "scenario": resolved_dict(cfg.scenario),
         "profile": resolved_dict(cfg.profile),
         "figure": resolved_dict(fig),
-        "methods": {m: resolved_dict(cfg.methods[m]) for m in fig.methods},
+        "methods": {m: resolved_dict(cfg.methods[m]) for m in fig.methods},  # profile overrides are in "profile"
         "seed": int(cfg.seed),
     }
 
@@ -52,18 +52,10 @@ def validate(cfg: DictConfig) -> None:
     base = scenario_from(cfg.scenario)
     profile_from(cfg.profile, base.region_m)
     for m in fig.methods:
-        if m not in cfg.methods:
-            raise_missing(m)
-        method_from(cfg.methods[m], base.region_m)
+        profile_method(cfg.methods, cfg.profile, m, base.region_m)
     for fov in fig.fov_deg:
         for f_max in fig.f_max:
             scenario_from(OmegaConf.merge(cfg.scenario, {"fov_deg": fov, "f_max": f_max}))
-
-
-def raise_missing(method: str) -> None:
-    from aiotlib.errors import ConfigError
-
-    raise ConfigError(f"figure_configs.{FIGURE}.methods lists {method!r}, which has no config under methods")
 
 
 def _part_ids(cfg: DictConfig) -> list[str]:
@@ -99,13 +91,15 @@ def compute_part(cfg: DictConfig, fov: float, f_max: float, density: float) -> p
         "resolution_m": profile.resolution_m,
     }
     for name in fig.methods:
-        method = method_from(cfg.methods[name], scenario.region_m)
+        method = profile_method(cfg.methods, cfg.profile, name, scenario.region_m)
         fps_cache: dict = {}
         result_cache: dict = {}
         for run in range(profile.mc_runs):
+            # a run redraws phases and harvests; a learning method is trained profile.training_runs times
             out = optimize_and_evaluate(
                 scenario, method, profile.resolution_m, int(cfg.seed), FIGURE, fov, f_max, density, name, run,
                 footprint_cache=fps_cache, result_cache=result_cache,
+                method_keys=(FIGURE, fov, f_max, density, name, "training", run % profile.training_runs),
             )
             rows.append({**common, "method": name, "run": run,
                          "mean_effective_coverage": out.coverage.mean_effective_coverage,

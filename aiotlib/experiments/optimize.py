@@ -33,22 +33,26 @@ class OptimizeOutcome:
 
 def optimize_and_evaluate(
     scenario, method, resolution_m: float, seed: int, *keys: object, footprint_cache: dict | None = None,
-    result_cache: dict | None = None,
+    result_cache: dict | None = None, method_keys: tuple | None = None,
 ) -> OptimizeOutcome:
     """Run ``method`` on ``scenario`` and evaluate it at ``resolution_m`` from empty batteries.
 
-    Randomness: the method draws from ``derive_rng(seed, *keys, "method")`` and the operation
-    (phases, harvests) from ``derive_rng(seed, *keys, "operation")``. ``footprint_cache`` (a
-    dict) lets Monte Carlo runs of an identical layout share the sector footprints;
-    ``result_cache`` (a dict, one per scenario and method) lets them share one optimisation when
-    the method is deterministic (``DETERMINISTIC``), which changes no number.
+    Randomness: the method draws from ``derive_rng(seed, *method_keys, "method")`` (``method_keys``
+    defaults to ``keys``) and the operation (phases, harvests) from
+    ``derive_rng(seed, *keys, "operation")``. ``footprint_cache`` (a dict) lets Monte Carlo runs
+    of an identical layout share the sector footprints; ``result_cache`` (a dict, one per scenario
+    and method) lets runs share an optimisation: always for a deterministic method
+    (``DETERMINISTIC``), and for the others between runs with the same ``method_keys`` (a
+    profile's ``training_runs``). Neither cache changes a number.
     """
-    if result_cache is not None and DETERMINISTIC[method.name](method) and "result" in result_cache:
-        result = result_cache["result"]
+    mkeys = tuple(keys) if method_keys is None else tuple(method_keys)
+    cache_key = "deterministic" if DETERMINISTIC[method.name](method) else mkeys
+    if result_cache is not None and cache_key in result_cache:
+        result = result_cache[cache_key]
     else:
-        result = METHODS[method.name](scenario, method, derive_rng(seed, *keys, "method"))
-        if result_cache is not None and DETERMINISTIC[method.name](method):
-            result_cache["result"] = result
+        result = METHODS[method.name](scenario, method, derive_rng(seed, *mkeys, "method"))
+        if result_cache is not None:
+            result_cache[cache_key] = result
     dep = copy.copy(result.deployment)
     phase_mode = getattr(method, "phase", "random")
     counts = simulate_counts(dep, derive_rng(seed, *keys, "operation"), phase_mode=phase_mode)

@@ -371,15 +371,15 @@ class LPResult:
 
 
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:
-    """Candidates and eq. (11) for a scenario (unit cost, budget N unless configured)."""
+    """Candidates and eq. (11) for a scenario: cost ``c_m = cost_per_device``, budget ``N c`` unless set."""
     sensor = scenario.sensor
     cands = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, method.orientation_step_deg)
     grid = EvaluationGrid(scenario.region_m, method.optimisation_resolution_m)
     a = coverage_matrix(cands, sensor, grid)
-    budget = float(scenario.devices if method.budget is None else method.budget)
+    budget = float(scenario.devices * method.cost_per_device if method.budget is None else method.budget)
     model = MaxCoverageModel(
         a=a,
-        cost=np.ones(cands.size),
+        cost=np.full(cands.size, float(method.cost_per_device)),
         budget=budget,
         groups=cands.position_id if method.one_per_position else None,
         name=f"eq.11[FoV={scenario.fov_deg:g}, N={scenario.devices}, M={cands.size}, P={grid.n_points}]",

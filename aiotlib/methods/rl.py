@@ -34,9 +34,9 @@ import numpy as np
 import torch
 
 from aiotlib.config import RLMethodConfig, ScenarioConfig, method_from
-from aiotlib.model.coverage import Layout, evaluate_counts
+from aiotlib.model.coverage import effective_coverage_sparse, sparse_footprint
 from aiotlib.model.deployment import Deployment
-from aiotlib.model.energy import periodic_requests, simulate_energy, window_counts
+from aiotlib.model.energy import simulate_periodic_counts
 from aiotlib.model.geometry import EvaluationGrid
 from aiotlib.model.operation import draw_phases
 
@@ -133,34 +133,39 @@ def nearest_index(values: np.ndarray, targets: np.ndarray, period: float | None 
 def run_episodes(
     start: Deployment, space: ActionSpace, moves: np.ndarray, orients: np.ndarray, levels: np.ndarray,
     scenario: ScenarioConfig, method: RLMethodConfig, grid: EvaluationGrid, rng: np.random.Generator,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    cache: dict,
+) -> tuple[np.ndarray, np.ndarray]:
     """Operate B sampled configurations (action indices of shape ``(B, N)``) and score them.
 
-    Returns ``(returns (B,), mean coverage (B,), mean active fraction (B,))``.
+    The energy model runs for all ``B N`` devices at once (binomial harvests between requests,
+    :func:`~aiotlib.model.energy.simulate_periodic_counts`); effective coverage uses sparse
+    footprints on the training grid, cached per (device, move, orientation) in ``cache``.
+    Returns ``(returns (B,), mean effective coverage (B,))``.
     """
     b, n = moves.shape
-    region = scenario.region_m
-    x = np.clip(start.x_m[None, :] + space.offsets_m[moves, 0], 0.0, region)
-    y = np.clip(start.y_m[None, :] + space.offsets_m[moves, 1], 0.0, region)
-    o = space.orientations_deg[orients]
-    f = space.duty_levels[levels]
     horizon = int(round(method.training_horizon_s / scenario.tti_s))
     w = scenario.window_tti
+    f = space.duty_levels[levels]
     phases = draw_phases(b * n, method.phase, rng)
-    requests = periodic_requests(f.ravel(), phases, horizon, method.t_on_tti)
-    sensed = simulate_energy(requests, scenario.energy, rng=rng).sensed
-    counts = window_counts(sensed, w).reshape(b, n, -1)  # (B, N, K)
-    k = counts.shape[2]
-    discount = method.gamma ** np.arange(k)
+    counts = simulate_periodic_counts(f.ravel(), phases, horizon, w, scenario.energy, rng, method.t_on_tti)
+    counts = counts.reshape(b, n, -1)  # (B, N, K)
+    discount = method.gamma ** np.arange(counts.shape[2])
     returns = np.empty(b)
     coverage = np.empty(b)
     for e in range(b):
-        layout = Layout(x[e], y[e], o[e], scenario.sensor)
-        eff = evaluate_counts(layout, counts[e], grid).window_effective_coverage
+        fps = []
+        for j in range(n):
+            key = (j, int(moves[e, j]), int(orients[e, j]))
+            if key not in cache:
+                x = min(max(start.x_m[j] + space.offsets_m[key[1], 0], 0.0), scenario.region_m)
+                y = min(max(start.y_m[j] + space.offsets_m[key[1], 1], 0.0), scenario.region_m)
+                cache[key] = sparse_footprint(x, y, space.orientations_deg[key[2]], scenario.sensor, grid)
+            fps.append(cache[key])
+        eff = effective_coverage_sparse(fps, counts[e], grid.n_points)
         energy_term = 1.0 - counts[e].mean(axis=0) / w  # eq. (10), first term, per window
         returns[e] = float(np.sum(discount * (energy_term + method.mu * eff)))
         coverage[e] = float(eff.mean())
-    return returns, coverage, counts.mean(axis=(1, 2)) / w
+    return returns, coverage
 
 
 # ----------------------------------------------------------------------------------------------
@@ -223,6 +228,7 @@ def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random
     optimiser = torch.optim.Adam(heads, lr=method.learning_rate)
 
     returns_log, coverage_log, times_log = [], [], []
+    cache: dict = {}
     n_steps = max(1, math.ceil(method.episodes / method.batch_episodes))
     env_time = 0.0
     for _ in range(n_steps):
@@ -230,7 +236,7 @@ def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random
         actions = [torch.multinomial(d.probs.cpu(), method.batch_episodes, replacement=True, generator=gen).T
                    for d in dists]  # each (B, N)
         t_env = time.perf_counter()
-        g, cov, _ = run_episodes(start, space, *(a.numpy() for a in actions), scenario, method, grid, rng)
+        g, cov = run_episodes(start, space, *(a.numpy() for a in actions), scenario, method, grid, rng, cache)
         env_time += time.perf_counter() - t_env
         logp = sum(d.log_prob(a.to(device)).sum(dim=1) for d, a in zip(dists, actions))  # (B,)
         adv = torch.as_tensor(g - g.mean(), dtype=torch.float64, device=device)

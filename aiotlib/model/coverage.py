@@ -161,6 +161,38 @@ def physical_memory_bytes() -> int:
         return 8 * 2**30
 
 
+@dataclass(frozen=True)
+class SparseFootprint:
+    """The non-zero ``log(1 - p_j(i))`` of one device: flat point indices and values (coarse grids)."""
+
+    index: np.ndarray  # int64, row-major point index
+    log_miss: np.ndarray  # float64, same length
+
+
+def sparse_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> SparseFootprint:
+    """:func:`device_footprint` as flat non-zero entries."""
+    fp = device_footprint(x_m, y_m, orientation_deg, sensor, grid)
+    ry, rx = np.nonzero(fp.log_miss)
+    return SparseFootprint((ry + fp.iy0) * grid.n_side + (rx + fp.ix0), fp.log_miss[ry, rx])
+
+
+def effective_coverage_sparse(fps: list[SparseFootprint], counts: np.ndarray, n_points: int) -> np.ndarray:
+    """``EffCov(w)`` from sparse footprints: one ``bincount`` per window over all devices' entries.
+
+    Same quantity as :func:`evaluate_counts` (tests check it); faster when the grid is coarse and
+    the same footprints serve many count matrices (RL training).
+    """
+    counts = np.asarray(counts)
+    index = np.concatenate([fp.index for fp in fps])
+    values = np.concatenate([fp.log_miss for fp in fps])
+    owner = np.repeat(np.arange(len(fps)), [fp.index.size for fp in fps])
+    out = np.empty(counts.shape[1])
+    for k in range(counts.shape[1]):
+        s = np.bincount(index, weights=values * counts[owner, k], minlength=n_points)
+        out[k] = 1.0 - np.exp(s).sum() / n_points
+    return out
+
+
 #: Side of the square tiles of grid points the kernel works on (the tile accumulator stays in cache).
 TILE = 128
 

@@ -181,6 +181,20 @@ def simulate_energy(
     )
 
 
+def _check_schedule(duty_cycle, phase, t_on_tti: int) -> tuple[np.ndarray, np.ndarray]:
+    f = np.asarray(duty_cycle, dtype=np.float64)
+    ph = np.asarray(phase, dtype=np.float64)
+    if t_on_tti < 1:
+        raise ConfigError(f"t_on_tti={t_on_tti!r} must be >= 1")
+    if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
+        raise ConfigError("duty_cycle must be in [0, 1]")
+    if f.shape != ph.shape:
+        raise ConfigError(f"phase shape {ph.shape} != duty_cycle shape {f.shape}")
+    if np.any(~np.isfinite(ph)) or np.any(ph < 0) or np.any(ph >= 1):
+        raise ConfigError("phase must be in [0, 1)")
+    return f, ph
+
+
 def periodic_requests(
     duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, t_on_tti: int = 1
 ) -> np.ndarray:
@@ -200,29 +214,82 @@ def periodic_requests(
     Returns:
         Bool array ``a_j(t)`` of shape ``(T, N)``.
     """
-    f = np.asarray(duty_cycle, dtype=np.float64)
-    ph = np.asarray(phase, dtype=np.float64)
-    if t_on_tti < 1:
-        raise ConfigError(f"t_on_tti={t_on_tti!r} must be >= 1")
-    if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
-        raise ConfigError("duty_cycle must be in [0, 1]")
-    if np.any(~np.isfinite(ph)) or np.any(ph < 0) or np.any(ph >= 1):
-        raise ConfigError("phase must be in [0, 1)")
+    f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
     n_dev = f.shape[0]
     req = np.zeros((n_tti, n_dev), dtype=bool)
-    active = np.flatnonzero(f > 0)
-    if active.size == 0 or n_tti == 0:
-        return req
-    period = t_on_tti / f[active]
+    times = periodic_request_times(f, ph, n_tti, t_on_tti)
+    rows, cols = np.nonzero(times < n_tti)
+    req[times[rows, cols], rows] = True
+    return req
+
+
+def periodic_request_times(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, t_on_tti: int = 1) -> np.ndarray:
+    """The TTIs of :func:`periodic_requests`, per device, ascending, padded with the sentinel ``T``.
+
+    Returns an int64 array of shape ``(N, R)`` (R the largest number of requests of a device).
+    Inputs are not re-validated here; :func:`periodic_requests` and the simulators check them.
+    """
+    f = np.asarray(duty_cycle, dtype=np.float64)
+    ph = np.asarray(phase, dtype=np.float64)
+    n_dev = f.shape[0]
+    active = f > 0
+    if not active.any() or n_tti == 0:
+        return np.full((n_dev, 0), n_tti, dtype=np.int64)
+    period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
     n_periods = int(np.ceil(n_tti / period.min())) + 2
     k = np.arange(n_periods, dtype=np.float64)[None, :]
-    first = np.ceil(k * period[:, None] - ph[active, None] * period[:, None])  # (A, K) first TTI of each burst
-    for offset in range(t_on_tti):
-        t = first + offset
-        ok = (t >= 0) & (t < n_tti)
-        rows, cols = np.nonzero(ok)
-        req[t[rows, cols].astype(np.int64), active[rows]] = True
-    return req
+    with np.errstate(invalid="ignore"):
+        first = np.ceil(k * period[:, None] - ph[:, None] * period[:, None])  # (N, K) first TTI of each burst
+    t = first[:, :, None] + np.arange(t_on_tti)[None, None, :]
+    t = t.reshape(n_dev, -1)
+    ok = active[:, None] & (t >= 0) & (t < n_tti)
+    times = np.where(ok, t, n_tti).astype(np.int64)
+    times.sort(axis=1)
+    width = int(ok.sum(axis=1).max())
+    return times[:, :width]
+
+
+def simulate_periodic_counts(
+    duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
+    rng: np.random.Generator, t_on_tti: int = 1,
+) -> np.ndarray:
+    """``n_j(w)`` of a static periodic schedule through eq. (4), without a T x N matrix.
+
+    Same model as :func:`periodic_requests` + :func:`simulate_energy` + :func:`window_counts`, but
+    the harvests between two consecutive requests of a device are drawn at once as
+    ``Binomial(gap, lambda)`` (the sum of ``gap`` independent Bernoulli harvests), which is the
+    same distribution with far fewer draws. Used where only window counts are needed (RL
+    training); the evaluation path keeps the TTI-level harvests.
+
+    Returns:
+        int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
+    """
+    f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
+    times = periodic_request_times(f, ph, n_tti, t_on_tti)
+    n_dev, n_req = times.shape
+    q_act, q_h = energy.quanta
+    cap = energy.capacity_quanta
+    prev = np.concatenate([np.zeros((n_dev, 1), dtype=np.int64), times[:, :-1]], axis=1)
+    gains = rng.binomial(times - prev, energy.harvest_probability) * q_h  # harvests in [t_{k-1}, t_k)
+    # request-major copies, so that each step of the loop reads contiguous rows
+    gains_t = np.ascontiguousarray(gains.T)
+    valid_t = np.ascontiguousarray((times < n_tti).T)
+    battery = np.zeros(n_dev, dtype=np.int64)
+    sensed_t = np.zeros((n_req, n_dev), dtype=bool)
+    for k in range(n_req):
+        battery += gains_t[k]
+        np.minimum(battery, cap, out=battery)
+        act = sensed_t[k]
+        np.greater_equal(battery, q_act, out=act)
+        act &= valid_t[k]
+        battery -= act * q_act
+    sensed = sensed_t.T
+    n_win = n_tti // window_tti
+    win = times // window_tti
+    keep = sensed & (win < n_win)
+    rows = np.nonzero(keep)[0]
+    flat = rows * n_win + win[keep]
+    return np.bincount(flat, minlength=n_dev * n_win).reshape(n_dev, n_win).astype(np.int64)
 
 
 def window_counts(sensed: np.ndarray, window_tti: int) -> np.ndarray:

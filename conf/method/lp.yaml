@@ -3,7 +3,8 @@ name: lp
 candidate_spacing_m: 1.0        # candidate positions: cell centres of a 1 m lattice (400 sites on 20 x 20 m)
 orientation_step_deg: null      # null: FoV / 2 (60 deg -> 12 orientations, 180 -> 4, 360 -> 1)
 optimisation_resolution_m: 0.5  # coarse grid of the P points of a_{i,m} (1,600 points; 0.25 m makes the IPM 10-20x slower, README)
-budget: null                    # C_budget with unit cost c_m = 1; null: N devices
+cost_per_device: 1.0            # c_m, the same for every candidate configuration
+budget: null                    # C_budget; null: N * cost_per_device (N devices)
 one_per_position: false         # eq. (11) as written allows co-located configurations; true adds the grouping constraint
 exact_milp: false               # true: solve eq. (11) exactly (HiGHS B&B) instead of Algorithm 1
 milp_time_limit_s: 60.0         # time limit of the exact MILP; the optimality gap is reported

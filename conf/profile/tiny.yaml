@@ -2,4 +2,8 @@
 name: tiny
 resolution_m: 0.5
 mc_runs: 2
+training_runs: 1
 densities: [0.02, 0.25]
+method_overrides:
+  rl: {episodes: 32, training_horizon_s: 1.0}
+  lp_rl: {episodes: 32, training_horizon_s: 1.0}
