@@ -11,11 +11,11 @@ KERNEL      := aiot-coverage
 PROFILE     ?= quick
 NAME        ?= coverage_vs_density
 
-.PHONY: help env test figures figure lab bench lock clean-figures
+.PHONY: help env test figures figure table lab bench lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
-	@echo "  variables: PROFILE=$(PROFILE) (quick|paper)  NAME=<figure> for 'make figure'"
+	@echo "  variables: PROFILE=$(PROFILE) (quick|paper)  NAME=<figure or table> for 'make figure' / 'make table'"
 
 $(STAMP): environment.lock pyproject.toml
 	@echo ">> creating $(VENV) from environment.lock"
@@ -36,6 +36,9 @@ figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=q
 
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[]
+
+table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]
 
 bench: $(STAMP) ## benchmarks of the hot paths (timings printed, never asserted)
 	$(PY) -m aiotlib.experiments.bench
