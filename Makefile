@@ -40,7 +40,7 @@ figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
 table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]
 
-bench: $(STAMP) ## benchmarks of the hot paths (timings printed, never asserted)
+bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
 	$(PY) -m aiotlib.experiments.bench
 
 lab: $(STAMP) ## open JupyterLab on notebooks/ (extra flags: LAB_ARGS=--no-browser)

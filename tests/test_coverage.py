@@ -222,3 +222,15 @@ def test_sparse_kernel_equals_tiled_kernel():
            for j in range(7)]
     np.testing.assert_allclose(effective_coverage_sparse(fps, counts, grid.n_points),
                                evaluate_counts(layout, counts, grid).window_effective_coverage, rtol=1e-12, atol=1e-15)
+
+
+def test_tiled_kernel_equals_the_dense_benchmark_baseline():
+    from aiotlib.experiments.bench import dense_reference
+
+    g = np.random.default_rng(21)
+    grid = EvaluationGrid(6.0, 0.2)
+    for fov in (60.0, 360.0):
+        layout = random_layout(g, 9, fov, region=6.0)
+        counts = g.integers(0, 50, size=(9, 5))
+        np.testing.assert_allclose(evaluate_counts(layout, counts, grid).window_effective_coverage,
+                                   dense_reference(layout, counts, grid), rtol=1e-12, atol=1e-14)

@@ -1,96 +1,221 @@
-"""``make bench``: timings of the hot paths and of the grid method, next to the paper's runtimes.
+"""``make bench``: timings of the hot paths and of every method, next to the paper's runtimes.
 
-Timings are printed, never asserted (tests never time anything). Each case runs ``repeat`` times
-and reports the best and the median wall-clock time on this machine.
+Writes ``BENCHMARKS.md`` and ``BENCHMARKS.json`` at the repository root and
+``figures/scaling.{pdf,png}``. Timings are medians over repeats on this machine, never asserted
+in tests. Cases:
+
+* the effective-coverage kernel for N in {25, 100, 400}, FoV {60, 360}, 10 windows, at
+  h = 1, 2, 5, 10 cm, with its throughput (point-updates per second: sector-box points times
+  windows, summed over devices), beside a dense numpy reference (a P x N matrix of
+  ``log(1 - p)`` and one matrix product) timed in the same run where its matrix fits in 1 GiB;
+* the energy simulator for N = 400 over 10,000 TTIs;
+* each method end to end on the paper's representative scenario (N = 100, FoV 60 deg,
+  f_max = 0.1), with the ratio to the paper's reported time (``conf/table/runtime.yaml``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import platform
 import statistics
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-from aiotlib.config import compose, method_from, scenario_from
-from aiotlib.methods.grid import optimize_grid
-from aiotlib.methods.lp import optimize_lp
-from aiotlib.model.coverage import Layout, evaluate_counts
+from aiotlib.config import REPO_DIR, compose, method_from, scenario_from
+from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts
+from aiotlib.model.deployment import atomic_write_text
 from aiotlib.model.energy import EnergyModel, window_counts
-from aiotlib.model.geometry import EvaluationGrid, Sensor
+from aiotlib.model.geometry import EvaluationGrid, Sensor, detection_probability
 from aiotlib.model.operation import operate_static_schedule
+from aiotlib.rng import derive_rng
 
-def timed(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
+DENSE_LIMIT_BYTES = 2**30
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux ``/proc/cpuinfo``), else what ``platform`` knows."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def timed(fn: Callable[[], object], repeat: int) -> list[float]:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return min(times), statistics.median(times)
+    return times
+
+
+def dense_reference(layout: Layout, counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray:
+    """EffCov per window from a dense P x N matrix of log(1 - p): the simple baseline."""
+    axis = grid.axis_m()
+    px, py = np.meshgrid(axis, axis)
+    px, py = px.ravel(), py.ravel()
+    cols = []
+    for j in range(layout.n_devices):
+        p = detection_probability(px - layout.x_m[j], py - layout.y_m[j], layout.orientation_deg[j], layout.sensor)
+        with np.errstate(divide="ignore"):
+            cols.append(np.maximum(np.log1p(-p), -745.0))
+    log_miss = np.stack(cols, axis=1)  # (P, N)
+    return 1.0 - np.exp(log_miss @ counts).mean(axis=0)
+
+
+def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
+    rows = []
+    energy = EnergyModel(0.1, 0.1, 10)
+    for n in (25, 100, 400):
+        g = derive_rng(0, "bench", "layout", n)
+        xy = g.random((2, n)) * 20.0
+        orient = g.random(n) * 360.0
+        counts = window_counts(operate_static_schedule(np.full(n, 0.1), energy, 10_000, g).sensed, 1000)
+        for fov in (60.0, 360.0):
+            layout = Layout(xy[0], xy[1], orient, Sensor(fov, 3.0, 1.0))
+            for h in resolutions:
+                grid = EvaluationGrid(20.0, h)
+                boxes = device_boxes(layout.x_m, layout.y_m, layout.orientation_deg, layout.sensor, grid)
+                updates = int(((boxes[:, 1] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 2])).sum()) * counts.shape[1]
+                reps = repeat if grid.n_points * n < 4e8 else 1
+                t = timed(lambda: evaluate_counts(layout, counts, grid), reps)
+                row = {"n_devices": n, "fov_deg": fov, "resolution_m": h, "points": grid.n_points,
+                       "median_s": statistics.median(t), "repeats": reps,
+                       "point_updates_per_s": updates / statistics.median(t)}
+                if grid.n_points * n * 8 * 2 <= DENSE_LIMIT_BYTES:
+                    td = timed(lambda: dense_reference(layout, counts, grid), reps)
+                    ref = dense_reference(layout, counts, grid)
+                    ours = evaluate_counts(layout, counts, grid).window_effective_coverage
+                    row["dense_median_s"] = statistics.median(td)
+                    row["dense_max_abs_diff"] = float(np.abs(ref - ours).max())
+                rows.append(row)
+    return rows
+
+
+def method_cases(repeat: int) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    from aiotlib.methods import METHODS
+
+    paper = {k: float(v) for k, v in compose("figures", []).table_configs.runtime.paper_runtime_s.items()}
+    # warm-up: torch's first use in a process costs about a second that is not the method's
+    warm = compose("optimize", ["method=rl", "scenario.n_devices=4", "method.episodes=4", "method.batch_episodes=2"])
+    METHODS["rl"](scenario_from(warm.scenario), method_from(warm.method, 20.0), derive_rng(0, "warm-up"))
+    rows = []
+    for name in ("grid", "lp", "rl", "lp_rl"):
+        cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
+                                   "scenario.f_max=0.1"])
+        scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
+        results = []
+        reps = repeat if name in ("grid", "lp") else 1
+        t = timed(lambda: results.append(METHODS[name](scenario, method, derive_rng(0, "bench", name))), reps)
+        res = results[-1]
+        row = {"method": name, "median_s": statistics.median(t), "repeats": reps, "paper_s": paper.get(name),
+               "speedup_vs_paper": paper[name] / statistics.median(t) if name in paper else None,
+               "breakdown_s": dict(getattr(res, "runtime_breakdown_s", {}))}
+        if hasattr(res, "report"):
+            row["report"] = res.report()
+        rows.append(row)
+    return rows, paper
+
+
+def scaling_plot(kernel: list[dict[str, Any]], path_stem) -> dict[str, float]:
+    """Time vs N (h = 5 cm) and vs P (N = 100), FoV 360, log-log, with fitted exponents."""
+    import matplotlib.pyplot as plt
+
+    from aiotlib.plotting import COLUMN_WIDTH_IN, journal_style, provenance, save_figure
+
+    fits = {}
+    with journal_style():
+        fig, axes = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH_IN, 0.7 * COLUMN_WIDTH_IN))
+        by_n = sorted((r["n_devices"], r["median_s"]) for r in kernel if r["fov_deg"] == 360 and r["resolution_m"] == 0.05)
+        by_p = sorted((r["points"], r["median_s"]) for r in kernel if r["fov_deg"] == 360 and r["n_devices"] == 100)
+        for ax, data, label, key in ((axes[0], by_n, "devices N (h = 5 cm)", "N"),
+                                     (axes[1], by_p, "evaluation points P (N = 100)", "P")):
+            x, y = np.array(data, dtype=float).T
+            slope = float(np.polyfit(np.log(x), np.log(y), 1)[0])
+            fits[f"exponent_{key}"] = slope
+            ax.loglog(x, y, "o-", label=f"kernel, fitted exponent {slope:.2f}")
+            ax.set_xlabel(label)
+            ax.set_ylabel("time (s)")
+            ax.legend(frameon=False)
+        fig.tight_layout()
+        save_figure(fig, path_stem, provenance("bench", "bench", {"figure": "scaling", **fits}))
+        plt.close(fig)
+    return fits
+
+
+def write_markdown(data: dict[str, Any]) -> str:
+    m = data["machine"]
+    lines = [
+        "# Benchmarks",
+        "",
+        f"Generated by `make bench` on {m['machine']} ({m['processor']}, {m['cores']} cores), "
+        f"Python {m['python']}, numpy {m['numpy']}. Medians over repeats; one core (no parallelism). "
+        "The paper's times are MATLAB R2023a on an i7-12700H laptop (Sec. V-D), so ratios compare orders of magnitude.",
+        "",
+        "## Methods on the representative scenario (N = 100, FoV 60°, f_max = 0.1)",
+        "",
+        "| method | ours (s) | paper (s) | paper / ours | where the time goes (s) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in data["methods"]:
+        brk = ", ".join(f"{k} {v:.3f}" for k, v in r["breakdown_s"].items()) or "—"
+        lines.append(f"| {r['method']} | {r['median_s']:.4f} | {r['paper_s']:.3f} | {r['speedup_vs_paper']:.1f}× | {brk} |")
+    lines += [
+        "",
+        f"Energy simulator, N = 400, T = 10,000 TTIs: {data['simulator_median_s']:.3f} s.",
+        "",
+        "## Effective-coverage kernel (10 windows)",
+        "",
+        "| N | FoV | h (m) | points | ours (s) | point-updates/s | dense numpy (s) | max abs diff |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in data["kernel"]:
+        dense = f"{r['dense_median_s']:.3f}" if "dense_median_s" in r else "— (matrix > 1 GiB)"
+        diff = f"{r['dense_max_abs_diff']:.1e}" if "dense_max_abs_diff" in r else "—"
+        lines.append(f"| {r['n_devices']} | {r['fov_deg']:g}° | {r['resolution_m']} | {r['points']:,} | "
+                     f"{r['median_s']:.4f} | {r['point_updates_per_s']:.2e} | {dense} | {diff} |")
+    f = data["scaling"]
+    lines += [
+        "",
+        f"Scaling (`figures/scaling.png`, FoV 360°): time ∝ N^{f['exponent_N']:.2f} at h = 5 cm and "
+        f"∝ P^{f['exponent_P']:.2f} at N = 100. The paper's analysis (Sec. IV-E) counts O(P M) for the "
+        "coverage matrix; the kernel touches only sector boxes, so its work grows with N times the points "
+        "per sector (∝ P at fixed N), not with P times N.",
+    ]
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench")
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--skip-1cm", action="store_true", help="skip the h = 1 cm kernel case")
+    parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1])
     args = parser.parse_args(argv)
-    rng = np.random.default_rng(0)
-    n = 400
-    energy = EnergyModel(0.1, 0.1, 10)
-    rows = []
+    sim = timed(lambda: operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000,
+                                                derive_rng(0, "bench", "sim")), args.repeat)
+    kernel = kernel_cases(args.repeat, sorted(args.resolutions))
+    methods, _ = method_cases(args.repeat)
+    import os
 
-    def sim():
-        return operate_static_schedule(np.full(n, 0.1), energy, 10_000, np.random.default_rng(1))
-
-    rows.append(("energy simulator, N=400, T=10,000 TTIs, f=0.1", *timed(sim, args.repeat)))
-    counts = window_counts(sim().sensed, 1000)
-    layout = Layout(rng.random(n) * 20, rng.random(n) * 20, rng.random(n) * 360, Sensor(360.0, 3.0, 1.0))
-    for h in (0.05, 0.01):
-        if h == 0.01 and args.skip_1cm:
-            continue
-        grid = EvaluationGrid(20.0, h)
-        rows.append((f"coverage kernel, N=400, FoV 360, K=10, h={h} m ({grid.n_points:,} points)",
-                     *timed(lambda: evaluate_counts(layout, counts, grid), max(1, args.repeat if h > 0.01 else 1))))
-    cfg = compose("optimize", ["scenario.n_devices=100", "scenario.fov_deg=60", "scenario.f_max=0.1"])
-    scenario, method = scenario_from(cfg.scenario), method_from(cfg.method)
-    rows.append(("grid method (optimisation only), N=100, FoV 60, f_max=0.1",
-                 *timed(lambda: optimize_grid(scenario, method, np.random.default_rng(0)), args.repeat)))
-    lp_cfg = compose("optimize", ["method=lp", "scenario.n_devices=100", "scenario.fov_deg=60", "scenario.f_max=0.1"])
-    lp_scenario, lp_method = scenario_from(lp_cfg.scenario), method_from(lp_cfg.method, 20.0)
-    breakdowns = []
-
-    def lp_run():
-        breakdowns.append(optimize_lp(lp_scenario, lp_method, None).runtime_breakdown_s)
-
-    rows.append(("LP method (matrix + relaxation + Algorithm 1 + knapsack), N=100, FoV 60, f_max=0.1",
-                 *timed(lp_run, args.repeat)))
-    from aiotlib.methods.rl import optimize_rl
-    from aiotlib.rng import derive_rng
-
-    rl_reports = {}
-    for name in ("rl", "lp_rl"):
-        rl_cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
-                                      "scenario.f_max=0.1"])
-        rl_scenario, rl_method = scenario_from(rl_cfg.scenario), method_from(rl_cfg.method, 20.0)
-
-        def rl_run(s=rl_scenario, m=rl_method, key=name):
-            rl_reports[key] = optimize_rl(s, m, derive_rng(0, "bench", key))
-
-        rows.append((f"{name} method ({rl_method.episodes} episodes), N=100, FoV 60, f_max=0.1", *timed(rl_run, 1)))
-    print(f"# aiot-coverage benchmarks ({platform.processor() or platform.machine()}, Python {platform.python_version()})")
-    print(f"{'case':<90} {'best s':>9} {'median s':>9}")
-    for name, best, med in rows:
-        print(f"{name:<90} {best:9.4f} {med:9.4f}")
-    best = min(breakdowns, key=lambda b: sum(b.values()))
-    print("LP method, where the time goes (best run): " + ", ".join(f"{k} {v:.3f}" for k, v in best.items()))
-    for key, res in rl_reports.items():
-        conv = res.convergence_episode
-        print(f"{key}: " + ", ".join(f"{k} {v:.3f}" for k, v in res.runtime_breakdown_s.items())
-              + f"; eq. (14) convergence at episode {conv} after {res.convergence_time_s:.2f} s")
-    paper = dict(compose("figures", []).table_configs.runtime.paper_runtime_s)
-    print(f"paper's reported runtimes (MATLAB, laptop; conf/table/runtime.yaml): {paper}")
+    data = {
+        "machine": {"machine": platform.machine(), "processor": cpu_model(), "cores": os.cpu_count(),
+                    "python": platform.python_version(), "numpy": np.__version__},
+        "simulator_median_s": statistics.median(sim),
+        "kernel": kernel,
+        "methods": methods,
+    }
+    data["scaling"] = scaling_plot(kernel, REPO_DIR / "figures" / "scaling")
+    atomic_write_text(REPO_DIR / "BENCHMARKS.json", json.dumps(data, indent=1) + "\n")
+    text = write_markdown(data)
+    atomic_write_text(REPO_DIR / "BENCHMARKS.md", text)
+    print(text)
     return 0
 
 
