@@ -187,9 +187,12 @@ def _lp_matrices(model: MaxCoverageModel):
     return obj, sp.vstack(rows, format="csr"), np.concatenate(rhs)
 
 
-def _verify(model: MaxCoverageModel, z: np.ndarray, fun: float, what: str, tol: float = 1e-6) -> None:
-    """Bounds, constraints and objective of a solution ``z = [x, u]``; raises SolverError."""
-    obj, a_ub, b_ub = _lp_matrices(model)
+def _verify(model: MaxCoverageModel, z: np.ndarray, fun: float, what: str, tol: float = 1e-6, matrices=None) -> None:
+    """Bounds, constraints and objective of a solution ``z = [x, u]``; raises SolverError.
+
+    ``matrices`` are the solver's own ``_lp_matrices(model)`` when the caller has them.
+    """
+    obj, a_ub, b_ub = _lp_matrices(model) if matrices is None else matrices
     if not np.all(np.isfinite(z)):
         raise SolverError(f"{what} of {model.name}: non-finite solution")
     if z.min() < -tol or z.max() > 1 + tol:
@@ -209,7 +212,7 @@ def solve_relaxation(model: MaxCoverageModel, method: str = "highs-ipm") -> Rela
     if res.status != 0:
         raise SolverError(f"LP relaxation of {model.name} failed: {res.message}")
     z = np.clip(res.x, 0.0, 1.0)
-    _verify(model, z, float(obj @ z), "LP relaxation")
+    _verify(model, z, float(res.fun), "LP relaxation", matrices=(obj, a_ub, b_ub))  # HiGHS's objective vs z's
     m = model.n_candidates
     return RelaxationResult(x=z[:m], u=z[m:], objective=float(-(obj @ z)), runtime_s=time.perf_counter() - t0)
 
