@@ -284,7 +284,10 @@ class RLMethodConfig:
 
     def check_region(self, region_m: float) -> None:
         evaluation_grid(region_m, self.training_resolution_m, "method.training_resolution_m")
-        method_from(self.init, region_m)
+        try:
+            method_from(self.init, region_m)
+        except ConfigError as exc:  # name the nested parameter as the user spells it
+            raise ConfigError(str(exc).replace("method.", "method.init.", 1)) from None
 
 
 #: Schema of each method, by ``method.name``; the method issues add theirs here.

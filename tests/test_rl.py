@@ -99,6 +99,8 @@ def test_rl_config_errors():
         tiny("rl", "method.duty_levels=1")
     with pytest.raises(ConfigError, match="method.training_resolution_m"):
         tiny("rl", "method.training_resolution_m=0.7")
+    with pytest.raises(ConfigError, match="method.init.lattice"):
+        tiny("rl", "method.init.lattice=hex")
 
 
 def test_reward_curve_can_be_plotted(tmp_path):
