@@ -37,7 +37,7 @@ figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=q
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[]
 
-table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime
+table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]
 
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)

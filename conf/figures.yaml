@@ -10,8 +10,9 @@ defaults:
   - figure@figure_configs.coverage_vs_density: coverage_vs_density
   - table@table_configs.grid_ablation: grid_ablation
   - table@table_configs.runtime: runtime
+  - table@table_configs.paper_tables: paper_tables
   - _self_
 seed: 0
 figures: [coverage_vs_density]    # which figures to (re)build, in order
-tables: [grid_ablation, runtime]  # Markdown tables written under figures/
+tables: [grid_ablation, runtime, paper_tables]  # tables written under figures/
 kernel_name: aiot-coverage        # Jupyter kernel registered by the Makefile

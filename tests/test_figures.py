@@ -47,12 +47,17 @@ def test_tiny_results_cache_and_resume(paths):
 
 
 def test_driver_executes_notebook_and_writes_figures(paths, tmp_path):
-    assert run(["profile=tiny", *paths]) == ["coverage_vs_density", "grid_ablation", "runtime"]
+    assert run(["profile=tiny", *paths]) == ["coverage_vs_density", "grid_ablation", "runtime", "paper_tables"]
     fig_dir = tmp_path / "figures"
     ablation = (fig_dir / "grid_ablation.md").read_text()
     assert "| default |" in ablation and "orientation=rotating" in ablation and "nan" not in ablation
     runtime = (fig_dir / "runtime.md").read_text()
     assert "| grid |" in runtime and "| lp |" in runtime and "1.845" in runtime
+    table_iii = (fig_dir / "table_III.md").read_text()
+    assert "0.5 m (profile tiny)" in table_iii and "| r_max | 3 m |" in table_iii  # from the resolved config
+    for name in ("table_I", "table_II", "table_III"):
+        tex = (fig_dir / f"{name}.tex").read_text()
+        assert tex.count(r"\\") >= 3 and "°" not in tex and "µ" not in tex and "λ" not in tex
     for suffix in (".pdf", ".png", ".json"):
         assert (fig_dir / f"coverage_vs_density{suffix}").stat().st_size > 1000 or suffix == ".json"
     prov = json.loads((fig_dir / "coverage_vs_density.json").read_text())

@@ -15,12 +15,12 @@ import time
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.experiments import coverage_vs_density, grid_ablation, runtime_table
+from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
 
 #: figure name -> experiment module (``load_or_compute(cfg)``, ``validate(cfg)``).
 FIGURES = {coverage_vs_density.FIGURE: coverage_vs_density}
 #: table name -> module (``load_or_compute(cfg)`` also writes ``figures/<name>.md``).
-TABLES = {grid_ablation.NAME: grid_ablation, runtime_table.NAME: runtime_table}
+TABLES = {grid_ablation.NAME: grid_ablation, runtime_table.NAME: runtime_table, paper_tables.NAME: paper_tables}
 
 
 def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
@@ -52,7 +52,7 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     for name in tables:
         t0 = time.perf_counter()
         TABLES[name].load_or_compute(cfg)
-        print(f"[{name}] {time.perf_counter() - t0:.1f} s -> {resolve_path(cfg.paths.figures_dir) / name}.md", flush=True)
+        print(f"[{name}] {time.perf_counter() - t0:.1f} s -> {resolve_path(cfg.paths.figures_dir)}", flush=True)
         done.append(name)
     return done
 
