@@ -32,8 +32,8 @@ TEXT_WIDTH_IN = 7.16
 METHOD_STYLE: dict[str, dict[str, Any]] = {
     "grid": {"label": "Grid + static DC", "color": "#0072B2", "marker": "o"},
     "lp": {"label": "LP", "color": "#E69F00", "marker": "s"},
-    "rl": {"label": "RL", "color": "#009E73", "marker": "^"},
-    "lp_rl": {"label": "LP+RL", "color": "#D55E00", "marker": "D"},
+    "rl": {"label": "RL", "color": "#009E73", "marker": "^", "linestyle": "-.", "fillstyle": "none"},
+    "lp_rl": {"label": "LP+RL", "color": "#D55E00", "marker": "D", "linestyle": ":", "fillstyle": "none"},
     "upper_bound": {"label": "Upper bound (paper)", "color": "black", "marker": None, "linestyle": "--"},
 }
 
@@ -93,8 +93,10 @@ def plot_density_panels(
                     if d.empty:
                         continue
                     st = METHOD_STYLE.get(m, {"label": m, "color": None, "marker": "x"})
+                    # learning methods: open markers and their own dashes, so a curve on top of its
+                    # starting method (grid or LP) stays visible
                     ax.plot(d.density, d["mean"], label=st["label"], color=st["color"], marker=st["marker"],
-                            linestyle=st.get("linestyle", "-"))
+                            linestyle=st.get("linestyle", "-"), fillstyle=st.get("fillstyle", "full"))
                     if m != "upper_bound":
                         ax.fill_between(d.density, d["mean"] - d["std"], d["mean"] + d["std"], color=st["color"],
                                         alpha=0.2, linewidth=0)
