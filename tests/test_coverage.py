@@ -17,7 +17,7 @@ from aiotlib.model.coverage import (
     paper_upper_bound,
 )
 from aiotlib.model.energy import EnergyModel, window_counts
-from aiotlib.model.geometry import EvaluationGrid, Sensor
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector
 from aiotlib.model.operation import operate_static_schedule
 
 
@@ -198,17 +198,26 @@ def test_bad_counts_and_memory_guard():
 
 
 @given(st.integers(0, 2**31), st.sampled_from([30.0, 60.0, 180.0, 300.0, 360.0]))
-def test_vectorised_boxes_equal_scalar_boxes(seed, fov):
+def test_device_boxes_hold_every_sector_point(seed, fov):
+    """Brute force over the whole grid: each in-sector point lies in its device's index box."""
     from aiotlib.model.coverage import device_box, device_boxes
 
     g = np.random.default_rng(seed)
     s = Sensor(fov, 3.0, 1.0)
     grid = EvaluationGrid(20.0, 0.25)
-    x, y, o = g.random(20) * 20, g.random(20) * 20, g.random(20) * 720 - 360
+    x, y, o = g.random(12) * 20, g.random(12) * 20, g.random(12) * 720 - 360
     o[:4] = [0.0, 90.0, -180.0, 45.0]
-    many = device_boxes(x, y, o, s, grid)
-    for j in range(20):
-        assert tuple(many[j]) == device_box(x[j], y[j], o[j], s, grid)
+    boxes = device_boxes(x, y, o, s, grid)
+    axis = grid.axis_m()
+    px, py = np.meshgrid(axis, axis)
+    for j in range(12):
+        rows, cols = np.nonzero(in_sector(px - x[j], py - y[j], o[j], s))
+        iy0, iy1, ix0, ix1 = boxes[j]
+        assert device_box(x[j], y[j], o[j], s, grid) == tuple(boxes[j])
+        if rows.size == 0:  # a narrow sector facing out of the region may hold no grid point
+            continue
+        assert rows.min() >= iy0 and rows.max() < iy1 and cols.min() >= ix0 and cols.max() < ix1
+        assert (iy1 - iy0) * (ix1 - ix0) <= (2 * 3.0 / 0.25 + 2) ** 2
 
 
 def test_sparse_kernel_equals_tiled_kernel():

@@ -40,7 +40,8 @@ from scipy.optimize import Bounds, LinearConstraint, linprog, milp
 from aiotlib.config import LPMethodConfig, ScenarioConfig
 from aiotlib.errors import SolverError
 from aiotlib.model.deployment import Deployment
-from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_box
+from aiotlib.model.coverage import device_boxes
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector
 
 # ----------------------------------------------------------------------------------------------
 # 1-2. Candidates and the sparse coverage matrix
@@ -96,11 +97,10 @@ def coverage_matrix(cands: Candidates, sensor: Sensor, grid: EvaluationGrid) -> 
     h = grid.resolution_m
     indices: list[np.ndarray] = []
     counts = np.zeros(cands.size, dtype=np.int64)
+    boxes = device_boxes(cands.x_m, cands.y_m, cands.orientation_deg, sensor, grid)
     for m in range(cands.size):
         x, y, o = float(cands.x_m[m]), float(cands.y_m[m]), float(cands.orientation_deg[m])
-        x_lo, x_hi, y_lo, y_hi = sector_bounding_box(x, y, o, sensor)
-        ix0, ix1 = grid.index_range(x_lo, x_hi)
-        iy0, iy1 = grid.index_range(y_lo, y_hi)
+        iy0, iy1, ix0, ix1 = (int(v) for v in boxes[m])
         dx = ((np.arange(ix0, ix1) + 0.5) * h - x)[None, :]
         dy = ((np.arange(iy0, iy1) + 0.5) * h - y)[:, None]
         ry, rx = np.nonzero(in_sector(dx, dy, o, sensor))

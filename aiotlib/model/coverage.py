@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aiotlib.errors import ConfigError
-from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_box, sector_bounding_boxes
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
 #: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
@@ -71,24 +71,20 @@ class Footprint:
     log_miss: np.ndarray
 
 
-def device_box(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> tuple[int, int, int, int]:
-    """Half-open index ranges ``(iy0, iy1, ix0, ix1)`` of the grid points in a sector's bounding box."""
-    x_lo, x_hi, y_lo, y_hi = sector_bounding_box(x_m, y_m, orientation_deg, sensor)
-    ix0, ix1 = grid.index_range(x_lo, x_hi)
-    iy0, iy1 = grid.index_range(y_lo, y_hi)
-    return iy0, iy1, ix0, ix1
-
-
 def device_boxes(x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor,
                  grid: EvaluationGrid) -> np.ndarray:
-    """:func:`device_box` of many devices at once, int64 array of shape ``(N, 4)``."""
+    """Half-open index ranges ``(iy0, iy1, ix0, ix1)`` of the grid points in each sector's bounding
+    box, int64 array of shape ``(N, 4)``."""
     b = sector_bounding_boxes(x_m, y_m, orientation_deg, sensor)
-    h, n = grid.resolution_m, grid.n_side
-    ix0 = np.clip(np.ceil(b[:, 0] / h - 0.5 - 1e-9), 0, n).astype(np.int64)
-    ix1 = np.clip(np.floor(b[:, 1] / h - 0.5 + 1e-9) + 1, 0, n).astype(np.int64)
-    iy0 = np.clip(np.ceil(b[:, 2] / h - 0.5 - 1e-9), 0, n).astype(np.int64)
-    iy1 = np.clip(np.floor(b[:, 3] / h - 0.5 + 1e-9) + 1, 0, n).astype(np.int64)
-    return np.stack([iy0, np.maximum(iy0, iy1), ix0, np.maximum(ix0, ix1)], axis=1).reshape(-1, 4)
+    ix0, ix1 = grid.index_ranges(b[:, 0], b[:, 1])
+    iy0, iy1 = grid.index_ranges(b[:, 2], b[:, 3])
+    return np.stack([iy0, iy1, ix0, ix1], axis=1).reshape(-1, 4)
+
+
+def device_box(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> tuple[int, int, int, int]:
+    """:func:`device_boxes` for one device."""
+    box = device_boxes(np.array([x_m]), np.array([y_m]), np.array([orientation_deg]), sensor, grid)[0]
+    return int(box[0]), int(box[1]), int(box[2]), int(box[3])
 
 
 def log_miss_box(

@@ -96,12 +96,17 @@ class EvaluationGrid:
         """Point-centre coordinates along one axis, shape ``(n_side,)``, metres."""
         return (np.arange(self.n_side, dtype=np.float64) + 0.5) * self.resolution_m
 
-    def index_range(self, lo_m: float, hi_m: float) -> tuple[int, int]:
-        """Half-open index range ``[i0, i1)`` of the point centres inside ``[lo_m, hi_m]``."""
+    def index_ranges(self, lo_m: np.ndarray, hi_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Half-open index ranges ``[i0, i1)`` of the point centres inside ``[lo_m, hi_m]`` (arrays)."""
         h = self.resolution_m
-        i0 = max(0, int(math.ceil(lo_m / h - 0.5 - 1e-9)))
-        i1 = min(self.n_side, int(math.floor(hi_m / h - 0.5 + 1e-9)) + 1)
-        return i0, max(i0, i1)
+        i0 = np.maximum(0, np.ceil(np.asarray(lo_m, dtype=np.float64) / h - 0.5 - 1e-9)).astype(np.int64)
+        i1 = np.minimum(self.n_side, np.floor(np.asarray(hi_m, dtype=np.float64) / h - 0.5 + 1e-9) + 1).astype(np.int64)
+        return i0, np.maximum(i0, i1)
+
+    def index_range(self, lo_m: float, hi_m: float) -> tuple[int, int]:
+        """:meth:`index_ranges` for one interval."""
+        i0, i1 = self.index_ranges(np.array([lo_m]), np.array([hi_m]))
+        return int(i0[0]), int(i1[0])
 
 
 def wrap_angle_deg(angle_deg: np.ndarray | float) -> np.ndarray:
@@ -157,29 +162,20 @@ def detection_probability(
 def sector_bounding_box(
     x_m: float, y_m: float, orientation_deg: float, sensor: Sensor
 ) -> tuple[float, float, float, float]:
-    """Axis-aligned bounding box ``(x_lo, x_hi, y_lo, y_hi)`` of a device's sensing sector, metres.
-
-    The box of a sector is spanned by its apex, the two arc end points and the arc's extreme
-    points in the axis directions that fall inside the FoV; the kernels only touch grid points in
-    this box (never a dense points x devices matrix).
-    """
-    r = sensor.r_max_m * (1.0 + BOUNDARY_TOL)
-    if sensor.fov_deg >= 360.0:
-        return x_m - r, x_m + r, y_m - r, y_m + r
-    half = sensor.fov_deg / 2.0
-    angles = [orientation_deg - half, orientation_deg + half]
-    for axis_deg in (0.0, 90.0, 180.0, 270.0):
-        if abs(float(wrap_angle_deg(axis_deg - orientation_deg))) <= half:
-            angles.append(axis_deg)
-    xs = [x_m] + [x_m + r * math.cos(math.radians(a)) for a in angles]
-    ys = [y_m] + [y_m + r * math.sin(math.radians(a)) for a in angles]
-    return min(xs), max(xs), min(ys), max(ys)
+    """Axis-aligned bounding box ``(x_lo, x_hi, y_lo, y_hi)`` of one device's sensing sector, metres."""
+    box = sector_bounding_boxes(np.array([x_m]), np.array([y_m]), np.array([orientation_deg]), sensor)[0]
+    return float(box[0]), float(box[1]), float(box[2]), float(box[3])
 
 
 def sector_bounding_boxes(
     x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor
 ) -> np.ndarray:
-    """:func:`sector_bounding_box` for many devices at once; shape ``(N, 4)``: x_lo, x_hi, y_lo, y_hi."""
+    """Bounding boxes of the sensing sectors of N devices; shape ``(N, 4)``: x_lo, x_hi, y_lo, y_hi, metres.
+
+    The box of a sector is spanned by its apex, the two arc end points and the arc's extreme
+    points in the axis directions that fall inside the FoV; the kernels only touch grid points in
+    this box (never a dense points x devices matrix).
+    """
     x = np.asarray(x_m, dtype=np.float64)
     y = np.asarray(y_m, dtype=np.float64)
     o = np.asarray(orientation_deg, dtype=np.float64)
