@@ -34,10 +34,11 @@ import numpy as np
 import torch
 
 from aiotlib.config import RLMethodConfig, ScenarioConfig, method_from
-from aiotlib.model.coverage import effective_coverage_sparse, sparse_footprint
+from aiotlib.model.coverage import sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.energy import simulate_periodic_counts
 from aiotlib.model.geometry import EvaluationGrid
+from aiotlib.model.jit import batched_sparse_coverage
 from aiotlib.model.operation import draw_phases
 
 # ----------------------------------------------------------------------------------------------
@@ -130,42 +131,69 @@ def nearest_index(values: np.ndarray, targets: np.ndarray, period: float | None 
 # ----------------------------------------------------------------------------------------------
 
 
+class FootprintBank:
+    """Sparse footprints on the training grid of every (device, move, orientation) seen so far.
+
+    Slot ``slot[j, m, o]`` (-1 until needed) indexes a CSR bank
+    (:class:`~aiotlib.model.coverage.SparseFootprints`); the footprints a batch needs that are not
+    there yet are computed together, vectorised (:func:`~aiotlib.model.coverage.sparse_footprints`).
+    """
+
+    def __init__(self, start: Deployment, space: ActionSpace, scenario: ScenarioConfig, grid: EvaluationGrid):
+        self.start, self.space, self.scenario, self.grid = start, space, scenario, grid
+        self.slot = np.full((start.n_devices, len(space.offsets_m), len(space.orientations_deg)), -1, dtype=np.int64)
+        self.ptr = np.zeros(1, dtype=np.int64)
+        self.index = np.zeros(0, dtype=np.int64)
+        self.log_miss = np.zeros(0)
+
+    def positions(self, device: np.ndarray, move: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions after a move, clipped to the region."""
+        x = np.clip(self.start.x_m[device] + self.space.offsets_m[move, 0], 0.0, self.scenario.region_m)
+        y = np.clip(self.start.y_m[device] + self.space.offsets_m[move, 1], 0.0, self.scenario.region_m)
+        return x, y
+
+    def slots(self, moves: np.ndarray, orients: np.ndarray) -> np.ndarray:
+        """Slot of each (episode, device) of a batch, shape ``(B, N)``; adds the missing footprints."""
+        device = np.broadcast_to(np.arange(moves.shape[1]), moves.shape)
+        slots = self.slot[device, moves, orients]
+        if (slots < 0).any():
+            keys = np.unique(np.stack([device[slots < 0], moves[slots < 0], orients[slots < 0]], axis=1), axis=0)
+            x, y = self.positions(keys[:, 0], keys[:, 1])
+            new = sparse_footprints(x, y, self.space.orientations_deg[keys[:, 2]], self.scenario.sensor, self.grid)
+            first = self.ptr.size - 1
+            self.slot[keys[:, 0], keys[:, 1], keys[:, 2]] = first + np.arange(keys.shape[0])
+            self.ptr = np.concatenate([self.ptr, self.ptr[-1] + new.ptr[1:]])
+            self.index = np.concatenate([self.index, new.index])
+            self.log_miss = np.concatenate([self.log_miss, new.log_miss])
+            slots = self.slot[device, moves, orients]
+        return slots
+
+
 def run_episodes(
-    start: Deployment, space: ActionSpace, moves: np.ndarray, orients: np.ndarray, levels: np.ndarray,
-    scenario: ScenarioConfig, method: RLMethodConfig, grid: EvaluationGrid, rng: np.random.Generator,
-    cache: dict,
+    bank: FootprintBank, moves: np.ndarray, orients: np.ndarray, levels: np.ndarray,
+    scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Operate B sampled configurations (action indices of shape ``(B, N)``) and score them.
 
     The energy model runs for all ``B N`` devices at once (binomial harvests between requests,
-    :func:`~aiotlib.model.energy.simulate_periodic_counts`); effective coverage uses sparse
-    footprints on the training grid, cached per (device, move, orientation) in ``cache``.
-    Returns ``(returns (B,), mean effective coverage (B,))``.
+    :func:`~aiotlib.model.energy.simulate_periodic_counts`); effective coverage of all B
+    configurations comes from one compiled pass over the bank's sparse footprints
+    (:func:`~aiotlib.model.jit.batched_sparse_coverage`). Returns ``(returns (B,), mean effective
+    coverage (B,))``.
     """
     b, n = moves.shape
     horizon = int(round(method.training_horizon_s / scenario.tti_s))
     w = scenario.window_tti
-    f = space.duty_levels[levels]
+    f = bank.space.duty_levels[levels]
     phases = draw_phases(b * n, method.phase, rng)
     counts = simulate_periodic_counts(f.ravel(), phases, horizon, w, scenario.energy, rng, method.t_on_tti)
     counts = counts.reshape(b, n, -1)  # (B, N, K)
+    slots = bank.slots(moves, orients)
+    eff = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, counts, bank.grid.n_points)  # (B, K)
+    energy_term = 1.0 - counts.mean(axis=1) / w  # eq. (10), first term, per window: (B, K)
     discount = method.gamma ** np.arange(counts.shape[2])
-    returns = np.empty(b)
-    coverage = np.empty(b)
-    for e in range(b):
-        fps = []
-        for j in range(n):
-            key = (j, int(moves[e, j]), int(orients[e, j]))
-            if key not in cache:
-                x = min(max(start.x_m[j] + space.offsets_m[key[1], 0], 0.0), scenario.region_m)
-                y = min(max(start.y_m[j] + space.offsets_m[key[1], 1], 0.0), scenario.region_m)
-                cache[key] = sparse_footprint(x, y, space.orientations_deg[key[2]], scenario.sensor, grid)
-            fps.append(cache[key])
-        eff = effective_coverage_sparse(fps, counts[e], grid.n_points)
-        energy_term = 1.0 - counts[e].mean(axis=0) / w  # eq. (10), first term, per window
-        returns[e] = float(np.sum(discount * (energy_term + method.mu * eff)))
-        coverage[e] = float(eff.mean())
-    return returns, coverage
+    returns = ((energy_term + method.mu * eff) * discount).sum(axis=1)
+    return returns, eff.mean(axis=1)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -228,7 +256,7 @@ def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random
     optimiser = torch.optim.Adam(heads, lr=method.learning_rate)
 
     returns_log, coverage_log, times_log = [], [], []
-    cache: dict = {}
+    bank = FootprintBank(start, space, scenario, grid)
     n_steps = max(1, math.ceil(method.episodes / method.batch_episodes))
     env_time = 0.0
     for _ in range(n_steps):
@@ -236,7 +264,7 @@ def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random
         actions = [torch.multinomial(d.probs.cpu(), method.batch_episodes, replacement=True, generator=gen).T
                    for d in dists]  # each (B, N)
         t_env = time.perf_counter()
-        g, cov = run_episodes(start, space, *(a.numpy() for a in actions), scenario, method, grid, rng, cache)
+        g, cov = run_episodes(bank, *(a.numpy() for a in actions), scenario, method, rng)
         env_time += time.perf_counter() - t_env
         logp = sum(d.log_prob(a.to(device)).sum(dim=1) for d, a in zip(dists, actions))  # (B,)
         adv = torch.as_tensor(g - g.mean(), dtype=torch.float64, device=device)
@@ -253,8 +281,7 @@ def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random
     # Final deployment: the most likely action of each head; learned duty cycles in operation.
     with torch.no_grad():
         best = [int_array(h.argmax(dim=1)) for h in heads]
-    x = np.clip(start.x_m + space.offsets_m[best[0], 0], 0.0, scenario.region_m)
-    y = np.clip(start.y_m + space.offsets_m[best[0], 1], 0.0, scenario.region_m)
+    x, y = bank.positions(np.arange(n), best[0])
     dep = Deployment(
         region_m=scenario.region_m, sensor=scenario.sensor, window_tti=scenario.window_tti,
         x_m=x, y_m=y, orientation_deg=space.orientations_deg[best[1]].copy(),

@@ -172,6 +172,73 @@ def sparse_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sen
     return SparseFootprint((ry + fp.iy0) * grid.n_side + (rx + fp.ix0), fp.log_miss[ry, rx])
 
 
+@dataclass(frozen=True)
+class SparseFootprints:
+    """Many devices' sparse footprints in one CSR bank: entries of device ``s`` are
+    ``index[ptr[s]:ptr[s + 1]]`` (flat point indices, row-major) and ``log_miss[...]``."""
+
+    ptr: np.ndarray  # int64, (S + 1,)
+    index: np.ndarray  # int64, (E,)
+    log_miss: np.ndarray  # float64, (E,)
+
+
+def sparse_footprints(
+    x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor, grid: EvaluationGrid,
+    max_box_points: int = 2_000_000,
+) -> SparseFootprints:
+    """:func:`sparse_footprint` of many devices at once, vectorised (same values, bit for bit).
+
+    Devices are grouped by orientation and, per group, evaluated on their bounding boxes padded to
+    the largest box of the group, in chunks of at most ``max_box_points`` box points; only the
+    entries inside each sector are kept (eqs. 1-3, as :func:`log_miss_box` computes them).
+    """
+    x = np.asarray(x_m, dtype=np.float64)
+    y = np.asarray(y_m, dtype=np.float64)
+    o = np.asarray(orientation_deg, dtype=np.float64)
+    boxes = device_boxes(x, y, o, sensor, grid)  # (S, 4): iy0, iy1, ix0, ix1
+    h = grid.resolution_m
+    n_side = grid.n_side
+    per_device_index: list[np.ndarray] = [np.zeros(0, np.int64)] * x.size
+    per_device_value: list[np.ndarray] = [np.zeros(0)] * x.size
+    for angle in np.unique(o):
+        members = np.flatnonzero(o == angle)
+        b = boxes[members]
+        height = int((b[:, 1] - b[:, 0]).max(initial=0))
+        width = int((b[:, 3] - b[:, 2]).max(initial=0))
+        if height == 0 or width == 0:
+            continue
+        chunk = max(1, max_box_points // (height * width))
+        for c0 in range(0, members.size, chunk):
+            sel, bb = members[c0:c0 + chunk], b[c0:c0 + chunk]
+            iy = bb[:, 0, None] + np.arange(height)[None, :]  # (M, H)
+            ix = bb[:, 2, None] + np.arange(width)[None, :]  # (M, W)
+            dy = ((iy.astype(np.float64) + 0.5) * h - y[sel, None])[:, :, None]
+            dx = ((ix.astype(np.float64) + 0.5) * h - x[sel, None])[:, None, :]
+            inside = (iy < bb[:, 1, None])[:, :, None] & (ix < bb[:, 3, None])[:, None, :]
+            inside &= in_sector(dx, dy, float(angle), sensor)
+            r = dx * dx + dy * dy  # same operations, in the same order, as log_miss_box
+            np.sqrt(r, out=r)
+            r *= -sensor.eta_per_m
+            np.exp(r, out=r)
+            np.negative(r, out=r)
+            with np.errstate(divide="ignore"):
+                np.log1p(r, out=r)
+            np.maximum(r, LOG_FLOOR, out=r)
+            keep = inside & (r != 0.0)
+            m_idx, ry, rx = np.nonzero(keep)
+            flat = (iy[m_idx, ry] * n_side + ix[m_idx, rx]).astype(np.int64)
+            vals = r[m_idx, ry, rx]
+            bounds = np.searchsorted(m_idx, np.arange(sel.size + 1))
+            for t, dev in enumerate(sel):
+                per_device_index[dev] = flat[bounds[t]:bounds[t + 1]]
+                per_device_value[dev] = vals[bounds[t]:bounds[t + 1]]
+    sizes = np.array([a.size for a in per_device_index], dtype=np.int64)
+    ptr = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
+    index = np.concatenate(per_device_index) if x.size else np.zeros(0, np.int64)
+    values = np.concatenate(per_device_value) if x.size else np.zeros(0)
+    return SparseFootprints(ptr, index, values)
+
+
 def effective_coverage_sparse(fps: list[SparseFootprint], counts: np.ndarray, n_points: int) -> np.ndarray:
     """``EffCov(w)`` from sparse footprints: one ``bincount`` per window over all devices' entries.
 

@@ -259,37 +259,31 @@ def simulate_periodic_counts(
     the harvests between two consecutive requests of a device are drawn at once as
     ``Binomial(gap, lambda)`` (the sum of ``gap`` independent Bernoulli harvests), which is the
     same distribution with far fewer draws. Used where only window counts are needed (RL
-    training); the evaluation path keeps the TTI-level harvests.
+    training); the evaluation path keeps the TTI-level harvests. The loop over each device's
+    requests is compiled (:func:`aiotlib.model.jit.periodic_window_counts`); the randomness is one
+    ``Uniform[0, 1)`` per request, drawn here from ``rng``.
 
     Returns:
         int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
     """
+    from aiotlib.model.jit import binomial_cdf_table, periodic_window_counts
+
     f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
-    times = periodic_request_times(f, ph, n_tti, t_on_tti)
-    n_dev, n_req = times.shape
-    q_act, q_h = energy.quanta
-    cap = energy.capacity_quanta
-    prev = np.concatenate([np.zeros((n_dev, 1), dtype=np.int64), times[:, :-1]], axis=1)
-    gains = rng.binomial(times - prev, energy.harvest_probability) * q_h  # harvests in [t_{k-1}, t_k)
-    # request-major copies, so that each step of the loop reads contiguous rows
-    gains_t = np.ascontiguousarray(gains.T)
-    valid_t = np.ascontiguousarray((times < n_tti).T)
-    battery = np.zeros(n_dev, dtype=np.int64)
-    sensed_t = np.zeros((n_req, n_dev), dtype=bool)
-    for k in range(n_req):
-        battery += gains_t[k]
-        np.minimum(battery, cap, out=battery)
-        act = sensed_t[k]
-        np.greater_equal(battery, q_act, out=act)
-        act &= valid_t[k]
-        battery -= act * q_act
-    sensed = sensed_t.T
+    if window_tti < 1:
+        raise ConfigError(f"window_tti={window_tti!r} must be >= 1")
+    n_dev = f.shape[0]
+    active = f > 0
+    period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
     n_win = n_tti // window_tti
-    win = times // window_tti
-    keep = sensed & (win < n_win)
-    rows = np.nonzero(keep)[0]
-    flat = rows * n_win + win[keep]
-    return np.bincount(flat, minlength=n_dev * n_win).reshape(n_dev, n_win).astype(np.int64)
+    # requests of a device: t_on per burst, bursts k = 0 .. ceil(T / P) (the first may start before 0)
+    n_req = t_on_tti * (int(np.ceil(n_tti / period.min())) + 2) if active.any() and n_tti > 0 else 0
+    uniforms = rng.random((n_dev, n_req))
+    q_act, q_h = energy.quanta
+    lam = float(energy.harvest_probability)
+    longest_gap = min(n_tti, int(np.ceil(period[active].max())) + 1) if active.any() else 0
+    table = binomial_cdf_table(longest_gap, lam)
+    return periodic_window_counts(period, ph, int(n_tti), int(t_on_tti), int(window_tti), int(n_win), int(q_act),
+                                  int(q_h), int(energy.capacity_quanta), lam, uniforms, table)
 
 
 def window_counts(sensed: np.ndarray, window_tti: int) -> np.ndarray:

@@ -1,0 +1,181 @@
+"""Compiled (numba) inner loops of the model: the battery recursion and batched sparse coverage.
+
+Each kernel here is the loop form of a numpy function elsewhere in :mod:`aiotlib.model` (named in
+its docstring) and is tested against it. They exist because those loops are sequential in time
+(eq. 4) or gather-heavy, where numpy pays per call; numba runs them at C speed. They are
+single-threaded on purpose: a sweep runs one process per core (the joblib launcher), and
+threads inside each would only fight over the same cores. Compiled once per machine
+(``cache=True`` keeps the machine code in ``__pycache__``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Below this log-probability ``exp`` underflows; the binomial inversion then works in logs.
+_LOG_UNDERFLOW = -700.0
+
+
+@njit(cache=True)
+def binomial_inverse(u: float, n: int, p: float) -> int:
+    """``F^{-1}(u)`` of Binomial(n, p) by sequential inversion: the smallest k with ``u < F(k)``.
+
+    ``u`` is Uniform[0, 1); the result has the Binomial(n, p) law (up to float rounding of the
+    CDF); expected work ``1 + n p`` steps. Where ``(1 - p)^n`` is below the smallest normal
+    double the recursion runs on logarithms.
+    """
+    if n <= 0:
+        return 0
+    if p >= 1.0:
+        return n
+    log_q = math.log1p(-p)
+    log_ratio = math.log(p) - log_q
+    log_pk = n * log_q
+    if log_pk > _LOG_UNDERFLOW:
+        pk = math.exp(log_pk)
+        ratio = math.exp(log_ratio)
+        cdf = pk
+        k = 0
+        while u >= cdf and k < n:
+            pk *= (n - k) / (k + 1.0) * ratio
+            k += 1
+            cdf += pk
+        return k
+    cdf = math.exp(log_pk)
+    k = 0
+    while u >= cdf and k < n:
+        log_pk += math.log((n - k) / (k + 1.0)) + log_ratio
+        k += 1
+        cdf += math.exp(log_pk)
+    return k
+
+
+def binomial_cdf_table(n_max: int, p: float, k_max: int = 16) -> np.ndarray:
+    """``F_n(k) = P(Binomial(n, p) <= k)`` for ``n = 0 .. n_max``, ``k < k_max``; shape (n_max + 1, k_max).
+
+    Built with the same recursion as :func:`binomial_inverse`, vectorised over n. Rows whose
+    last entry is below 1 send the sampler to :func:`binomial_inverse` for the tail.
+    """
+    n = np.arange(n_max + 1, dtype=np.float64)
+    table = np.empty((n_max + 1, k_max))
+    if p >= 1.0:
+        table[:] = 0.0
+        return table
+    ratio = math.exp(math.log(p) - math.log1p(-p))
+    pk = np.exp(n * math.log1p(-p))
+    cdf = pk.copy()
+    table[:, 0] = cdf
+    for k in range(1, k_max):
+        pk = pk * (np.maximum(n - (k - 1), 0.0) / k) * ratio
+        cdf = cdf + pk
+        table[:, k] = cdf
+    return table
+
+
+@njit(cache=True, inline="always")
+def binomial_sample(u: float, n: int, p: float, cdf_table: np.ndarray) -> int:
+    """Binomial(n, p) from one uniform: a table lookup for the common small cases, else inversion."""
+    if n <= 0:
+        return 0
+    if p >= 1.0:
+        return n
+    if n < cdf_table.shape[0]:
+        for k in range(min(n + 1, cdf_table.shape[1])):
+            if u < cdf_table[n, k]:
+                return k
+    return binomial_inverse(u, n, p)
+
+
+@njit(cache=True)
+def periodic_window_counts(
+    period: np.ndarray, phase: np.ndarray, n_tti: int, t_on_tti: int, window_tti: int, n_windows: int,
+    q_act: int, q_harvest: int, capacity: int, harvest_probability: float, uniforms: np.ndarray,
+    cdf_table: np.ndarray,
+) -> np.ndarray:
+    """``n_j(w)`` of static periodic schedules through eq. (4).
+
+    Loop form of :func:`aiotlib.model.energy.simulate_periodic_counts`. Device ``j`` asks for the
+    TTIs ``t = ceil(k P_j - phase_j P_j) + b``, ``b < t_on``, ``0 <= t < T`` (the same float
+    expression as :func:`~aiotlib.model.energy.periodic_request_times`); between two requests its
+    battery gains ``q_harvest`` per harvest, ``Binomial(gap, lambda)`` harvests drawn from
+    ``uniforms[j, r]`` (the r-th request of device j), capped at ``capacity``; it senses when the
+    battery holds ``q_act``. Energies are integers (quanta), so the recursion is exact.
+
+    Args:
+        period: ``P_j = t_on / f_j`` in TTIs, ``inf`` for a device that never asks, shape (N,).
+        phase: ``phase_j`` in [0, 1), shape (N,).
+        uniforms: Uniform[0, 1) draws, shape (N, R) with R at least the requests of any device.
+        cdf_table: :func:`binomial_cdf_table` of ``lambda``.
+
+    Returns:
+        int64 array (N, n_windows).
+    """
+    n_dev = period.shape[0]
+    out = np.zeros((n_dev, n_windows), dtype=np.int64)
+    for j in range(n_dev):
+        p_j = period[j]
+        if not p_j < np.inf:
+            continue
+        offset = phase[j] * p_j
+        battery = 0
+        prev = 0
+        r = 0
+        k = 0
+        while True:
+            start = int(math.ceil(k * p_j - offset))
+            if start >= n_tti:
+                break
+            k += 1
+            t = max(start, 0)
+            stop = min(start + t_on_tti, n_tti)
+            while t < stop:
+                harvests = binomial_sample(uniforms[j, r], t - prev, harvest_probability, cdf_table)
+                r += 1
+                battery = min(capacity, battery + harvests * q_harvest)
+                if battery >= q_act:
+                    battery -= q_act
+                    w = t // window_tti
+                    if w < n_windows:
+                        out[j, w] += 1
+                prev = t
+                t += 1
+    return out
+
+
+@njit(cache=True)
+def batched_sparse_coverage(
+    slots: np.ndarray, ptr: np.ndarray, index: np.ndarray, log_miss: np.ndarray, counts: np.ndarray,
+    n_points: int,
+) -> np.ndarray:
+    """``EffCov_b(w)`` of B configurations at once from a bank of sparse footprints.
+
+    Loop form of :func:`aiotlib.model.coverage.effective_coverage_sparse` (eq. 7 with eq. 6):
+    ``S_b,w(i) = sum_j n_bj(w) log(1 - p_{s_bj}(i))``, ``EffCov = 1 - mean_i exp(S(i))``; device j
+    of configuration b uses footprint ``s_bj = slots[b, j]``, whose entries are
+    ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``. One configuration per
+    configuration at a time; devices are added in device order, as in the numpy version.
+
+    Args:
+        slots: int64 (B, N). counts: int (B, N, K). Returns float64 (B, K).
+    """
+    n_batch, n_dev, n_win = counts.shape
+    out = np.empty((n_batch, n_win))
+    for e in range(n_batch):
+        acc = np.empty(n_points)
+        for w in range(n_win):
+            acc[:] = 0.0
+            for j in range(n_dev):
+                c = counts[e, j, w]
+                if c == 0:
+                    continue
+                s = slots[e, j]
+                for q in range(ptr[s], ptr[s + 1]):
+                    acc[index[q]] += c * log_miss[q]
+            total = 0.0
+            for i in range(n_points):
+                total += math.exp(acc[i])
+            out[e, w] = 1.0 - total / n_points
+    return out

@@ -1,0 +1,120 @@
+"""The compiled loops against their numpy definitions and against exact distributions."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.stats import binom, chisquare
+
+from aiotlib.model.coverage import (
+    Layout,
+    effective_coverage_sparse,
+    evaluate_counts,
+    sparse_footprint,
+    sparse_footprints,
+)
+from aiotlib.model.energy import (
+    EnergyModel,
+    periodic_requests,
+    simulate_energy,
+    simulate_periodic_counts,
+    window_counts,
+)
+from aiotlib.model.geometry import EvaluationGrid, Sensor
+from aiotlib.model.jit import batched_sparse_coverage, binomial_cdf_table, binomial_inverse, binomial_sample
+
+
+def random_layout(g, n, fov, region=4.0, r_max=1.5, eta=1.0):
+    return Layout(g.random(n) * region, g.random(n) * region, g.random(n) * 360 - 180, Sensor(fov, r_max, eta))
+
+
+@pytest.mark.parametrize("n,p", [(1, 0.1), (10, 0.1), (11, 0.3), (40, 0.1), (1000, 0.1), (8000, 0.1), (25, 0.9)])
+def test_binomial_samplers_have_the_binomial_law(n, p):
+    """Inversion (and the table path) against scipy's pmf: chi-square on 20,000 draws."""
+    u = np.random.default_rng(n).random(20_000)
+    table = binomial_cdf_table(min(n, 64), p)
+    for sampler in (lambda v: binomial_inverse(v, n, p), lambda v: binomial_sample(v, n, p, table)):
+        draws = np.array([sampler(v) for v in u])
+        assert draws.min() >= 0 and draws.max() <= n
+        lo, hi = binom.ppf(1e-4, n, p), binom.ppf(1 - 1e-4, n, p)
+        ks = np.arange(int(lo), int(hi) + 1)
+        expected = binom.pmf(ks, n, p) * u.size
+        expected[0] += binom.cdf(lo - 1, n, p) * u.size
+        expected[-1] += binom.sf(hi, n, p) * u.size
+        observed = np.array([np.sum(np.clip(draws, lo, hi) == k) for k in ks])
+        assert chisquare(observed, expected * observed.sum() / expected.sum()).pvalue > 1e-3
+
+
+def test_binomial_inverse_is_the_quantile_function():
+    n, p = 12, 0.25
+    cdf = binom.cdf(np.arange(n + 1), n, p)
+    for k in range(n + 1):
+        below = cdf[k - 1] if k else 0.0
+        assert binomial_inverse(below + 0.5 * (cdf[k] - below), n, p) == k
+    assert binomial_inverse(0.999, 5, 1.0) == 5 and binomial_inverse(0.3, 0, 0.5) == 0
+
+
+def test_cdf_table_matches_scipy():
+    table = binomial_cdf_table(30, 0.1, k_max=8)
+    expected = binom.cdf(np.arange(8)[None, :], np.arange(31)[:, None], 0.1)
+    np.testing.assert_allclose(table, expected, rtol=1e-12, atol=1e-15)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31), t_on=st.integers(1, 3), duty=st.sampled_from([0.01, 0.1, 0.25, 0.5, 1.0]))
+def test_periodic_counts_equal_the_tti_simulator_when_harvests_are_certain(seed, t_on, duty):
+    """lambda = 1 makes harvesting deterministic: both simulators must then agree exactly."""
+    e = EnergyModel(1.0, 0.5, 3)  # E_H = 0.5 E_act per TTI
+    g = np.random.default_rng(seed)
+    n_dev, n_tti, w = 7, 600, 50
+    f = np.where(g.random(n_dev) < 0.2, 0.0, duty)
+    ph = g.random(n_dev)
+    fast = simulate_periodic_counts(f, ph, n_tti, w, e, g, t_on_tti=t_on)
+    req = periodic_requests(f, ph, n_tti, t_on)
+    slow = window_counts(simulate_energy(req, e, harvests=np.ones_like(req)).sensed, w)
+    np.testing.assert_array_equal(fast, slow)
+
+
+def test_periodic_counts_are_seeded_and_respect_energy():
+    e = EnergyModel(0.1, 0.01, 10)
+    f, ph = np.full(50, 0.01), np.random.default_rng(1).random(50)
+    a = simulate_periodic_counts(f, ph, 5000, 1000, e, np.random.default_rng(4))
+    b = simulate_periodic_counts(f, ph, 5000, 1000, e, np.random.default_rng(4))
+    np.testing.assert_array_equal(a, b)
+    # energy: n activations need n E_act harvested, E_H = 0.1 E_act, at most 500 harvests in 5000 TTIs
+    assert a.sum(axis=1).max() <= 5000 * 0.01 + 1 and a.min() >= 0
+
+
+def test_sparse_footprints_equal_one_at_a_time():
+    g = np.random.default_rng(3)
+    grid = EvaluationGrid(8.0, 0.25)
+    for fov in (60.0, 180.0, 360.0):
+        layout = random_layout(g, 30, fov, region=8.0)
+        o = np.round(layout.orientation_deg / 30.0) * 30.0  # repeated orientations exercise the grouping
+        bank = sparse_footprints(layout.x_m, layout.y_m, o, layout.sensor, grid, max_box_points=500)
+        for j in range(30):
+            one = sparse_footprint(layout.x_m[j], layout.y_m[j], o[j], layout.sensor, grid)
+            sl = slice(bank.ptr[j], bank.ptr[j + 1])
+            np.testing.assert_array_equal(bank.index[sl], one.index)
+            np.testing.assert_array_equal(bank.log_miss[sl], one.log_miss)
+
+
+def test_batched_sparse_coverage_equals_the_tiled_kernel():
+    g = np.random.default_rng(9)
+    grid = EvaluationGrid(6.0, 0.25)
+    layouts = [random_layout(g, 6, 90.0, region=6.0) for _ in range(3)]
+    xs = np.concatenate([lay.x_m for lay in layouts])
+    ys = np.concatenate([lay.y_m for lay in layouts])
+    os_ = np.concatenate([lay.orientation_deg for lay in layouts])
+    bank = sparse_footprints(xs, ys, os_, layouts[0].sensor, grid)
+    slots = np.arange(18).reshape(3, 6)
+    counts = g.integers(0, 5, size=(3, 6, 4))
+    out = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, counts, grid.n_points)
+    for b, lay in enumerate(layouts):
+        ref = evaluate_counts(lay, counts[b], grid).window_effective_coverage
+        np.testing.assert_allclose(out[b], ref, rtol=1e-12, atol=1e-14)
+        fps = [sparse_footprint(lay.x_m[j], lay.y_m[j], lay.orientation_deg[j], lay.sensor, grid) for j in range(6)]
+        np.testing.assert_allclose(out[b], effective_coverage_sparse(fps, counts[b], grid.n_points), rtol=1e-12)
+    assert math.isfinite(out.sum()) and np.all((out >= 0) & (out <= 1))
