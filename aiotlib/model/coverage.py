@@ -96,16 +96,22 @@ def log_miss_box(
     dx = ((np.arange(ix0, ix1, dtype=np.float64) + 0.5) * h - x_m)[None, :]
     dy = ((np.arange(iy0, iy1, dtype=np.float64) + 0.5) * h - y_m)[:, None]
     mask = in_sector(dx, dy, orientation_deg, sensor)
-    # log(1 - exp(-eta r)) computed in place: r -> -eta r -> exp -> negate -> log1p.
+    r = _log_miss(dx, dy, sensor.eta_per_m)
+    r *= mask
+    return r
+
+
+def _log_miss(dx: np.ndarray, dy: np.ndarray, eta_per_m: float) -> np.ndarray:
+    """``max(log(1 - exp(-eta r)), LOG_FLOOR)`` with ``r = |(dx, dy)|``, in place on one new array
+    (r -> -eta r -> exp -> negate -> log1p); every footprint builder uses this one sequence."""
     r = dx * dx + dy * dy
     np.sqrt(r, out=r)
-    r *= -sensor.eta_per_m
+    r *= -eta_per_m
     np.exp(r, out=r)
     np.negative(r, out=r)
     with np.errstate(divide="ignore"):
         np.log1p(r, out=r)
     np.maximum(r, LOG_FLOOR, out=r)
-    r *= mask
     return r
 
 
@@ -216,14 +222,7 @@ def sparse_footprints(
             dx = ((ix.astype(np.float64) + 0.5) * h - x[sel, None])[:, None, :]
             inside = (iy < bb[:, 1, None])[:, :, None] & (ix < bb[:, 3, None])[:, None, :]
             inside &= in_sector(dx, dy, float(angle), sensor)
-            r = dx * dx + dy * dy  # same operations, in the same order, as log_miss_box
-            np.sqrt(r, out=r)
-            r *= -sensor.eta_per_m
-            np.exp(r, out=r)
-            np.negative(r, out=r)
-            with np.errstate(divide="ignore"):
-                np.log1p(r, out=r)
-            np.maximum(r, LOG_FLOOR, out=r)
+            r = _log_miss(dx, dy, sensor.eta_per_m)
             keep = inside & (r != 0.0)
             m_idx, ry, rx = np.nonzero(keep)
             flat = (iy[m_idx, ry] * n_side + ix[m_idx, rx]).astype(np.int64)
