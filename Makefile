@@ -10,12 +10,20 @@ STAMP       := $(VENV)/.installed-from-lock
 KERNEL      := aiot-coverage
 PROFILE     ?= quick
 NAME        ?= coverage_vs_density
+FIGURE      ?= $(NAME)
+JOBS        ?= 2
+LAUNCHER    ?= joblib
+OVERRIDES   ?=
+SWEEP_ARGS  ?=
 
-.PHONY: help env test figures figure table lab bench lock clean-figures
+.PHONY: help env test figures figure sweep table lab bench lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
 	@echo "  variables: PROFILE=$(PROFILE) (quick|paper)  NAME=<figure or table> for 'make figure' / 'make table'"
+	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (shards, run at once) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
+	@echo "             OVERRIDES='k=v ...' (config: sweep and driver)  SWEEP_ARGS='hydra.launcher.partition=cpu ...' (sweep only);"
+	@echo "             'make figures' (same PROFILE, no OVERRIDES) then reuses the swept results"
 
 $(STAMP): environment.lock pyproject.toml
 	@echo ">> creating $(VENV) from environment.lock"
@@ -36,6 +44,12 @@ figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=q
 
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[]
+
+# The jobs compute the parts (resumable: rerun after a kill); the driver then only assembles them.
+sweep: $(STAMP) ## one figure in JOBS parallel jobs, then its notebook: make sweep FIGURE=min_density JOBS=4
+	$(PY) -m aiotlib.experiments.sweep -m figure=$(FIGURE) 'shard=range($(JOBS))' n_shards=$(JOBS) profile=$(PROFILE) \
+	  hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS)) $(OVERRIDES) $(SWEEP_ARGS)
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(FIGURE)] tables=[] $(OVERRIDES)
 
 table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]

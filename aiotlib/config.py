@@ -222,6 +222,46 @@ class LPMethodConfig:
         )
 
 
+SCHEDULES = ("energy_greedy", "static")
+
+
+@dataclass
+class DecayGreedyMethodConfig:
+    """This project's method (``aiotlib.methods.decay_greedy``); ``conf/method/decay_greedy.yaml``."""
+
+    name: str = "decay_greedy"
+    candidate_spacing_m: float = MISSING
+    orientation_step_deg: Optional[float] = None
+    optimisation_resolution_m: float = MISSING
+    one_per_site: bool = MISSING
+    local_search_rounds: int = MISSING
+    swap_radius_m: Optional[float] = None
+    schedule: str = MISSING
+    t_on_tti: int = MISSING
+    phase: str = MISSING
+
+    def __post_init__(self) -> None:
+        _require(_finite(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
+                 f"method.candidate_spacing_m={self.candidate_spacing_m} must be > 0")
+        if self.orientation_step_deg is not None:
+            _require(_finite(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
+                     f"method.orientation_step_deg={self.orientation_step_deg} is outside the allowed range (0, 360]")
+        _require(_finite(self.optimisation_resolution_m) and self.optimisation_resolution_m > 0,
+                 f"method.optimisation_resolution_m={self.optimisation_resolution_m} must be > 0")
+        _require(self.local_search_rounds >= 0, f"method.local_search_rounds={self.local_search_rounds} must be >= 0")
+        if self.swap_radius_m is not None:
+            _require(_finite(self.swap_radius_m) and self.swap_radius_m > 0,
+                     f"method.swap_radius_m={self.swap_radius_m} must be > 0 (or null: anywhere)")
+        _require(self.schedule in SCHEDULES, f"method.schedule={self.schedule!r} must be one of {list(SCHEDULES)}")
+        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+        _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
+
+    def check_region(self, region_m: float) -> None:
+        evaluation_grid(region_m, self.optimisation_resolution_m, "method.optimisation_resolution_m")
+        _require(self.candidate_spacing_m <= region_m,
+                 f"method.candidate_spacing_m={self.candidate_spacing_m} exceeds the region ({region_m} m)")
+
+
 DEVICES = ("cpu", "auto")
 
 
@@ -296,6 +336,7 @@ METHOD_SCHEMAS: dict[str, type] = {
     "lp": LPMethodConfig,
     "rl": RLMethodConfig,
     "lp_rl": RLMethodConfig,
+    "decay_greedy": DecayGreedyMethodConfig,
 }
 
 

@@ -34,7 +34,9 @@ METHOD_STYLE: dict[str, dict[str, Any]] = {
     "lp": {"label": "LP", "color": "#E69F00", "marker": "s"},
     "rl": {"label": "RL", "color": "#009E73", "marker": "^", "linestyle": "-.", "fillstyle": "none"},
     "lp_rl": {"label": "LP+RL", "color": "#D55E00", "marker": "D", "linestyle": ":", "fillstyle": "none"},
+    "decay_greedy": {"label": "Decay-aware greedy (ours)", "color": "#CC79A7", "marker": "*"},
     "upper_bound": {"label": "Upper bound (paper)", "color": "black", "marker": None, "linestyle": "--"},
+    "decay_bound": {"label": "Upper bound (decay-aware, ours)", "color": "0.5", "marker": None, "linestyle": "-."},
 }
 
 RC = {
@@ -88,7 +90,7 @@ def plot_density_panels(
             for c, fov in enumerate(fovs):
                 ax = axes[r][c]
                 panel = summary[(summary.fov_deg == fov) & (summary.f_max == f)]
-                for m in [*methods, "upper_bound"]:
+                for m in [*methods, "upper_bound", "decay_bound"]:
                     d = panel[panel.method == m].sort_values("density")
                     if d.empty:
                         continue
@@ -97,7 +99,7 @@ def plot_density_panels(
                     # starting method (grid or LP) stays visible
                     ax.plot(d.density, d["mean"], label=st["label"], color=st["color"], marker=st["marker"],
                             linestyle=st.get("linestyle", "-"), fillstyle=st.get("fillstyle", "full"))
-                    if m != "upper_bound":
+                    if m not in ("upper_bound", "decay_bound"):
                         ax.fill_between(d.density, d["mean"] - d["std"], d["mean"] + d["std"], color=st["color"],
                                         alpha=0.2, linewidth=0)
                 ax.set_ylim(-0.02, 1.02)
@@ -180,6 +182,6 @@ def save_figure(fig, stem: str | Path, prov: dict[str, Any]) -> list[Path]:
     pdf, png, side = stem.with_suffix(".pdf"), stem.with_suffix(".png"), stem.with_suffix(".json")
     fig.savefig(pdf, metadata={"Creator": "aiot-coverage", "Producer": None, "CreationDate": None,
                                "Subject": summary, "Keywords": f"config_hash={prov.get('config_hash')}"})
-    fig.savefig(png, metadata={"Software": "aiot-coverage", "Description": summary})
+    fig.savefig(png, dpi=RC["savefig.dpi"], metadata={"Software": "aiot-coverage", "Description": summary})
     atomic_write_text(side, json.dumps(prov, indent=1, sort_keys=True) + "\n")
     return [pdf, png, side]

@@ -20,14 +20,14 @@ def test_tiny_results_cache_and_resume(paths):
     n_parts = 3 * 3 * len(cfg.profile.densities)
     runs = cfg.profile.mc_runs
     methods = list(cfg.figure_configs.coverage_vs_density.methods)
-    assert len(first) == n_parts * (runs * len(methods) + 1)
-    assert set(first.method) == {*methods, "upper_bound"} and {"grid", "lp"} <= set(methods)
+    assert len(first) == n_parts * (runs * len(methods) + 2)
+    assert set(first.method) == {*methods, "upper_bound", "decay_bound"} and {"grid", "lp"} <= set(methods)
     assert first.mean_effective_coverage.between(0, 1).all()
     # the bound (with its allowance for the coarse grid) is above every simulated mean
     from aiotlib.model.coverage import paper_upper_bound
     from aiotlib.model.geometry import Sensor
 
-    sims = first[first.method != "upper_bound"]
+    sims = first[~first.method.isin(["upper_bound", "decay_bound"])]
     for (fov, f_max, n), group in sims.groupby(["fov_deg", "f_max", "n_devices"]):
         ub = paper_upper_bound([f_max] * n, 1000, Sensor(fov, 3.0, 1.0), 20.0, resolution_m=cfg.profile.resolution_m)
         assert group.mean_effective_coverage.max() <= ub
@@ -47,7 +47,8 @@ def test_tiny_results_cache_and_resume(paths):
 
 
 def test_driver_executes_notebook_and_writes_figures(paths, tmp_path):
-    assert run(["profile=tiny", *paths]) == ["coverage_vs_density", "grid_ablation", "runtime", "paper_tables"]
+    only = ["figures=[coverage_vs_density]", "tables=[grid_ablation,runtime,paper_tables]"]  # the others: own tests
+    assert run(["profile=tiny", *paths, *only]) == ["coverage_vs_density", "grid_ablation", "runtime", "paper_tables"]
     fig_dir = tmp_path / "figures"
     ablation = (fig_dir / "grid_ablation.md").read_text()
     assert "| default |" in ablation and "orientation=rotating" in ablation and "nan" not in ablation
@@ -69,7 +70,7 @@ def test_driver_executes_notebook_and_writes_figures(paths, tmp_path):
     assert not errors
     png = (fig_dir / "coverage_vs_density.png").read_bytes()
     # same config, same pixels: a second run reproduces the PNG byte for byte
-    run(["profile=tiny", *paths])
+    run(["profile=tiny", *paths, *only])
     assert (fig_dir / "coverage_vs_density.png").read_bytes() == png
 
 

@@ -108,12 +108,14 @@ def method_cases(repeat: int) -> tuple[list[dict[str, Any]], dict[str, float]]:
     warm = compose("optimize", ["method=rl", "scenario.n_devices=4", "method.episodes=4", "method.batch_episodes=2"])
     METHODS["rl"](scenario_from(warm.scenario), method_from(warm.method, 20.0), derive_rng(0, "warm-up"))
     rows = []
-    for name in ("grid", "lp", "rl", "lp_rl"):
+    for name in ("grid", "lp", "rl", "lp_rl", "decay_greedy"):
         cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
                                    "scenario.f_max=0.1"])
         scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
         results = []
-        reps = repeat if name in ("grid", "lp") else 1
+        reps = repeat if name in ("grid", "lp", "decay_greedy") else 1
+        if name == "decay_greedy":  # compile its kernels first (cached on disk after the first run ever)
+            METHODS[name](scenario, method, derive_rng(0, "warm-up"))
         t = timed(lambda: results.append(METHODS[name](scenario, method, derive_rng(0, "bench", name))), reps)
         res = results[-1]
         row = {"method": name, "median_s": statistics.median(t), "repeats": reps, "paper_s": paper.get(name),
@@ -162,12 +164,16 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         "## Methods on the representative scenario (N = 100, FoV 60°, f_max = 0.1)",
         "",
+        "`decay_greedy` is this project's method (not in the paper).",
+        "",
         "| method | ours (s) | paper (s) | paper / ours | where the time goes (s) |",
         "|---|---|---|---|---|",
     ]
     for r in data["methods"]:
         brk = ", ".join(f"{k} {v:.3f}" for k, v in r["breakdown_s"].items()) or "—"
-        lines.append(f"| {r['method']} | {r['median_s']:.4f} | {r['paper_s']:.3f} | {r['speedup_vs_paper']:.1f}× | {brk} |")
+        paper = "—" if r["paper_s"] is None else f"{r['paper_s']:.3f}"
+        ratio = "—" if r["speedup_vs_paper"] is None else f"{r['speedup_vs_paper']:.1f}×"
+        lines.append(f"| {r['method']} | {r['median_s']:.4f} | {paper} | {ratio} | {brk} |")
     lines += [
         "",
         f"Energy simulator, N = 400, T = 10,000 TTIs: {data['simulator_median_s']:.3f} s.",

@@ -16,11 +16,26 @@ import time
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
+from aiotlib.experiments import instantaneous_trace, layouts_time_maps, min_density, mu_sensitivity
+from aiotlib.experiments import claims, resolution_study, runtime_comparison
 
-#: figure name -> experiment module (``load_or_compute(cfg)``, ``validate(cfg)``).
-FIGURES = {coverage_vs_density.FIGURE: coverage_vs_density}
+#: figure name -> experiment module (the protocol of :mod:`aiotlib.experiments.common`), in paper order.
+FIGURES = {
+    coverage_vs_density.FIGURE: coverage_vs_density,
+    min_density.FIGURE: min_density,
+    layouts_time_maps.FIGURE: layouts_time_maps,
+    instantaneous_trace.FIGURE: instantaneous_trace,
+    mu_sensitivity.FIGURE: mu_sensitivity,
+    runtime_comparison.FIGURE: runtime_comparison,
+}
 #: table name -> module (``load_or_compute(cfg)`` also writes ``figures/<name>.md``).
-TABLES = {grid_ablation.NAME: grid_ablation, runtime_table.NAME: runtime_table, paper_tables.NAME: paper_tables}
+TABLES = {
+    grid_ablation.NAME: grid_ablation,
+    runtime_table.NAME: runtime_table,
+    paper_tables.NAME: paper_tables,
+    resolution_study.NAME: resolution_study,
+    claims.NAME: claims,
+}
 
 
 def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:

@@ -34,7 +34,7 @@ def validate(cfg: DictConfig) -> None:
 def summarise(results: pd.DataFrame, cfg: DictConfig) -> pd.DataFrame:
     table = cfg.table_configs[NAME]
     rep = table.representative
-    runs = results[results.method != "upper_bound"]
+    runs = results[~results.method.isin(["upper_bound", "decay_bound"])]
     at_rep = runs[(runs.fov_deg == float(rep.fov_deg)) & (runs.f_max == float(rep.f_max))
                   & (runs.density == float(rep.density))]
     rows = []

@@ -79,19 +79,28 @@ def compute_parts(
     *,
     desc: str = "",
     progress: bool = True,
-) -> pd.DataFrame:
-    """Compute the missing parts (skipping finished ones), then assemble and return the table."""
+    only: Sequence[str] | None = None,
+    assemble: bool = True,
+) -> pd.DataFrame | None:
+    """Compute the missing parts (skipping finished ones), then assemble and return the table.
+
+    ``only``: compute just these part ids (one shard of a multirun; other processes may be
+    writing the others). ``assemble=False``: stop after computing, return None.
+    """
     if store.has_results():
-        return store.load()
+        return store.load() if assemble else None
     store.write_meta()
-    todo = [p for p in part_ids if not store.part_path(p).exists()]
-    bar = tqdm(total=len(part_ids), initial=len(part_ids) - len(todo), desc=desc or store.figure,
+    mine = list(part_ids) if only is None else [p for p in part_ids if p in set(only)]
+    todo = [p for p in mine if not store.part_path(p).exists()]
+    bar = tqdm(total=len(mine), initial=len(mine) - len(todo), desc=desc or store.figure,
                unit="part", disable=not progress, dynamic_ncols=True)
     for part_id in todo:
         frame = compute_part(part_id)
         atomic_write_text(store.part_path(part_id), _frame_to_csv(frame))
         bar.update(1)
     bar.close()
+    if not assemble:
+        return None
     frames = [pd.read_csv(store.part_path(p)) for p in part_ids]
     table = pd.concat(frames, ignore_index=True)
     atomic_write_text(store.results_path, _frame_to_csv(table))

@@ -1,9 +1,10 @@
 """The deployment methods of the paper (Sec. IV): each takes plain configs and a generator and
 returns a result record holding a :class:`~aiotlib.model.deployment.Deployment` and its runtime.
 
-``METHODS`` maps ``method.name`` to the optimiser; later issues add ``lp``, ``rl`` and ``lp_rl``.
+``METHODS`` maps ``method.name`` to the optimiser: the paper's four and this project's ``decay_greedy``.
 """
 
+from aiotlib.methods.decay_greedy import optimize_decay_greedy
 from aiotlib.methods.grid import optimize_grid
 from aiotlib.methods.lp import optimize_lp
 
@@ -15,7 +16,8 @@ def optimize_rl(scenario, method, rng):
     return _optimize_rl(scenario, method, rng)
 
 
-METHODS = {"grid": optimize_grid, "lp": optimize_lp, "rl": optimize_rl, "lp_rl": optimize_rl}
+METHODS = {"grid": optimize_grid, "lp": optimize_lp, "rl": optimize_rl, "lp_rl": optimize_rl,
+           "decay_greedy": optimize_decay_greedy}
 
 #: Whether a method's result depends only on its config and scenario (not on its generator), so
 #: that Monte Carlo runs of one scenario may share a single optimisation.
@@ -24,6 +26,7 @@ DETERMINISTIC = {
     "lp": lambda cfg: True,
     "rl": lambda cfg: False,
     "lp_rl": lambda cfg: False,
+    "decay_greedy": lambda cfg: True,
 }
 
-__all__ = ["DETERMINISTIC", "METHODS", "optimize_grid", "optimize_lp", "optimize_rl"]
+__all__ = ["DETERMINISTIC", "METHODS", "optimize_decay_greedy", "optimize_grid", "optimize_lp", "optimize_rl"]

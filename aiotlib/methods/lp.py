@@ -41,7 +41,7 @@ from aiotlib.config import LPMethodConfig, ScenarioConfig
 from aiotlib.errors import SolverError
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.coverage import device_boxes
-from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, orientation_set
 
 # ----------------------------------------------------------------------------------------------
 # 1-2. Candidates and the sparse coverage matrix
@@ -74,9 +74,8 @@ def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg:
     """Cell-centre lattice of spacing ``spacing_m`` times the orientation set."""
     n = max(1, int(round(region_m / spacing_m)))
     axis = (np.arange(n) + 0.5) * (region_m / n)
-    step = default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg)
-    n_orient = 1 if fov_deg >= 360.0 else max(1, int(round(360.0 / step)))
-    orients = np.arange(n_orient) * (360.0 / n_orient)
+    orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg))
+    n_orient = orients.size
     px, py = np.meshgrid(axis, axis)  # rows y, columns x
     px, py = px.ravel(), py.ravel()
     pos = np.arange(px.size)

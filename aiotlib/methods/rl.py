@@ -37,7 +37,7 @@ from aiotlib.config import RLMethodConfig, ScenarioConfig, method_from
 from aiotlib.model.coverage import sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.energy import simulate_periodic_counts
-from aiotlib.model.geometry import EvaluationGrid
+from aiotlib.model.geometry import EvaluationGrid, orientation_set
 from aiotlib.model.jit import batched_sparse_coverage
 from aiotlib.model.operation import draw_phases
 
@@ -108,12 +108,8 @@ def action_space(scenario: ScenarioConfig, method: RLMethodConfig) -> ActionSpac
     steps = np.arange(-k, k + 1, dtype=np.float64) * method.move_step_m
     ox, oy = np.meshgrid(steps, steps)
     offsets = np.stack([ox.ravel(), oy.ravel()], axis=1)
-    if scenario.fov_deg >= 360.0:
-        orients = np.zeros(1)
-    else:
-        step = scenario.fov_deg / 2.0 if method.orientation_step_deg is None else method.orientation_step_deg
-        n = max(1, int(round(360.0 / step)))
-        orients = np.arange(n) * (360.0 / n)
+    step = scenario.fov_deg / 2.0 if method.orientation_step_deg is None else method.orientation_step_deg
+    orients = orientation_set(scenario.fov_deg, step)
     levels = scenario.f_max * np.arange(method.duty_levels) / (method.duty_levels - 1)
     return ActionSpace(offsets, orients, levels)
 
@@ -210,6 +206,7 @@ class RLResult:
     runtime_breakdown_s: dict[str, float] = field(default_factory=dict)
     episode_returns: np.ndarray = field(default_factory=lambda: np.zeros(0))
     episode_coverage: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    episode_times_s: np.ndarray = field(default_factory=lambda: np.zeros(0))  # wall time since start at each episode's end
     convergence_episode: int | None = None
     convergence_time_s: float = math.nan
     start: Deployment | None = None
@@ -296,7 +293,8 @@ def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random
         deployment=dep, runtime_s=runtime,
         runtime_breakdown_s={"init_s": init_runtime, "environment_s": env_time,
                              "learning_s": runtime - init_runtime - env_time},
-        episode_returns=rets, episode_coverage=np.asarray(coverage_log), convergence_episode=conv,
+        episode_returns=rets, episode_coverage=np.asarray(coverage_log), episode_times_s=np.asarray(times_log),
+        convergence_episode=conv,
         convergence_time_s=conv_time, start=start,
     )
 

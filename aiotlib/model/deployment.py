@@ -41,7 +41,10 @@ OPTIONAL_KEYS = ("activity_counts", "energy", "horizon_tti", "schedule", "method
 SENSOR_KEYS = ("fov_deg", "r_max_m", "eta_per_m")
 DEVICE_KEYS = ("x_m", "y_m", "orientation_deg", "duty_cycle")
 ENERGY_KEYS = ("harvest_probability", "f_max", "battery_capacity_e_act")
-SCHEDULE_KEYS = ("t_on_tti",)
+SCHEDULE_KEYS = ("t_on_tti", "policy")
+#: ``static``: the periodic (t_on, t_off) pattern at ``duty_cycle`` (paper Sec. IV-A); ``energy_greedy``:
+#: ask in every TTI, so a device senses as soon as its battery holds E_act (aiotlib.methods.decay_greedy).
+SCHEDULE_POLICIES = ("static", "energy_greedy")
 
 
 @dataclass
@@ -57,6 +60,9 @@ class Deployment:
         energy: optional energy model (needed to simulate a schedule).
         horizon_tti: horizon T in TTIs used when simulating.
         t_on_tti: burst length of the static periodic pattern used when simulating.
+        schedule_policy: ``static`` (periodic pattern at ``duty_cycle``) or ``energy_greedy`` (ask every
+            TTI; sensing is then limited by the battery alone, so the realised duty cycle is at most
+            ``f_max`` and ``duty_cycle`` records that nominal rate).
         method, config, reported: free-form provenance written by the optimisers.
     """
 
@@ -71,6 +77,7 @@ class Deployment:
     energy: EnergyModel | None = None
     horizon_tti: int | None = None
     t_on_tti: int = 1
+    schedule_policy: str = "static"
     method: str | None = None
     config: dict[str, Any] | None = None
     reported: dict[str, Any] = field(default_factory=dict)
@@ -108,7 +115,7 @@ class Deployment:
             }
         if self.horizon_tti is not None:
             out["horizon_tti"] = int(self.horizon_tti)
-        out["schedule"] = {"t_on_tti": int(self.t_on_tti)}
+        out["schedule"] = {"t_on_tti": int(self.t_on_tti), "policy": self.schedule_policy}
         if self.method is not None:
             out["method"] = self.method
         if self.config is not None:
@@ -205,11 +212,15 @@ def deployment_from_dict(data: Any) -> Deployment:
         if horizon < window:
             raise ConfigError(f"horizon_tti={horizon} is shorter than one window (window_tti={int(window)})")
     t_on = 1
+    policy = "static"
     if "schedule" in data:
         sch = _keys(data["schedule"], "schedule", (), SCHEDULE_KEYS)
         t_on = int(_number(sch.get("t_on_tti", 1), "schedule.t_on_tti", integer=True))
         if t_on < 1:
             raise ConfigError(f"schedule.t_on_tti={t_on} must be >= 1")
+        policy = sch.get("policy", "static")
+        if policy not in SCHEDULE_POLICIES:
+            raise ConfigError(f"schedule.policy={policy!r} must be one of {list(SCHEDULE_POLICIES)}")
     for key, kind, label in (("reported", dict, "a JSON object"), ("config", dict, "a JSON object"),
                              ("method", str, "a string")):
         if key in data and not isinstance(data[key], kind):
@@ -226,6 +237,7 @@ def deployment_from_dict(data: Any) -> Deployment:
         energy=energy,
         horizon_tti=horizon,
         t_on_tti=t_on,
+        schedule_policy=policy,
         method=data.get("method"),
         config=data.get("config"),
         reported=dict(data.get("reported", {})),

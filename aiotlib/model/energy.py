@@ -24,6 +24,7 @@ from fractions import Fraction
 import numpy as np
 
 from aiotlib.errors import ConfigError
+from aiotlib.model.jit import battery_trace, binomial_cdf_table, periodic_window_counts
 
 #: Largest denominator used to read a float such as 0.001 as the rational 1/1000.
 _MAX_DENOMINATOR = 10**6
@@ -124,8 +125,8 @@ def simulate_energy(
         An :class:`EnergyTrace`; ``sensed[t, j]`` implies ``requests[t, j]`` and a battery of at
         least ``E_act`` at the start of TTI ``t``.
 
-    Vectorised over devices and sequential over each device's requests (integer arithmetic); see
-    the comment in the body for why that is exactly eq. (4).
+    The loop over TTIs and devices is compiled (:func:`aiotlib.model.jit.battery_trace`,
+    integer arithmetic, exact).
     """
     requests = np.asarray(requests, dtype=bool)
     if requests.ndim != 2:
@@ -138,41 +139,8 @@ def simulate_energy(
     elif harvests.shape != requests.shape:
         raise ConfigError(f"harvests shape {harvests.shape} != requests shape {requests.shape}")
     q_act, q_h = energy.quanta
-    cap = energy.capacity_quanta
-    # Between two requests of a device its battery only gains harvests and is capped, and
-    # min(cap, min(cap, b) + g) == min(cap, b + g) for g >= 0, so the battery at each request is
-    #   B(t_k) = min(cap, B(t_{k-1}) - E_C(t_{k-1}) + q * #harvests in [t_{k-1}, t_k)).
-    # The loop therefore runs over the k-th request of every device at once (at most f T steps),
-    # not over the T TTIs; it is exactly eq. (4) evaluated at the TTIs where it matters.
-    cum_dtype = np.int32 if n_tti < 2**31 else np.int64  # harvest counts; int32 halves the memory traffic
-    # cumulative harvests per device, laid out (N, T + 1) so that the scan runs along contiguous memory
-    cum = np.zeros((n_dev, n_tti + 1), dtype=cum_dtype)
-    np.cumsum(np.ascontiguousarray(harvests.T), axis=1, dtype=cum_dtype, out=cum[:, 1:])
-    dev_idx, t_idx = np.nonzero(requests.T)  # sorted by device, then time
-    per_dev = np.bincount(dev_idx, minlength=n_dev)
-    k_max = int(per_dev.max()) if n_dev else 0
-    times = np.full((n_dev, k_max), n_tti, dtype=np.int64)  # padded with the sentinel T
-    starts = np.concatenate(([0], np.cumsum(per_dev)[:-1]))
-    rank = np.arange(dev_idx.size) - starts[dev_idx]
-    times[dev_idx, rank] = t_idx
-    cols = np.arange(n_dev)
-    battery = np.zeros(n_dev, dtype=np.int64)
-    low = np.zeros(n_dev, dtype=np.int64)
-    high = np.zeros(n_dev, dtype=np.int64)
-    prev = np.zeros(n_dev, dtype=np.int64)
-    sensed = np.zeros((n_tti, n_dev), dtype=bool)
-    for k in range(k_max):
-        t_k = times[:, k]
-        valid = t_k < n_tti
-        battery = np.minimum(cap, battery + q_h * (cum[cols, t_k] - cum[cols, prev]).astype(np.int64))
-        np.maximum(high, battery, out=high)
-        act = valid & (battery >= q_act)
-        battery -= act * q_act
-        np.minimum(low, battery, out=low)
-        sensed[t_k[act], cols[act]] = True
-        prev = t_k  # a sentinel (T) adds the harvests up to the horizon once, then nothing
-    battery = np.minimum(cap, battery + q_h * (cum[:, n_tti] - cum[cols, prev]).astype(np.int64))
-    np.maximum(high, battery, out=high)
+    sensed, battery, low, high = battery_trace(np.ascontiguousarray(requests), np.ascontiguousarray(harvests, dtype=bool),
+                                               int(q_act), int(q_h), int(energy.capacity_quanta))
     return EnergyTrace(
         sensed=sensed,
         final_battery_e_act=battery / q_act,
@@ -266,8 +234,6 @@ def simulate_periodic_counts(
     Returns:
         int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
     """
-    from aiotlib.model.jit import binomial_cdf_table, periodic_window_counts
-
     f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
     if window_tti < 1:
         raise ConfigError(f"window_tti={window_tti!r} must be >= 1")

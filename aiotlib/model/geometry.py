@@ -109,6 +109,12 @@ class EvaluationGrid:
         return int(i0[0]), int(i1[0])
 
 
+def orientation_set(fov_deg: float, step_deg: float) -> np.ndarray:
+    """``360 / step`` evenly spaced FoV centres from 0 degrees (a single one for FoV 360), degrees."""
+    n = 1 if fov_deg >= 360.0 else max(1, int(round(360.0 / step_deg)))
+    return np.arange(n) * (360.0 / n)
+
+
 def wrap_angle_deg(angle_deg: np.ndarray | float) -> np.ndarray:
     """Wrap angles to ``[-180, 180)`` degrees."""
     return (np.asarray(angle_deg, dtype=np.float64) + 180.0) % 360.0 - 180.0

@@ -179,3 +179,40 @@ def batched_sparse_coverage(
                 total += math.exp(acc[i])
             out[e, w] = 1.0 - total / n_points
     return out
+
+
+@njit(cache=True)
+def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harvest: int, capacity: int):
+    """Eq. (4) TTI by TTI for N devices: who senses, and the battery's final, lowest and highest level.
+
+    Loop form of :func:`aiotlib.model.energy.simulate_energy`. In TTI ``t`` device ``j`` senses if it
+    asks (``requests[t, j]``) and holds ``q_act``; it then spends ``q_act``; the TTI's harvest
+    (``q_harvest`` if ``harvests[t, j]``) arrives at its end, capped at ``capacity``:
+    ``B(t+1) = min(cap, B(t) - E_C(t) + E_H(t))``, from ``B(0) = 0``. Integer quanta, exact.
+
+    Args:
+        requests, harvests: bool arrays (T, N), row-major (the inner loop runs over devices).
+
+    Returns:
+        ``(sensed (T, N) bool, final (N,), lowest (N,), highest (N,))``, levels in quanta.
+    """
+    n_tti, n_dev = requests.shape
+    sensed = np.zeros((n_tti, n_dev), dtype=np.bool_)
+    battery = np.zeros(n_dev, dtype=np.int64)
+    low = np.zeros(n_dev, dtype=np.int64)
+    high = np.zeros(n_dev, dtype=np.int64)
+    for t in range(n_tti):
+        for j in range(n_dev):
+            b = battery[j]
+            if requests[t, j] and b >= q_act:
+                sensed[t, j] = True
+                b -= q_act
+                if b < low[j]:
+                    low[j] = b
+            if harvests[t, j]:
+                b = min(capacity, b + q_harvest)
+                if b > high[j]:
+                    high[j] = b
+            battery[j] = b
+    return sensed, battery, low, high
+

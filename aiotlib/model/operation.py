@@ -36,16 +36,41 @@ def operate_static_schedule(
     *,
     t_on_tti: int = 1,
     phase_mode: str = "random",
+    policy: str = "static",
 ) -> EnergyTrace:
     """Run the static periodic pattern of each device through the energy model from empty.
 
     Draws the phases first, then the harvests, both from ``rng`` (so the same generator state
-    gives the same trace).
+    gives the same trace). ``policy="energy_greedy"`` replaces the pattern by a request in every
+    TTI (the phases are drawn all the same, so both policies consume ``rng`` alike).
     """
     duty_cycle = np.asarray(duty_cycle, dtype=np.float64)
     phases = draw_phases(duty_cycle.shape[0], phase_mode, rng)
-    requests = periodic_requests(duty_cycle, phases, horizon_tti, t_on_tti)
+    if policy == "energy_greedy":  # ask every TTI: sense whenever the battery allows
+        requests = np.ones((horizon_tti, duty_cycle.shape[0]), dtype=bool)
+    elif policy == "static":
+        requests = periodic_requests(duty_cycle, phases, horizon_tti, t_on_tti)
+    else:
+        raise ValueError(f"unknown schedule policy {policy!r}; allowed: static, energy_greedy")
     return simulate_energy(requests, energy, rng=rng)
+
+
+def simulate_trace(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random") -> EnergyTrace:
+    """The TTI-level operation of a deployment (static duty cycles, eq. 4, batteries from empty).
+
+    ``trace.sensed[t, j]`` is ``delta_j(t)``, the input of ``s(x, y, t)`` (eq. 8) and ``Cov(t)``
+    (eq. 9, :func:`~aiotlib.model.coverage.instantaneous_coverage`). :func:`simulate_counts` is
+    exactly this trace summed per window, so the same generator state gives the TTIs whose window
+    counts a coverage figure evaluated. Needs ``dep.energy``; the horizon is ``dep.horizon_tti``
+    (default: 10 windows).
+    """
+    from aiotlib.errors import ConfigError
+
+    if dep.energy is None:
+        raise ConfigError("deployment has no 'energy' block, which is needed to simulate (or give 'activity_counts')")
+    horizon = dep.horizon_tti if dep.horizon_tti is not None else 10 * dep.window_tti
+    return operate_static_schedule(dep.duty_cycle, dep.energy, horizon, rng, t_on_tti=dep.t_on_tti, phase_mode=phase_mode,
+                                   policy=dep.schedule_policy)
 
 
 def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random") -> np.ndarray:
@@ -53,13 +78,7 @@ def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str
 
     Needs ``dep.energy``; the horizon is ``dep.horizon_tti`` (default: 10 windows).
     """
-    from aiotlib.errors import ConfigError
-
-    if dep.energy is None:
-        raise ConfigError("deployment has no 'energy' block, which is needed to simulate (or give 'activity_counts')")
-    horizon = dep.horizon_tti if dep.horizon_tti is not None else 10 * dep.window_tti
-    trace = operate_static_schedule(dep.duty_cycle, dep.energy, horizon, rng, t_on_tti=dep.t_on_tti, phase_mode=phase_mode)
-    return window_counts(trace.sensed, dep.window_tti)
+    return window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
 
 
 def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None) -> CoverageResult:

@@ -1,0 +1,400 @@
+"""The claims check: every quantitative or ordinal claim of the paper against our measurements.
+
+Written as ``figures/claims.md`` (and ``claims.csv``) by ``make figures``. Each row holds where the
+claim is made, the paper's value, ours under the active profile, the rule that decides, and the
+verdict: ``reproduced``, ``not reproduced``, or ``not comparable`` (what we measure cannot
+test the claim, e.g. wall times on another machine and language). Every value is computed from
+the figures' result tables (loaded from ``data/``, or computed when missing); nothing is typed in
+except the paper's numbers, which are quoted with the claim. Tolerances: ``conf/table/claims.yaml``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from aiotlib.config import resolve_path
+from aiotlib.errors import ConfigError
+from aiotlib.model.deployment import atomic_write_text
+
+NAME = "claims"
+LEARNED = ("rl", "lp_rl")
+PAPER_METHODS = ("grid", "lp", "rl", "lp_rl")
+OURS = "decay_greedy"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of the claims table."""
+
+    claim: str
+    where: str
+    paper: str
+    ours: str
+    rule: str
+    verdict: str  # reproduced | not reproduced | not comparable
+
+
+def verdict(ok: bool) -> str:
+    return "reproduced" if ok else "not reproduced"
+
+
+# ----------------------------------------------------------------------------------------------
+# Helpers on the coverage-vs-density table
+# ----------------------------------------------------------------------------------------------
+
+
+def scenario_means(results: pd.DataFrame) -> pd.DataFrame:
+    """Monte Carlo mean and standard error per scenario (columns) and method (rows of a pivot).
+
+    Returns a frame indexed by the scenario keys that vary (of fov_deg, t_ev_s, f_max, density) with
+    columns ``(stat, method)``.
+    """
+    sims = results[~results.method.isin(["upper_bound", "decay_bound"])]
+    keys = [k for k in ("fov_deg", "t_ev_s", "f_max", "density")
+            if k in sims.columns and (sims[k].nunique() > 1 or k in ("f_max", "density"))]
+    g = sims.groupby([*keys, "method"]).mean_effective_coverage
+    stats = pd.DataFrame({"mean": g.mean(), "se": g.std(ddof=1).fillna(0.0) / np.sqrt(g.count())})
+    return stats.unstack("method")
+
+
+def fraction_where(means: pd.DataFrame, test: Callable[[pd.Series], bool]) -> tuple[float, int]:
+    """Fraction of the scenarios (rows) where ``test(row)`` holds, and how many scenarios there are."""
+    if means.empty:
+        return float("nan"), 0
+    ok = [bool(test(row)) for _, row in means.iterrows()]
+    return float(np.mean(ok)), len(ok)
+
+
+def best_within_error(row: pd.Series, method: str, others: list[str]) -> bool:
+    """``method``'s mean is at least every other's, allowing two standard errors of the difference."""
+    m, se = row[("mean", method)], row[("se", method)]
+    return all(m >= row[("mean", o)] - 2.0 * np.hypot(se, row[("se", o)]) for o in others)
+
+
+def above(row: pd.Series, a: str, b: str) -> bool:
+    """``a``'s mean is strictly above ``b``'s by more than two standard errors of the difference."""
+    return row[("mean", a)] - row[("mean", b)] > 2.0 * np.hypot(row[("se", a)], row[("se", b)])
+
+
+def lowest(row: pd.Series, method: str, others: list[str]) -> bool:
+    """``method``'s mean is below every other's (plain means)."""
+    return all(row[("mean", method)] < row[("mean", o)] for o in others)
+
+
+# ----------------------------------------------------------------------------------------------
+# The claims
+# ----------------------------------------------------------------------------------------------
+
+
+def coverage_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
+    """Claims of the abstract, Sec. V-A and the conclusion about Fig. "results1"."""
+    means = scenario_means(results)
+    methods = [m for m in PAPER_METHODS if ("mean", m) in means.columns]
+    out: list[Claim] = []
+    maj = float(table.majority)
+    if {"lp_rl"} <= set(methods) and len(methods) > 1:
+        others = [m for m in methods if m != "lp_rl"]
+        frac, n = fraction_where(means, lambda r: best_within_error(r, "lp_rl", others))
+        out.append(Claim(
+            "LP+RL achieves the highest mean effective coverage in every regime (FoV x f_max x density)",
+            "abstract; Sec. V-A; conclusion", "best everywhere",
+            f"best (within 2 s.e.) in {frac:.0%} of {n} scenarios",
+            f"best in >= {maj:.0%} of scenarios", verdict(frac >= maj)))
+    if {"rl", "grid"} <= set(methods):
+        frac, n = fraction_where(means, lambda r: above(r, "rl", "grid"))
+        not_below, _ = fraction_where(means, lambda r: not above(r, "grid", "rl"))
+        out.append(Claim(
+            "RL outperforms the grid benchmark", "Sec. V-A; conclusion", "RL above grid",
+            f"RL above grid by > 2 s.e. in {frac:.0%} of {n} scenarios; grid above RL in {1 - not_below:.0%}",
+            f"RL above grid in >= {maj:.0%} of scenarios", verdict(frac >= maj)))
+    if "lp" in methods and len(methods) > 1:
+        others = [m for m in methods if m != "lp"]
+        for label, f_values, where in (("f_max = 1e-3", [0.001], "Sec. V-A, first paragraph"),
+                                       ("f_max = 1e-2 and 1e-1", [0.01, 0.1], "Sec. V-A, second paragraph")):
+            sub = means[means.index.get_level_values("f_max").isin(f_values)]
+            frac, n = fraction_where(sub, lambda r: lowest(r, "lp", others))
+            if n == 0:
+                continue
+            out.append(Claim(
+                f"LP yields the lowest effective coverage at {label}", where, "LP lowest",
+                f"LP lowest in {frac:.0%} of {n} scenarios", f"LP lowest in >= {maj:.0%} of them",
+                verdict(frac >= maj)))
+    if "grid" in methods:
+        low_medium = means[means.index.get_level_values("f_max").isin([0.001, 0.01])]
+        target = 2.0 * (1.0 - float(table.ratio_tolerance))
+        for m in [x for x in LEARNED if x in methods]:
+            ratio = (low_medium[("mean", m)] / low_medium[("mean", "grid")]).replace([np.inf, -np.inf], np.nan)
+            if ratio.dropna().empty:
+                continue
+            where_max = dict(zip(low_medium.index.names, ratio.idxmax()))
+            out.append(Claim(
+                f"{'LP+RL' if m == 'lp_rl' else 'RL'} reaches up to 2x the grid's mean effective coverage in the low "
+                "and medium EH regimes (f_max = 1e-3, 1e-2)", "abstract", "up to 2x",
+                f"up to {ratio.max():.2f}x (" + ", ".join(f"{k} {v:g}" for k, v in where_max.items()) + ")",
+                f"largest ratio >= {target:.2f}", verdict(ratio.max() >= target)))
+    return out
+
+
+def runtime_claims(results: pd.DataFrame, table: DictConfig, paper_s: dict[str, float]) -> list[Claim]:
+    """Claims of Sec. V-D, the abstract and the conclusion about runtime and convergence."""
+    runs = results[results.kind == "runtime"]
+    med = runs.groupby("method").runtime_s.median()
+    out: list[Claim] = []
+    if {"rl", "lp_rl"} <= set(med.index):
+        saving = 1.0 - med["lp_rl"] / med["rl"]
+        paper_saving = 1.0 - paper_s["lp_rl"] / paper_s["rl"]
+        need = paper_saving - float(table.runtime_saving_tolerance)
+        out.append(Claim(
+            "LP+RL cuts the total offline optimisation time by about 89 % compared with RL (\"up to 10x\")",
+            "abstract; Sec. V-D; conclusion", f"{paper_saving:.0%} less ({paper_s['rl']:.3f} s -> {paper_s['lp_rl']:.3f} s)",
+            f"{abs(saving):.0%} {'less' if saving >= 0 else 'more'} ({med['rl']:.3f} s -> {med['lp_rl']:.3f} s)",
+            f"saving >= {need:.0%}",
+            verdict(saving >= need)))
+        conv = runs.groupby("method").convergence_time_s.median()
+        ep = runs[runs.convergence_episode >= 0].groupby("method").convergence_episode.median()
+        if {"rl", "lp_rl"} <= set(ep.index):
+            ratio = conv["rl"] / conv["lp_rl"]
+            need_ratio = 10.0 * (1.0 - float(table.convergence_ratio_tolerance))
+            out.append(Claim(
+                "The LP initialisation makes the hybrid converge (eq. 14) about 10x faster than RL",
+                "abstract; Sec. V-D", "about 10x",
+                f"RL converges at episode {ep['rl']:.0f} ({conv['rl']:.2f} s), LP+RL at episode {ep['lp_rl']:.0f} "
+                f"({conv['lp_rl']:.2f} s): {ratio:.2f}x", f"time ratio >= {need_ratio:.1f}", verdict(ratio >= need_ratio)))
+    order_paper = sorted(paper_s, key=paper_s.get)
+    if set(order_paper) <= set(med.index):
+        order_ours = sorted(order_paper, key=lambda m: med[m])
+        out.append(Claim(
+            "Runtime order Grid < LP < LP+RL < RL", "Sec. V-D, Fig. complexity",
+            " < ".join(order_paper), " < ".join(order_ours), "same order", verdict(order_ours == order_paper)))
+        out.append(Claim(
+            "Absolute runtimes Grid 0.091 s, LP 1.845 s, RL 21.508 s, LP+RL 2.373 s", "Sec. V-D",
+            ", ".join(f"{m} {paper_s[m]:.3f} s" for m in order_paper),
+            ", ".join(f"{m} {med[m]:.4f} s" for m in order_paper),
+            "MATLAB on another laptop vs Python here: only the order of magnitude compares", "not comparable"))
+    return out
+
+
+def min_density_claims(results: pd.DataFrame, table: DictConfig, cfg: DictConfig) -> list[Claim]:
+    """Claims of Sec. V-A about Fig. "min_density" (FoV 180 deg, rows t_ev, columns f_max)."""
+    from aiotlib.experiments import min_density
+
+    derived = min_density.derived(results, cfg)
+    paper = derived[derived.method.isin(PAPER_METHODS)]
+    out: list[Claim] = []
+    unreached = paper[paper.f_max == 0.001].groupby("method").reached.apply(lambda r: int((~r).sum()))
+    if "lp" in unreached.index:
+        worst = unreached[unreached == unreached.max()].index.tolist()
+        out.append(Claim(
+            "At f_max = 1e-3, LP is the weakest method: it fails to reach several of the higher targets",
+            "Sec. V-A (min density)", "LP reaches the fewest targets",
+            "targets not reached (all t_ev rows): " + ", ".join(f"{m} {n}" for m, n in unreached.items()),
+            "LP alone has the most unreached targets", verdict(worst == ["lp"] and unreached["lp"] > 0)))
+    sims = results[results.method.isin(PAPER_METHODS)]
+    cell = sims[(sims.f_max == 0.001) & np.isclose(sims.t_ev_s, 0.01)]
+    bound = results[(results.method == "upper_bound") & (results.f_max == 0.001) & np.isclose(results.t_ev_s, 0.01)]
+    ours_bound = results[(results.method == "decay_bound") & (results.f_max == 0.001)
+                         & np.isclose(results.t_ev_s, 0.01)]
+    if not cell.empty and not bound.empty:
+        top = cell[cell.density == cell.density.max()].groupby("method").mean_effective_coverage.mean()
+        ub = float(bound[bound.density == bound.density.max()].mean_effective_coverage.iloc[0])
+        lo, hi = max(0.0, 0.01 - float(table.coverage_tolerance)), 0.05 + float(table.coverage_tolerance)
+        top_ours = ours_bound[ours_bound.density == ours_bound.density.max()].mean_effective_coverage
+        ours_ub = float(top_ours.iloc[0]) if len(top_ours) else float("nan")
+        out.append(Claim(
+            "At f_max = 1e-3 and t_ev = 10 ms the methods stay at roughly 1-5 % coverage, the bound near 10 %",
+            "Sec. V-A (min density)", "methods 1-5 %, bound about 10 %",
+            f"methods {top.min():.1%}-{top.max():.1%} at the largest density (rho {cell.density.max():g}); "
+            f"paper's bound {ub:.1%}" + ("" if ours_bound.empty else f", decay-aware bound {ours_ub:.1%}"),
+            f"every method within [{lo:.0%}, {hi:.0%}]",
+            verdict(bool(((top >= lo) & (top <= hi)).all()))))
+    # "extending the event window substantially relaxes the coverage requirements"
+    reached = paper[paper.reached]
+    piv = reached.pivot_table(index=["f_max", "method", "target"], columns="t_ev_s", values="min_density")
+    if {0.01, 1.0} <= set(np.round(piv.columns, 6)):
+        both = piv.dropna(subset=[c for c in piv.columns if np.isclose(c, 1.0) or np.isclose(c, 0.01)])
+        long_col = [c for c in piv.columns if np.isclose(c, 1.0)][0]
+        short_col = [c for c in piv.columns if np.isclose(c, 0.01)][0]
+        frac = float((both[long_col] <= both[short_col]).mean()) if len(both) else float("nan")
+        maj = float(table.majority)
+        out.append(Claim(
+            "A longer event window lowers the density needed for a coverage target", "Sec. V-A (min density)",
+            "substantially lower at t_ev = 1 s than at 10 ms",
+            f"t_ev = 1 s needs no more density than 10 ms for {frac:.0%} of the {len(both)} (f_max, method, target) "
+            "reached at both", f">= {maj:.0%}", verdict(frac >= maj)))
+    return out
+
+
+def mu_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
+    """Claims of Sec. V-C about Fig. "sens_cov" (coverage vs the reward weight mu)."""
+    from aiotlib.experiments import mu_sensitivity
+
+    summary = mu_sensitivity.summarise(results)
+    out: list[Claim] = []
+    tol = float(table.coverage_tolerance)
+    for m, (lo, hi), label in (("lp_rl", (0.69, 0.71), "LP+RL"), ("rl", (0.62, 0.64), "RL")):
+        g = summary[summary.method == m]
+        if g.empty:
+            continue
+        ok = bool(g["mean"].min() >= lo - tol and g["mean"].max() <= hi + tol)
+        out.append(Claim(
+            f"{label}'s coverage stays within {lo:.2f}-{hi:.2f} over the range of mu", "Sec. V-C",
+            f"{lo:.2f}-{hi:.2f}", f"{g['mean'].min():.3f}-{g['mean'].max():.3f} over mu in "
+            f"[{g.mu.min():g}, {g.mu.max():g}]", f"within +-{tol:g} of the paper's range", verdict(ok)))
+    if {"rl", "lp_rl"} <= set(summary.method):
+        w = summary.pivot_table(index="mu", columns="method", values="mean")
+        above = float((w["lp_rl"] > w["rl"]).mean())
+        out.append(Claim(
+            "LP+RL attains higher coverage than RL for every mu", "Sec. V-C", "above at every mu",
+            f"above at {above:.0%} of {len(w)} mu values", "above at every mu", verdict(above == 1.0)))
+        spread = summary.groupby("method")["mean"].agg(lambda v: v.max() - v.min())
+        out.append(Claim(
+            "RL is more sensitive to mu than LP+RL", "Sec. V-C", "RL varies more",
+            f"range over mu: RL {spread['rl']:.3f}, LP+RL {spread['lp_rl']:.3f}", "RL's range > LP+RL's",
+            verdict(spread["rl"] > spread["lp_rl"])))
+        rl = summary[summary.method == "rl"].sort_values("mu")
+        slope = float(np.polyfit(np.log(rl.mu), rl["mean"], 1)[0]) if len(rl) > 1 else float("nan")
+        out.append(Claim(
+            "As mu increases, RL's coverage tends to decrease", "Sec. V-C", "decreasing in mu",
+            f"slope of coverage vs log(mu): {slope:+.4f}", "slope < 0", verdict(slope < 0)))
+    return out
+
+
+def trace_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
+    """Claims of Sec. V-B about Fig. "temp2" (instantaneous coverage over 200 ms)."""
+    from aiotlib.experiments import instantaneous_trace
+
+    summary = instantaneous_trace.summarise(results).set_index("method")
+    paper = [m for m in PAPER_METHODS if m in summary.index]
+    out: list[Claim] = []
+    if set(PAPER_METHODS) <= set(paper):
+        order = summary.loc[paper].sort_values("mean_cov", ascending=False).index.tolist()
+        ok = order[0] == "lp_rl" and order[1] == "rl"
+        out.append(Claim(
+            "LP+RL attains the highest instantaneous coverage, followed by RL; LP and grid much lower",
+            "Sec. V-B (Fig. temp2)", "LP+RL > RL > {LP, grid}",
+            "mean Cov(t): " + " > ".join(f"{m} {summary.loc[m, 'mean_cov']:.4f}" for m in order),
+            "LP+RL first and RL second", verdict(ok)))
+    return out
+
+
+def bound_claims(coverage: pd.DataFrame) -> list[Claim]:
+    """What the decay-aware bound adds: validity against every simulated mean, and how much tighter it is."""
+    out: list[Claim] = []
+    pivot = coverage.groupby(["fov_deg", "f_max", "density", "method"]).mean_effective_coverage.mean().unstack()
+    if {"decay_bound", "upper_bound"} <= set(pivot.columns):
+        sims = [m for m in pivot.columns if m not in ("decay_bound", "upper_bound")]
+        worst = (pivot[sims].max(axis=1) - pivot["decay_bound"]).max()
+        out.append(Claim(
+            "Our decay-aware bound holds: no method's mean coverage exceeds it", "this artefact (issue #7)", "—",
+            f"largest (best method - bound) over {len(pivot)} scenarios: {worst:+.4f}", "<= 0", verdict(worst <= 1e-12)))
+        ratio = (pivot["decay_bound"] / pivot["upper_bound"]).replace([np.inf, -np.inf], np.nan)
+        gap_paper = (pivot["upper_bound"] - pivot[sims].max(axis=1)).mean()
+        gap_ours = (pivot["decay_bound"] - pivot[sims].max(axis=1)).mean()
+        out.append(Claim(
+            "Our bound is tighter than the paper's", "this artefact (issue #7)", "—",
+            f"ours / paper's: {ratio.min():.2f}-{ratio.max():.2f}; mean gap to the best method: paper's "
+            f"{gap_paper:.3f}, ours {gap_ours:.3f}", "mean gap smaller", verdict(gap_ours < gap_paper)))
+    return out
+
+
+def ours_claims(coverage: pd.DataFrame, runtime: pd.DataFrame, table: DictConfig,
+                min_density_results: pd.DataFrame | None = None) -> list[Claim]:
+    """What this project adds (issue #7): our method against the best of the paper's four."""
+    out: list[Claim] = []
+    for label, results in (("coverage-vs-density", coverage), ("minimum-density", min_density_results)):
+        if results is None:
+            continue
+        means = scenario_means(results)
+        paper = [m for m in PAPER_METHODS if ("mean", m) in means.columns]
+        if ("mean", OURS) not in means.columns or not paper:
+            continue
+        frac, n = fraction_where(means, lambda r: best_within_error(r, OURS, paper))
+        gain = means[("mean", OURS)] - means[[("mean", m) for m in paper]].max(axis=1)
+        out.append(Claim(
+            "Ours (decay-aware greedy + energy-greedy schedule) is at least the best of the paper's four methods "
+            f"in every scenario of the {label} figure", "this artefact (issue #7)", "—",
+            f"at least the best (within 2 s.e.) in {frac:.0%} of {n} scenarios; mean gain over the best "
+            f"{gain.mean():+.3f}, largest {gain.max():+.3f}, smallest {gain.min():+.3f}",
+            "at least the best in every scenario", verdict(frac >= 1.0)))
+    med = runtime[runtime.kind == "runtime"].groupby("method").runtime_s.median()
+    if {OURS, "lp_rl"} <= set(med.index):
+        out.append(Claim(
+            "Ours is faster than LP+RL on the representative scenario", "this artefact (issue #7)", "—",
+            f"{med[OURS]:.3f} s vs {med['lp_rl']:.3f} s", "ours < LP+RL", verdict(med[OURS] < med["lp_rl"])))
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# The table
+# ----------------------------------------------------------------------------------------------
+
+
+#: source figure -> function(results, table config, cfg) -> claims; extended as figures are added.
+def _sources() -> dict[str, Callable[[pd.DataFrame, DictConfig, DictConfig], list[Claim]]]:
+    return {
+        "coverage_vs_density": lambda df, t, cfg: coverage_claims(df, t),
+        "min_density": lambda df, t, cfg: min_density_claims(df, t, cfg),
+        "instantaneous_trace": lambda df, t, cfg: trace_claims(df, t),
+        "mu_sensitivity": lambda df, t, cfg: mu_claims(df, t),
+        "runtime_comparison": lambda df, t, cfg: runtime_claims(
+            df, t, {str(k): float(v) for k, v in cfg.figure_configs.runtime_comparison.paper_runtime_s.items()}),
+    }
+
+
+def validate(cfg: DictConfig) -> None:
+    from aiotlib.experiments.run_figures import FIGURES
+
+    table = cfg.table_configs[NAME]
+    for key in ("majority", "ratio_tolerance", "coverage_tolerance", "runtime_saving_tolerance",
+                "convergence_ratio_tolerance"):
+        if not 0.0 <= float(table[key]) <= 1.0:
+            raise ConfigError(f"table_configs.{NAME}.{key}={table[key]!r} must be in [0, 1]")
+    for name in _sources():
+        FIGURES[name].validate(cfg)
+
+
+def compute(cfg: DictConfig, progress: bool = True) -> list[Claim]:
+    """Every claim, computed from the source figures' (cached) results."""
+    from aiotlib.experiments.run_figures import FIGURES
+
+    table = cfg.table_configs[NAME]
+    data = {name: FIGURES[name].load_or_compute(cfg, progress=progress) for name in _sources()}
+    claims: list[Claim] = []
+    for name, check in _sources().items():
+        claims.extend(check(data[name], table, cfg))
+    claims.extend(ours_claims(data["coverage_vs_density"], data["runtime_comparison"], table, data["min_density"]))
+    claims.extend(bound_claims(data["coverage_vs_density"]))
+    return claims
+
+
+def load_or_compute(cfg: DictConfig, progress: bool = True) -> pd.DataFrame:
+    """Write ``figures/claims.md`` and ``figures/claims.csv``; return the table."""
+    validate(cfg)
+    claims = compute(cfg, progress)
+    frame = pd.DataFrame([asdict(c) for c in claims])
+    counts = frame.verdict.value_counts()
+    lines = [
+        f"# Claims check (profile `{cfg.profile.name}`)",
+        "",
+        "Each quantitative or ordinal claim of the paper, the paper's value, ours, the rule that decides and the "
+        "verdict, all computed from the result tables by `aiotlib.experiments.claims` (tolerances in "
+        "`conf/table/claims.yaml`). A scenario is one (FoV, f_max, density) point of the coverage sweep; "
+        "\"2 s.e.\" is two standard errors of the Monte Carlo difference. Generated by `make figures`; "
+        f"profile `{cfg.profile.name}`: {cfg.profile.mc_runs} Monte Carlo runs at h = {cfg.profile.resolution_m} m.",
+        "",
+        "Summary: " + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "not reproduced", "not comparable")),
+        "",
+        "| claim | where | paper | ours | rule | verdict |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [f"| {c.claim} | {c.where} | {c.paper} | {c.ours} | {c.rule} | **{c.verdict}** |" for c in claims]
+    out = resolve_path(cfg.paths.figures_dir)
+    atomic_write_text(out / f"{NAME}.md", "\n".join(lines) + "\n")
+    buf = frame.to_csv(index=False)
+    atomic_write_text(out / f"{NAME}.csv", buf)
+    return frame

@@ -1,0 +1,184 @@
+"""Paper Fig. "complexity" (Sec. V-D): runtime per scenario of each method, and RL convergence.
+
+At the representative scenario (N = 100, FoV 60 deg, f_max = 0.1) every method is run
+``repeats`` times (each repeat its own seed) and timed end to end, as the paper reports it: the
+optimisation only, never the evaluation. For RL and LP+RL the per-episode returns, the eq. (14)
+convergence episode and the wall time at which it is reached are kept too. One part per method;
+rows of the tidy table::
+
+    kind = "runtime":     method, repeat, runtime_s, <breakdown>_s ..., convergence_episode, convergence_time_s
+    kind = "curve":       method, repeat (0 only), episode, episode_return, elapsed_s
+
+Wall times are measurements, not functions of the config: recomputing gives other numbers (a
+cached table gives the same figure). Before timing, every method is run once on a small scenario
+so that the one-off costs of a process (torch start-up, compiled kernels) are not charged to it.
+"""
+
+from __future__ import annotations
+
+import statistics
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from aiotlib.config import method_from, profile_method, scenario_from
+from aiotlib.errors import ConfigError
+from aiotlib.experiments.common import experiment_api, figure_config, standard_section  # noqa: F401  (notebook API)
+from aiotlib.rng import derive_rng
+
+FIGURE = "runtime_comparison"
+LEARNING = ("rl", "lp_rl")
+
+
+def section(cfg: DictConfig) -> dict[str, Any]:
+    """The part of the resolved config this figure's numbers depend on."""
+    return standard_section(cfg, FIGURE)
+
+
+def _scenario(cfg: DictConfig):
+    return scenario_from(OmegaConf.merge(cfg.scenario, cfg.figure_configs[FIGURE].scenario))
+
+
+def _method(cfg: DictConfig, name: str, region_m: float):
+    fig = cfg.figure_configs[FIGURE]
+    if fig.method_settings == "profile":
+        return profile_method(cfg.methods, cfg.profile, name, region_m)
+    return method_from(cfg.methods[name], region_m)
+
+
+def validate(cfg: DictConfig) -> None:
+    fig = cfg.figure_configs[FIGURE]
+    if fig.method_settings not in ("defaults", "profile"):
+        raise ConfigError(f"figure_configs.{FIGURE}.method_settings={fig.method_settings!r}; allowed: defaults, profile")
+    if int(fig.repeats) < 1:
+        raise ConfigError(f"figure_configs.{FIGURE}.repeats={fig.repeats!r} must be >= 1")
+    unknown = [m for m in fig.methods if m not in cfg.methods]
+    if unknown:
+        raise ConfigError(f"figure_configs.{FIGURE}.methods has unknown methods {unknown}; known: {sorted(cfg.methods)}")
+    scenario = _scenario(cfg)
+    for m in fig.methods:
+        _method(cfg, m, scenario.region_m)
+
+
+def part_params(cfg: DictConfig) -> dict[str, tuple[str]]:
+    return {str(m): (str(m),) for m in cfg.figure_configs[FIGURE].methods}
+
+
+def warm_up(name: str, method, scenario) -> None:
+    """Run a method once with 4 devices: process start-up costs are not the method's."""
+    import dataclasses
+
+    from aiotlib.methods import METHODS
+
+    small = dataclasses.replace(scenario, n_devices=4, density=None)
+    fields = {f.name for f in dataclasses.fields(method)}
+    quick = dataclasses.replace(method, **{k: v for k, v in (("episodes", 4), ("batch_episodes", 2)) if k in fields})
+    METHODS[name](small, quick, derive_rng(0, "warm-up", name))
+
+
+def compute_part(cfg: DictConfig, name: str) -> pd.DataFrame:
+    from aiotlib.methods import METHODS
+
+    fig = cfg.figure_configs[FIGURE]
+    scenario = _scenario(cfg)
+    method = _method(cfg, name, scenario.region_m)
+    warm_up(name, method, scenario)
+    rows: list[dict[str, Any]] = []
+    for repeat in range(int(fig.repeats)):
+        result = METHODS[name](scenario, method, derive_rng(int(cfg.seed), FIGURE, name, repeat))
+        row: dict[str, Any] = {"kind": "runtime", "method": name, "repeat": repeat, "runtime_s": result.runtime_s,
+                               "n_devices": scenario.devices}
+        row.update({k: float(v) for k, v in getattr(result, "runtime_breakdown_s", {}).items()})
+        if name in LEARNING:
+            row["convergence_episode"] = result.convergence_episode if result.convergence_episode is not None else -1
+            row["convergence_time_s"] = result.convergence_time_s
+            row["episodes"] = int(result.episode_returns.size)
+        rows.append(row)
+        if name in LEARNING and repeat == 0:
+            rows.extend({"kind": "curve", "method": name, "repeat": 0, "episode": e,
+                         "episode_return": float(result.episode_returns[e]),
+                         "elapsed_s": float(result.episode_times_s[e])} for e in range(result.episode_returns.size))
+    return pd.DataFrame(rows)
+
+
+def summarise(df: pd.DataFrame, cfg: DictConfig) -> pd.DataFrame:
+    """Per method: median and spread of the runtime, the paper's time, their ratio, convergence."""
+    fig = cfg.figure_configs[FIGURE]
+    paper = {str(k): float(v) for k, v in fig.paper_runtime_s.items()}
+    runs = df[df.kind == "runtime"]
+    rows = []
+    for name in fig.methods:
+        r = runs[runs.method == name]
+        t = r.runtime_s.to_numpy(dtype=float)
+        med = statistics.median(t)
+        row = {"method": name, "median_s": med, "min_s": t.min(), "max_s": t.max(), "repeats": t.size,
+               "paper_s": paper.get(name, float("nan"))}
+        row["paper_over_ours"] = row["paper_s"] / med if med > 0 else float("nan")
+        if name in LEARNING:
+            ep = r.convergence_episode.to_numpy(dtype=float)
+            row["convergence_episode"] = float(np.median(ep[ep >= 0])) if (ep >= 0).any() else float("nan")
+            row["convergence_time_s"] = float(np.nanmedian(r.convergence_time_s.to_numpy(dtype=float)))
+            row["episodes"] = int(r.episodes.iloc[0])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def plot(df: pd.DataFrame, cfg: DictConfig):
+    """(a) runtime per method, ours and the paper's (log scale); (b) RL and LP+RL learning curves."""
+    import matplotlib.pyplot as plt
+
+    from aiotlib.methods.rl import smooth
+    from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, RC, journal_style
+
+    summary = summarise(df, cfg)
+    smoothing = int(cfg.methods.rl.smoothing_window) if "rl" in cfg.methods else 16
+    with journal_style():
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH_IN, 0.62 * COLUMN_WIDTH_IN),
+                                     gridspec_kw={"width_ratios": [1.0, 1.25]})
+        x = np.arange(len(summary))
+        ours = summary.median_s.to_numpy()
+        err = np.vstack([ours - summary.min_s.to_numpy(), summary.max_s.to_numpy() - ours])
+        colours = [METHOD_STYLE.get(m, {}).get("color", "0.5") for m in summary.method]
+        ax.bar(x - 0.2, ours, 0.38, yerr=err, color=colours, edgecolor="black", linewidth=0.4, capsize=1.5,
+               error_kw={"linewidth": 0.6}, label="ours (this machine)")
+        ax.bar(x + 0.2, summary.paper_s, 0.38, color="white", edgecolor=colours, hatch="////", linewidth=0.8,
+               label="paper (MATLAB, laptop)")
+        for xi, (o, p) in enumerate(zip(ours, summary.paper_s)):
+            if np.isfinite(p) and o > 0:
+                ax.text(xi, max(o, p) * 1.6, f"{p / o:.0f}×" if p / o >= 10 else f"{p / o:.1f}×",
+                        ha="center", va="bottom", fontsize=RC["legend.fontsize"] - 1)
+        ax.set_yscale("log")
+        ax.set_xticks(x, [METHOD_STYLE.get(m, {}).get("label", m).replace(" + static DC", "") for m in summary.method])
+        ax.set_ylabel("Runtime per scenario (s)")
+        lo = np.nanmin(np.concatenate([ours[ours > 0], summary.paper_s.to_numpy()]))
+        hi = np.nanmax(np.concatenate([ours, summary.paper_s.to_numpy()]))
+        ax.set_ylim(lo / 3, hi * 12)
+        ax.legend(frameon=False, loc="upper left", fontsize=RC["legend.fontsize"] - 1)
+        ax.set_title("(a) runtime (ratio: paper / ours)")
+        curves = df[df.kind == "curve"]
+        for name in [m for m in LEARNING if m in set(curves.method)]:
+            c = curves[curves.method == name].sort_values("episode")
+            st = METHOD_STYLE.get(name, {"label": name, "color": None})
+            r = c.episode_return.to_numpy(dtype=float)
+            bx.plot(c.elapsed_s, r, color=st["color"], alpha=0.2, linewidth=0.5)
+            bx.plot(c.elapsed_s, smooth(r, smoothing), color=st["color"], label=st["label"])
+            conv = df[(df.kind == "runtime") & (df.method == name) & (df.repeat == 0)].iloc[0]
+            if conv.convergence_episode >= 0:
+                bx.axvline(conv.convergence_time_s, color=st["color"], linestyle=":", linewidth=0.8)
+                bx.annotate(f"eq. (14): ep. {int(conv.convergence_episode)}", (conv.convergence_time_s, r.min()),
+                            rotation=90, fontsize=RC["legend.fontsize"] - 1.5, color=st["color"], va="bottom",
+                            ha="right")
+        bx.set_xlabel("Wall time since start (s), including the starting method")
+        bx.set_ylabel(r"Episode return $\sum_w \gamma^w r_w$")
+        bx.legend(frameon=False, loc="lower right")
+        bx.set_title("(b) learning curves, repeat 0")
+        fig.text(0.995, 0.002, f"N = {int(df.n_devices.dropna().iloc[0])}, profile {cfg.profile.name}, "
+                 f"methods: {cfg.figure_configs[FIGURE].method_settings} settings",
+                 ha="right", va="bottom", fontsize=5.5, color="0.4")
+        fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+results_store, load_or_compute, save = experiment_api(__name__)

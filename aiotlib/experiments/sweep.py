@@ -1,0 +1,114 @@
+"""Sweep engine: compute one figure's parts in parallel jobs (a Hydra multirun); the driver assembles.
+
+    python -m aiotlib.experiments.sweep -m figure=coverage_vs_density shard=0,1,2,3 n_shards=4 \\
+        [profile=quick] [k=v ...] [hydra/launcher=joblib|submitit_local|submitit_slurm]
+    python -m aiotlib.experiments.run_figures profile=quick figures=[coverage_vs_density] [k=v ...]
+
+``make sweep FIGURE=... PROFILE=... JOBS=... LAUNCHER=...`` runs both (``conf/sweep.yaml`` documents
+the launchers and their fields).
+
+Sharding: the parts of a figure (``part_params(cfg)``, in its order) are dealt round robin, so job
+``shard`` of ``n_shards`` computes the parts whose index % n_shards == shard, in a plain Python
+process, and assembles nothing. Each part is written atomically to
+``<data_dir>/<figure>/<profile>-<key>/parts/<id>.csv``; the driver, given the same profile and
+overrides, resolves the same results key, finds every part and only concatenates them. A killed
+job loses at most the part it was computing: rerunning the same command skips the finished parts
+(whatever the number of shards), so a sweep resumes where it stopped.
+
+Before anything is launched, every job's config is composed and validated here, in this process:
+a bad value (an unknown ``figure``, a ``shard`` outside ``[0, n_shards)``, any parameter the
+figure checks) exits with status 2 and one line naming the parameter, and no job is queued.
+Hydra's own files (config, logs, the submitit folder) go under ``<data_dir>/hydra/``.
+"""
+
+from __future__ import annotations
+
+import sys
+from types import ModuleType
+
+import hydra
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra._internal.utils import get_args_parser
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import HydraException
+from omegaconf import DictConfig, OmegaConf
+
+from aiotlib.config import compose, conf_dir, resolve_path
+from aiotlib.errors import ConfigError
+from aiotlib.experiments.common import load_or_compute, results_store
+from aiotlib.experiments.run_figures import FIGURES
+
+CONFIG_NAME = "sweep"
+
+# conf/sweep.yaml puts Hydra's files under the data folder, resolved as every config path is (Hydra
+# hands this process's resolvers to the joblib and submitit jobs with the rest of its state).
+OmegaConf.register_new_resolver("aiot.repo_path", lambda path: str(resolve_path(path)), replace=True)
+
+
+def figure_module(name: str) -> ModuleType:
+    """The experiment module of figure ``name``, from the figure driver's registry."""
+    if name not in FIGURES:
+        raise ConfigError(f"figure={name!r} is not a known figure; allowed: {sorted(FIGURES)}")
+    return FIGURES[name]
+
+
+def shard_parts(cfg: DictConfig) -> tuple[ModuleType, list[str]]:
+    """The figure module and the part ids of job ``cfg.shard`` of ``cfg.n_shards``, all validated."""
+    n_shards, shard = cfg.n_shards, cfg.shard
+    if not isinstance(n_shards, int) or isinstance(n_shards, bool) or n_shards < 1:
+        raise ConfigError(f"n_shards={n_shards!r} must be an integer >= 1")
+    if not isinstance(shard, int) or isinstance(shard, bool) or not 0 <= shard < n_shards:
+        raise ConfigError(f"shard={shard!r} is outside the allowed range [0, n_shards={n_shards})")
+    module = figure_module(str(cfg.figure.name))
+    module.validate(cfg)
+    return module, [pid for i, pid in enumerate(module.part_params(cfg)) if i % n_shards == shard]
+
+
+def job_overrides(overrides: list[str]) -> list[list[str]]:
+    """The overrides of every job of a multirun, expanded as Hydra's basic sweeper expands them."""
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except HydraException as exc:
+        raise ConfigError(str(exc).splitlines()[0]) from None
+    return [job for batch in BasicSweeper.split_arguments(parsed, max_batch_size=None) for job in batch]
+
+
+def check_sweep(argv: list[str]) -> None:
+    """Compose and validate every job of the command line ``argv`` (Hydra's flags and overrides)."""
+    for overrides in job_overrides(get_args_parser().parse_args(argv).overrides):
+        for override in overrides:
+            key, _, value = override.lstrip("+~").partition("=")
+            if key == "figure":  # before composing: Hydra's own message would not list the figures
+                figure_module(value)
+            elif key.startswith("figure."):
+                raise ConfigError(f"{key}: figure=<name> only selects the figure; "
+                                  f"override figure_configs.<name>.* as for the driver")
+        shard_parts(compose(CONFIG_NAME, overrides))
+
+
+def run_job(cfg: DictConfig) -> list[str]:
+    """One job of the sweep: compute this shard's missing parts (no assembly); their ids."""
+    module, parts = shard_parts(cfg)
+    load_or_compute(module, cfg, progress=bool(cfg.progress), only=parts, assemble=False)
+    print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: {len(parts)} parts in "
+          f"{results_store(module, cfg).folder}", flush=True)
+    return parts
+
+
+#: The command line application (it reads ``sys.argv``), with ``run_job`` as each job's task.
+hydra_app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=CONFIG_NAME)(run_job)
+
+
+def main() -> int:
+    """``python -m aiotlib.experiments.sweep [-m] k=v ...``: check every job, then run Hydra."""
+    try:
+        check_sweep(sys.argv[1:])
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    hydra_app()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

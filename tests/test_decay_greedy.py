@@ -1,0 +1,141 @@
+"""This project's method: greedy and swaps against transcriptions and brute force, energy, determinism."""
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from aiotlib.config import compose, method_from, scenario_from
+from aiotlib.errors import ConfigError
+from aiotlib.experiments.optimize import optimize_and_evaluate, run_optimize
+from aiotlib.methods import decay_greedy as dg
+from aiotlib.model.energy import EnergyModel
+from aiotlib.model.operation import operate_static_schedule
+
+
+def tiny_bank(seed, n_cand=9, n_points=30, sites=None):
+    """A random instance: candidates with random sparse miss factors on a few points."""
+    g = np.random.default_rng(seed)
+    lists = [np.sort(g.choice(n_points, size=g.integers(1, 8), replace=False)) for _ in range(n_cand)]
+    ptr = np.concatenate(([0], np.cumsum([a.size for a in lists]))).astype(np.int64)
+    index = np.concatenate(lists).astype(np.int64)
+    log_d = np.log(g.uniform(0.05, 0.95, size=index.size))
+    site = np.arange(n_cand, dtype=np.int64) // 2 if sites is None else sites
+    return ptr, index, log_d, -np.expm1(log_d), site
+
+
+def objective(sel, ptr, index, log_d, n_points):
+    return dg.expected_coverage(np.asarray(sel, dtype=np.int64), ptr, index, log_d, n_points)
+
+
+def naive_greedy(k, ptr, index, log_d, site, n_points):
+    """Plain greedy, line by line: best marginal objective, lowest index on ties, one per site."""
+    chosen = []
+    for _ in range(k):
+        base = objective(chosen, ptr, index, log_d, n_points)
+        best, best_gain = None, -1.0
+        for c in range(ptr.size - 1):
+            if c in chosen or site[c] in {site[x] for x in chosen}:
+                continue
+            gain = objective([*chosen, c], ptr, index, log_d, n_points) - base
+            if gain > best_gain + 1e-12:
+                best, best_gain = c, gain
+        chosen.append(best)
+    return chosen
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(1, 4))
+def test_lazy_greedy_equals_plain_greedy(seed, k):
+    ptr, index, log_d, w, site = tiny_bank(seed)
+    lazy = dg.lazy_greedy(k, ptr, index, log_d, w, site, 30, int(site.max()) + 1, True)
+    assert list(lazy) == naive_greedy(k, ptr, index, log_d, site, 30)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_greedy_and_swaps_against_brute_force(seed):
+    """Swaps never lower the greedy's objective; greedy is within 1/2 of the optimum (partition matroid)."""
+    ptr, index, log_d, w, site = tiny_bank(seed, n_cand=10)
+    n_sites = int(site.max()) + 1
+    greedy = dg.lazy_greedy(3, ptr, index, log_d, w, site, 30, n_sites, True)
+    x = np.arange(10, dtype=float)
+    swapped, _ = dg.swap_rounds(greedy.copy(), 3, ptr, index, log_d, w, site, 30, n_sites, True, x, 0 * x, np.inf)
+    feasible = [s for s in itertools.combinations(range(10), 3) if len({site[c] for c in s}) == 3]
+    best = max(objective(s, ptr, index, log_d, 30) for s in feasible)
+    f_greedy = objective(greedy, ptr, index, log_d, 30)
+    f_swap = objective(swapped, ptr, index, log_d, 30)
+    assert f_swap >= f_greedy - 1e-12
+    assert f_greedy >= 0.5 * best - 1e-12 and f_swap <= best + 1e-12
+    assert len({site[c] for c in swapped}) == 3  # still one device per site
+
+
+def test_window_miss_log_is_the_two_point_expectation():
+    lp = np.log(np.array([0.5, 0.9]))
+    np.testing.assert_allclose(dg.window_miss_log(lp, 2.25), np.log(0.75 * np.exp(2 * lp) + 0.25 * np.exp(3 * lp)))
+    np.testing.assert_allclose(dg.window_miss_log(lp, 0.0), 0.0, atol=1e-15)
+
+
+def scenario_and_method(*extra):
+    cfg = compose("optimize", ["method=decay_greedy", "scenario.n_devices=12", "scenario.fov_deg=90",
+                               "scenario.region_m=8", "scenario.f_max=0.01", *extra])
+    scenario = scenario_from(cfg.scenario)
+    return scenario, method_from(cfg.method, scenario.region_m)
+
+
+def test_method_is_deterministic_energy_neutral_and_not_below_its_greedy():
+    scenario, method = scenario_and_method()
+    a = dg.optimize_decay_greedy(scenario, method, np.random.default_rng(0))
+    b = dg.optimize_decay_greedy(scenario, method, np.random.default_rng(99))
+    np.testing.assert_array_equal(a.deployment.x_m, b.deployment.x_m)
+    np.testing.assert_array_equal(a.deployment.orientation_deg, b.deployment.orientation_deg)
+    assert a.final_objective >= a.greedy_objective - 1e-12
+    dep = a.deployment
+    assert dep.n_devices == 12 and np.all(dep.duty_cycle <= scenario.f_max)
+    assert dep.schedule_policy == "energy_greedy"
+    assert len({(x, y) for x, y in zip(dep.x_m, dep.y_m)}) == 12  # one device per site
+    assert np.all((dep.x_m >= 0) & (dep.x_m <= 8) & (dep.y_m >= 0) & (dep.y_m <= 8))
+    greedy_only = dg.optimize_decay_greedy(scenario, method_from({**vars(method), "local_search_rounds": 0}, 8.0), None)
+    assert a.final_objective >= greedy_only.final_objective - 1e-12
+
+
+def test_energy_greedy_schedule_senses_only_with_energy_and_at_most_f_max():
+    e = EnergyModel(0.1, 0.01, 10)
+    trace = operate_static_schedule(np.full(200, 0.01), e, 20_000, np.random.default_rng(3), policy="energy_greedy")
+    static = operate_static_schedule(np.full(200, 0.01), e, 20_000, np.random.default_rng(3))
+    assert np.all(trace.min_battery_quanta >= 0)
+    rate = trace.sensed.mean()
+    # all harvested energy is spent (up to what is left in the battery at the end): rate <= f_max
+    assert rate <= 0.01 + 1e-12 and rate > 0.0095
+    assert rate > static.sensed.mean()  # the static pattern loses refused requests
+
+
+def test_beats_the_grid_on_a_small_scenario():
+    scenario, method = scenario_and_method()
+    grid_cfg = compose("optimize", ["method=grid", "scenario.n_devices=12", "scenario.fov_deg=90",
+                                    "scenario.region_m=8", "scenario.f_max=0.01"])
+    grid = method_from(grid_cfg.method, 8.0)
+    ours = np.mean([optimize_and_evaluate(scenario, method, 0.25, 0, "t", r).coverage.mean_effective_coverage
+                    for r in range(3)])
+    base = np.mean([optimize_and_evaluate(scenario, grid, 0.25, 0, "t", r).coverage.mean_effective_coverage
+                    for r in range(3)])
+    assert ours > base
+
+
+def test_cli_writes_an_energy_greedy_deployment(tmp_path):
+    out = tmp_path / "ours.json"
+    run_optimize(["method=decay_greedy", "scenario.n_devices=10", "scenario.region_m=8", f"output={out}",
+                  "profile.resolution_m=0.5"])
+    data = json.loads(out.read_text())
+    assert data["schedule"]["policy"] == "energy_greedy" and data["method"] == "decay_greedy"
+    assert 0 <= data["reported"]["mean_effective_coverage"] <= 1
+
+
+def test_bad_config_names_the_parameter():
+    with pytest.raises(ConfigError, match="method.schedule"):
+        scenario_and_method("method.schedule=always")
+    with pytest.raises(ConfigError, match="method.one_per_site"):
+        s, m = scenario_and_method("method.candidate_spacing_m=4", "scenario.n_devices=12")
+        dg.optimize_decay_greedy(s, m, None)

@@ -1,0 +1,110 @@
+"""The runtime figure (paper Fig. "complexity") and the claims check: rules on made-up tables, and end to end."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from omegaconf import OmegaConf
+
+from aiotlib.experiments import claims, runtime_comparison
+from aiotlib.experiments.common import figure_config
+from aiotlib.experiments.run_figures import execute_notebook
+
+TABLE = OmegaConf.create({"majority": 0.9, "ratio_tolerance": 0.1, "coverage_tolerance": 0.02,
+                          "runtime_saving_tolerance": 0.1, "convergence_ratio_tolerance": 0.5})
+
+
+def coverage_table(means: dict[str, list[float]], runs: int = 4, noise: float = 0.0) -> pd.DataFrame:
+    """Scenarios f_max x density, every method's runs at the given means (+- noise)."""
+    rows = []
+    scen = [(60.0, f, d) for f in (0.001, 0.01) for d in (0.1, 0.5)]
+    for s, (fov, f, d) in enumerate(scen):
+        for m, values in means.items():
+            for r in range(runs):
+                rows.append({"fov_deg": fov, "f_max": f, "density": d, "method": m, "run": r,
+                             "mean_effective_coverage": values[s] + noise * (-1) ** r})
+    return pd.DataFrame(rows)
+
+
+def by_claim(rows):
+    return {c.claim.split(" ")[0] + ("2x" if "2x" in c.claim else "") + c.claim[-12:]: c for c in rows}
+
+
+def test_coverage_rules_follow_the_numbers():
+    good = coverage_table({"grid": [0.2, 0.3, 0.4, 0.5], "lp": [0.1, 0.2, 0.3, 0.4],
+                           "rl": [0.4, 0.45, 0.5, 0.6], "lp_rl": [0.45, 0.6, 0.7, 0.8]})
+    verdicts = {c.claim: c.verdict for c in claims.coverage_claims(good, TABLE)}
+    assert all(v == "reproduced" for v in verdicts.values()), verdicts
+    # swap LP+RL below RL everywhere: the "best" claim must fail, the others still hold
+    bad = good.copy()
+    bad.loc[bad.method == "lp_rl", "mean_effective_coverage"] -= 0.25
+    verdicts = {c.claim: c.verdict for c in claims.coverage_claims(bad, TABLE)}
+    best = [k for k in verdicts if k.startswith("LP+RL achieves the highest")][0]
+    assert verdicts[best] == "not reproduced"
+    two_x = [k for k in verdicts if k.startswith("LP+RL reaches up to 2x")][0]
+    assert verdicts[two_x] == "not reproduced"  # 0.55 / 0.5 is far from 2x
+
+
+def test_best_within_error_allows_monte_carlo_noise_only():
+    close = coverage_table({"grid": [0.50] * 4, "lp": [0.1] * 4, "rl": [0.3] * 4, "lp_rl": [0.495] * 4}, noise=0.02)
+    best = claims.coverage_claims(close, TABLE)[0]
+    assert best.verdict == "reproduced"  # 0.005 below with s.e. 0.01: within noise
+    far = coverage_table({"grid": [0.50] * 4, "lp": [0.1] * 4, "rl": [0.3] * 4, "lp_rl": [0.40] * 4}, noise=0.02)
+    assert claims.coverage_claims(far, TABLE)[0].verdict == "not reproduced"
+
+
+def test_runtime_rules():
+    rows = [{"kind": "runtime", "method": m, "repeat": 0, "runtime_s": t, "convergence_episode": e,
+             "convergence_time_s": c} for m, t, e, c in
+            (("grid", 0.001, -1, np.nan), ("lp", 0.5, -1, np.nan), ("rl", 10.0, 500, 8.0), ("lp_rl", 1.0, 50, 0.8))]
+    paper = {"grid": 0.091, "lp": 1.845, "rl": 21.508, "lp_rl": 2.373}
+    out = {c.claim[:20]: c.verdict for c in claims.runtime_claims(pd.DataFrame(rows), TABLE, paper)}
+    assert list(out.values()) == ["reproduced", "reproduced", "reproduced", "not comparable"]
+    rows[3]["runtime_s"] = 12.0  # the hybrid slower than RL
+    out = [c.verdict for c in claims.runtime_claims(pd.DataFrame(rows), TABLE, paper)]
+    assert out[0] == "not reproduced" and out[2] == "not reproduced"
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rt")
+    overrides = [f"paths.data_dir={d / 'data'}", f"paths.figures_dir={d / 'figures'}",
+                 "figure_configs.runtime_comparison.repeats=2", "figure_configs.runtime_comparison.method_settings=profile"]
+    return figure_config("tiny", overrides), overrides, d
+
+
+def test_runtime_figure_end_to_end(tiny):
+    cfg, overrides, d = tiny
+    df = runtime_comparison.load_or_compute(cfg, progress=False)
+    summary = runtime_comparison.summarise(df, cfg)
+    assert list(summary.method) == list(cfg.figure_configs.runtime_comparison.methods)
+    assert (summary.median_s > 0).all() and (summary.repeats == 2).all()
+    assert np.isclose(summary.set_index("method").paper_s["lp"], 1.845)
+    curves = df[df.kind == "curve"]
+    assert set(curves.method) == {"rl", "lp_rl"}
+    assert (np.diff(curves[curves.method == "rl"].elapsed_s.to_numpy()) >= 0).all()  # wall time grows
+    key = runtime_comparison.results_store(cfg).key
+    execute_notebook(cfg, "runtime_comparison", "tiny", overrides, key)
+    assert (d / "figures" / "runtime_comparison.png").stat().st_size > 1000
+    executed = json.loads((d / "figures" / "executed" / "runtime_comparison.ipynb").read_text())
+    assert not [o for c in executed["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])
+                if o.get("output_type") == "error"]
+
+
+def test_claims_table_end_to_end(tiny):
+    cfg, _, d = tiny
+    frame = claims.load_or_compute(cfg, progress=False)
+    assert set(frame.verdict) <= {"reproduced", "not reproduced", "not comparable"}
+    md = (d / "figures" / "claims.md").read_text()
+    assert "| claim | where | paper | ours | rule | verdict |" in md and "89%" in md
+    assert len(frame) >= 10 and pd.read_csv(d / "figures" / "claims.csv").shape == frame.shape
+
+
+def test_claims_config_errors(tiny):
+    from aiotlib.errors import ConfigError
+
+    cfg, overrides, _ = tiny
+    bad = figure_config("tiny", [*overrides, "table_configs.claims.majority=1.5"])
+    with pytest.raises(ConfigError, match="table_configs.claims.majority"):
+        claims.validate(bad)

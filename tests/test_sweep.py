@@ -1,0 +1,119 @@
+"""The sweep engine: shards of a figure computed by Hydra multirun jobs, then assembled by the driver."""
+
+import os
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+from omegaconf import OmegaConf
+
+from aiotlib.config import REPO_DIR, compose
+from aiotlib.errors import ConfigError
+from aiotlib.experiments import coverage_vs_density as exp
+from aiotlib.experiments.common import results_store
+from aiotlib.experiments.run_figures import run
+from aiotlib.experiments.sweep import check_sweep, shard_parts
+
+# Two parts (the tiny profile's two densities) of the fastest method: a second per job.
+SMALL = ["profile=tiny", "figure_configs.coverage_vs_density.fov_deg=[60]",
+         "figure_configs.coverage_vs_density.f_max=[0.1]", "figure_configs.coverage_vs_density.methods=[grid]"]
+LAUNCHERS = {
+    "basic": [],
+    "joblib": ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
+    "submitit": ["hydra/launcher=submitit_local", "hydra.launcher.timeout_min=5"],
+}
+
+
+def paths(root):
+    return [f"paths.data_dir={root / 'data'}", f"paths.figures_dir={root / 'figures'}"]
+
+
+def sweep(*args, cwd=REPO_DIR):
+    """``python -m aiotlib.experiments.sweep ARGS`` started (not awaited) in a subprocess."""
+    return subprocess.Popen([sys.executable, "-m", "aiotlib.experiments.sweep", *args], cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_sweep_config_resolves_the_drivers_key(tmp_path):
+    overrides = [*SMALL, *paths(tmp_path), "seed=3", "scenario.r_max_m=2.5"]
+    driver = results_store(exp, compose("figures", overrides)).key
+    for shard in range(3):
+        cfg = compose("sweep", ["figure=coverage_vs_density", f"shard={shard}", "n_shards=3", *overrides,
+                                "hydra/launcher=joblib", "progress=false"])
+        assert results_store(exp, cfg).key == driver
+
+
+def test_parts_are_dealt_round_robin():
+    cfg = compose("sweep", ["profile=tiny"])
+    every = list(exp.part_params(cfg))
+    shards = [shard_parts(compose("sweep", ["profile=tiny", f"shard={s}", "n_shards=4"]))[1] for s in range(4)]
+    assert shards == [every[s::4] for s in range(4)]
+    assert shard_parts(cfg)[1] == every  # one shard: everything
+
+
+def test_three_launchers_compute_the_same_table(tmp_path, monkeypatch):
+    roots = {name: tmp_path / name for name in LAUNCHERS}
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    procs = {}
+    for name, launcher in LAUNCHERS.items():  # the three sweeps run at once
+        args = ["-m", "figure=coverage_vs_density", "shard=0,1", "n_shards=2", *SMALL, *paths(roots[name]),
+                "progress=false", *launcher]
+        if name == "basic":  # started elsewhere, data_dir relative to the repository: paths ignore the cwd
+            relative = os.path.relpath(roots[name] / "data", REPO_DIR)
+            procs[name] = sweep(*args, f"paths.data_dir={relative}", cwd=elsewhere)
+        else:
+            procs[name] = sweep(*args)
+    for name, proc in procs.items():
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, f"{name} sweep failed:\n{err}"
+    assert not list(elsewhere.iterdir())
+    assert all(list((root / "data" / "hydra").rglob("multirun.yaml")) for root in roots.values())
+
+    def must_not_compute(*_):
+        raise AssertionError("the driver recomputed a part the sweep wrote")
+
+    monkeypatch.setattr(exp, "compute_part", must_not_compute)
+    tables = {}
+    for name, root in roots.items():
+        store = results_store(exp, compose("figures", [*SMALL, *paths(root)]))
+        written = sorted(p.relative_to(root) for p in root.glob("data/coverage_vs_density/*/parts/*.csv"))
+        assert len(list(store.folder.glob("parts/*.csv"))) == 2, (
+            f"{name}: the driver reads {store.folder.name}, the sweep wrote {written} (code edited meanwhile?)")
+        assert run([*SMALL, *paths(root), "figures=[coverage_vs_density]", "tables=[]"], execute_notebooks=False)
+        tables[name] = store.load().drop(columns="runtime_s")
+    profile = compose("figures", SMALL).profile
+    assert (tables["basic"].method == "grid").sum() == len(profile.densities) * profile.mc_runs
+    pd.testing.assert_frame_equal(tables["basic"], tables["joblib"])
+    pd.testing.assert_frame_equal(tables["basic"], tables["submitit"])
+
+
+@pytest.mark.parametrize("args, names", [
+    (["figure=no_such_figure"], "figure='no_such_figure' is not a known figure; allowed: ["),
+    (["shard=0,2", "n_shards=2"], "shard=2"),
+])
+def test_bad_values_exit_2_before_any_job(tmp_path, args, names):
+    proc = sweep("-m", *args, *paths(tmp_path))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    assert err.count("\n") == 1 and err.startswith("error: ") and names in err
+    assert not (tmp_path / "data").exists()
+
+
+@pytest.mark.parametrize("overrides, names", [
+    (["n_shards=0"], "n_shards=0"),
+    (["shard=x"], "shard='x'"),
+    (["figure.fov_deg=[60]"], "figure.fov_deg"),
+    (["figure_configs.coverage_vs_density.fov_deg=[60,400]"], "scenario.fov_deg"),
+    (["hydra.launcher.n_jobs=2"], "n_jobs"),
+])
+def test_check_sweep_names_the_parameter(overrides, names):
+    with pytest.raises(ConfigError, match=names.replace("[", r"\[")):
+        check_sweep(["-m", "profile=tiny", *overrides])
+
+
+def test_hydra_files_follow_the_data_dir_not_the_cwd(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the resolver of conf/sweep.yaml, registered by importing the sweep module
+    assert OmegaConf.create({"d": "${aiot.repo_path:data}"}).d == str(REPO_DIR / "data")
+    assert OmegaConf.create({"d": f"${{aiot.repo_path:{tmp_path}}}"}).d == str(tmp_path)

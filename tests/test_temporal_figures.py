@@ -1,0 +1,119 @@
+"""Paper Figs. "temp1" (layouts + time-coverage maps) and "temp2" (Cov(t) trace) under the tiny profile.
+
+One driver run (results, then both notebooks through ``run_figures.execute_notebook``) into a tmp
+folder serves every test of the module; the tables are then read back from its cache.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from aiotlib.errors import ConfigError
+from aiotlib.experiments import instantaneous_trace as trace_exp
+from aiotlib.experiments import layouts_time_maps as maps_exp
+from aiotlib.experiments.run_figures import run
+from aiotlib.model.coverage import paper_upper_bound
+from aiotlib.model.deployment import Deployment
+from aiotlib.model.energy import EnergyModel
+from aiotlib.model.geometry import Sensor
+from aiotlib.model.operation import simulate_counts, simulate_trace
+
+NAMES = [maps_exp.FIGURE, trace_exp.FIGURE]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    root = tmp_path_factory.mktemp("temporal")
+    paths = [f"paths.data_dir={root / 'data'}", f"paths.figures_dir={root / 'figures'}"]
+    done = run(["profile=tiny", *paths, f"figures=[{','.join(NAMES)}]", "tables=[]"])
+    return root, paths, done
+
+
+def test_driver_builds_both_figures_with_clean_notebooks(built):
+    root, _, done = built
+    assert done == NAMES
+    fig_dir = root / "figures"
+    for name in NAMES:
+        assert (fig_dir / f"{name}.pdf").stat().st_size > 1000
+        assert (fig_dir / f"{name}.png").stat().st_size > 1000
+        prov = json.loads((fig_dir / f"{name}.json").read_text())
+        assert prov["profile"] == "tiny" and prov["figure"] == name and prov["config_hash"]
+        executed = json.loads((fig_dir / "executed" / f"{name}.ipynb").read_text())
+        assert executed["metadata"]["kernelspec"]["name"] == "aiot-coverage"
+        code = [c for c in executed["cells"] if c["cell_type"] == "code"]
+        assert not [o for c in code for o in c.get("outputs", []) if o.get("output_type") == "error"]
+        assert all(c.get("execution_count") for c in code)  # every cell ran
+
+
+def test_layouts_and_maps_table(built):
+    _, paths, _ = built
+    cfg = maps_exp.figure_config("tiny", paths)
+    df = maps_exp.load_or_compute(cfg, progress=False)  # the driver's cache
+    fig = cfg.figure_configs[maps_exp.FIGURE]
+    runs, n = int(cfg.profile.mc_runs), int(fig.n_devices)
+    k, cell = maps_exp.map_block(cfg)
+    side = round(float(cfg.scenario.region_m) / cell)
+    sizes = df.groupby(["f_max", "method", "kind"]).size().unstack()
+    assert len(sizes) == len(fig.f_max) * len(fig.methods)
+    assert (sizes["run"] == runs).all() and (sizes["device"] == n).all() and (sizes["map"] == side * side).all()
+    maps, devs, per_run = (df[df.kind == kind] for kind in ("map", "device", "run"))
+    assert maps.coverage.between(0, 1).all() and per_run.mean_effective_coverage.between(0, 1).all()
+    assert devs.x_m.between(0, 20).all() and devs.y_m.between(0, 20).all()
+    assert ((devs.duty_cycle >= 0) & (devs.duty_cycle <= devs.f_max * (1 + 1e-12))).all()
+    # a real property: the mean over points of the per-point window detection probability is the
+    # mean effective coverage the project's evaluation reported (block means keep the mean)
+    summary = maps_exp.summarise(df)
+    np.testing.assert_allclose(summary.map_mean, summary.mean_effective_coverage, rtol=0, atol=1e-12)
+    # the map cells tile the region
+    assert np.allclose(np.sort(maps.x_m.unique()), (np.arange(side) + 0.5) * cell)
+
+
+def test_trace_rows_cover_exactly_the_stretch(built):
+    _, paths, _ = built
+    cfg = trace_exp.figure_config("tiny", paths)
+    df = trace_exp.load_or_compute(cfg, progress=False)
+    fig = cfg.figure_configs[trace_exp.FIGURE]
+    t0, t1 = trace_exp.stretch_tti(cfg)
+    assert (t0, t1) == (round(float(fig.start_s) / 1e-3), round((float(fig.start_s) + float(fig.duration_s)) / 1e-3))
+    assert t1 - t0 == 200
+    assert set(df.method) == set(fig.methods)
+    for (_, _), g in df.groupby(["method", "run"]):
+        assert g.tti.tolist() == list(range(t0, t1))
+        np.testing.assert_allclose(g.t_s, g.tti * 1e-3)
+    assert len(df) == len(fig.methods) * int(cfg.profile.mc_runs) * (t1 - t0)
+    assert df.coverage.between(0, 1).all() and df.active_devices.between(0, int(fig.n_devices)).all()
+    # Cov(t) <= what the active devices' (grid-dilated) sectors could cover without overlap
+    sensor = Sensor(float(fig.fov_deg), 3.0, 1.0)
+    h = float(cfg.profile.resolution_m)
+    for a, cov in zip(df.active_devices, df.coverage):
+        assert cov <= paper_upper_bound([1.0] * int(a), 1, sensor, 20.0, resolution_m=h) + 1e-12
+    table = trace_exp.summarise(df)
+    assert (table.peak_cov >= table.mean_cov).all() and (table.mean_cov > 0).all()
+
+
+def test_simulate_trace_is_the_evaluated_operation():
+    rng = np.random.default_rng(7)
+    n = 12
+    dep = Deployment(
+        region_m=20.0, sensor=Sensor(60.0, 3.0, 1.0), window_tti=50,
+        x_m=rng.uniform(0, 20, n), y_m=rng.uniform(0, 20, n), orientation_deg=rng.uniform(0, 360, n),
+        duty_cycle=rng.choice([0.0, 0.05, 0.1], n), energy=EnergyModel(0.1, 0.1, 10.0), horizon_tti=520,
+    )
+    trace = simulate_trace(dep, np.random.default_rng(3), "random")
+    assert trace.sensed.shape == (520, n)
+    counts = simulate_counts(dep, np.random.default_rng(3), "random")
+    assert np.array_equal(trace.sensed[:500].reshape(10, 50, n).sum(axis=1).T, counts)
+
+
+@pytest.mark.parametrize("module, override, match", [
+    (maps_exp, "figure_configs.layouts_time_maps.layout_f_max=0.001", "layout_f_max"),
+    (maps_exp, "figure_configs.layouts_time_maps.map_resolution_m=0.7", "map_resolution_m"),
+    (trace_exp, "figure_configs.instantaneous_trace.start_s=9.9", "horizon_s"),
+    (trace_exp, "figure_configs.instantaneous_trace.duration_s=0.0005", "TTIs"),
+    (trace_exp, "figure_configs.instantaneous_trace.plot_run=5", "plot_run"),
+])
+def test_bad_figure_configs_fail_early(module, override, match, tmp_path):
+    cfg = module.figure_config("tiny", [f"paths.data_dir={tmp_path}", override])
+    with pytest.raises(ConfigError, match=match):
+        module.validate(cfg)
