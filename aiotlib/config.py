@@ -222,7 +222,7 @@ class LPMethodConfig:
         )
 
 
-SCHEDULES = ("energy_greedy", "static")
+SCHEDULES = ("deferred", "energy_greedy", "static")
 
 
 @dataclass
@@ -443,15 +443,27 @@ def config_hash(obj: Any) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+#: Modules that only present results (plots, tables from cached results, drivers, benchmarks):
+#: they cannot change a number of a results table, so editing them does not invalidate the cache
+#: (the driver re-executes every notebook, so plots always use the current code).
+PRESENTATION_MODULES = frozenset({
+    "plotting.py", "__main__.py", "experiments/claims.py", "experiments/paper_tables.py",
+    "experiments/run_figures.py", "experiments/sweep.py", "experiments/bench.py",
+})
+
+
 @functools.lru_cache(maxsize=1)
-def code_version() -> str:
-    """Hash of the library's source files: results computed by other code are never reused.
+def code_version(package_dir: Path = PACKAGE_DIR) -> str:
+    """Hash of the library's source files that compute results: results computed by other code
+    are never reused (``PRESENTATION_MODULES`` are left out).
 
     Computed once per process, so a file edited while a sweep runs cannot split its results.
     """
     h = hashlib.sha256()
-    for path in sorted(PACKAGE_DIR.rglob("*.py")):
-        h.update(path.relative_to(PACKAGE_DIR).as_posix().encode())
+    for path in sorted(package_dir.rglob("*.py")):
+        if path.relative_to(package_dir).as_posix() in PRESENTATION_MODULES:
+            continue
+        h.update(path.relative_to(package_dir).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 

@@ -111,11 +111,12 @@ def plot_density_panels(
                 if r == len(f_maxs) - 1:
                     ax.set_xlabel(r"Device density $\rho$ (m$^{-2}$)")
         handles, labels = axes[0][0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="upper center", ncol=len(labels), frameon=False, bbox_to_anchor=(0.5, 1.0))
+        n_cols = len(labels) if len(labels) <= 5 else (len(labels) + 1) // 2
+        fig.legend(handles, labels, loc="upper center", ncol=n_cols, frameon=False, bbox_to_anchor=(0.5, 1.0))
         fig.supylabel(ylabel, fontsize=RC["axes.labelsize"])
         if caption_note:
             fig.text(0.995, 0.002, caption_note, ha="right", va="bottom", fontsize=5.5, color="0.4")
-        fig.tight_layout(rect=(0, 0.01, 1, 0.95))
+        fig.tight_layout(rect=(0, 0.01, 1, 0.95 if n_cols == len(labels) else 0.92))
     return fig
 
 

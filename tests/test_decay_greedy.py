@@ -94,7 +94,7 @@ def test_method_is_deterministic_energy_neutral_and_not_below_its_greedy():
     assert a.final_objective >= a.greedy_objective - 1e-12
     dep = a.deployment
     assert dep.n_devices == 12 and np.all(dep.duty_cycle <= scenario.f_max)
-    assert dep.schedule_policy == "energy_greedy"
+    assert dep.schedule_policy == "deferred"
     assert len({(x, y) for x, y in zip(dep.x_m, dep.y_m)}) == 12  # one device per site
     assert np.all((dep.x_m >= 0) & (dep.x_m <= 8) & (dep.y_m >= 0) & (dep.y_m <= 8))
     greedy_only = dg.optimize_decay_greedy(scenario, method_from({**vars(method), "local_search_rounds": 0}, 8.0), None)
@@ -110,6 +110,11 @@ def test_energy_greedy_schedule_senses_only_with_energy_and_at_most_f_max():
     # all harvested energy is spent (up to what is left in the battery at the end): rate <= f_max
     assert rate <= 0.01 + 1e-12 and rate > 0.0095
     assert rate > static.sensed.mean()  # the static pattern loses refused requests
+    deferred = operate_static_schedule(np.full(200, 0.01), e, 20_000, np.random.default_rng(3), policy="deferred")
+    assert static.sensed.mean() < deferred.sensed.mean() <= 0.01 + 1e-12
+    # deferred never senses where nothing was asked since the last served request: every sensed TTI
+    # is a pattern TTI or follows a refused one, and no more often than the pattern asks
+    assert np.all(deferred.sensed.sum(axis=0) <= static.sensed.sum(axis=0) + (20_000 * 0.01 + 1))
 
 
 def test_beats_the_grid_on_a_small_scenario():
@@ -124,12 +129,12 @@ def test_beats_the_grid_on_a_small_scenario():
     assert ours > base
 
 
-def test_cli_writes_an_energy_greedy_deployment(tmp_path):
+def test_cli_writes_a_deferred_schedule_deployment(tmp_path):
     out = tmp_path / "ours.json"
     run_optimize(["method=decay_greedy", "scenario.n_devices=10", "scenario.region_m=8", f"output={out}",
                   "profile.resolution_m=0.5"])
     data = json.loads(out.read_text())
-    assert data["schedule"]["policy"] == "energy_greedy" and data["method"] == "decay_greedy"
+    assert data["schedule"]["policy"] == "deferred" and data["method"] == "decay_greedy"
     assert 0 <= data["reported"]["mean_effective_coverage"] <= 1
 
 

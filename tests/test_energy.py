@@ -152,3 +152,25 @@ def test_binomial_gap_simulator_has_the_same_distribution(f_max, duty, t_on):
         a, b = fast[:, k], slow[:, k]
         se = np.sqrt((a.var() + b.var()) / n_dev) + 1e-9
         assert abs(a.mean() - b.mean()) < 4.5 * se + 1e-9, (k, a.mean(), b.mean())
+
+
+def test_deferred_requests_are_served_late_never_early():
+    """Hand trace, E_act = E_H = 1, one harvest (end of TTI 1), requests at t = 0 and 4.
+
+    Lost: t = 0 is refused (empty battery), t = 4 is paid by the harvest. Deferred: t = 0 is served at
+    t = 2, the first TTI with energy, so nothing is left for t = 4 (refused, pending to the end)."""
+    e = EnergyModel(1.0, 1.0, 3)
+    requests = np.zeros((6, 1), dtype=bool)
+    requests[0, 0] = requests[4, 0] = True
+    harvests = np.zeros((6, 1), dtype=bool)
+    harvests[1, 0] = True  # paid at the end of TTI 1: available from TTI 2
+    lost = simulate_energy(requests, e, harvests=harvests).sensed[:, 0]
+    late = simulate_energy(requests, e, harvests=harvests, defer=True).sensed[:, 0]
+    assert lost.tolist() == [False, False, False, False, True, False]
+    assert late.tolist() == [False, False, True, False, False, False]
+    # with energy to spare at every request (none at t = 0, when every battery is empty), deferring changes nothing
+    rich = np.ones((6, 1), dtype=bool)
+    later = np.zeros((6, 1), dtype=bool)
+    later[2, 0] = later[5, 0] = True
+    np.testing.assert_array_equal(simulate_energy(later, e, harvests=rich).sensed,
+                                  simulate_energy(later, e, harvests=rich, defer=True).sensed)

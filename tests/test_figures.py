@@ -90,3 +90,22 @@ def test_notebook_refuses_a_config_the_driver_did_not_compute(paths):
     cfg = exp.figure_config("tiny", paths)
     with pytest.raises(ConfigError, match="parameters differ"):
         exp.load_or_compute(cfg, progress=False, expected_key="0123456789abcdef")
+
+
+def test_code_version_ignores_presentation_modules(tmp_path):
+    """Editing a plot or the claims table keeps cached results; editing the model invalidates them."""
+    from aiotlib.config import code_version as cached
+
+    code_version = cached.__wrapped__  # the uncached hash (the library computes it once per process)
+    pkg = tmp_path / "pkg"
+    (pkg / "model").mkdir(parents=True)
+    (pkg / "experiments").mkdir()
+    (pkg / "model" / "energy.py").write_text("x = 1\n")
+    (pkg / "plotting.py").write_text("style = 1\n")
+    (pkg / "experiments" / "claims.py").write_text("rule = 1\n")
+    before = code_version(pkg)
+    (pkg / "plotting.py").write_text("style = 2\n")
+    (pkg / "experiments" / "claims.py").write_text("rule = 2\n")
+    assert code_version(pkg) == before
+    (pkg / "model" / "energy.py").write_text("x = 2\n")
+    assert code_version(pkg) != before

@@ -118,3 +118,25 @@ def test_batched_sparse_coverage_equals_the_tiled_kernel():
         fps = [sparse_footprint(lay.x_m[j], lay.y_m[j], lay.orientation_deg[j], lay.sensor, grid) for j in range(6)]
         np.testing.assert_allclose(out[b], effective_coverage_sparse(fps, counts[b], grid.n_points), rtol=1e-12)
     assert math.isfinite(out.sum()) and np.all((out >= 0) & (out <= 1))
+
+
+@pytest.mark.parametrize("fov,f_max,window", [(60.0, 0.001, 10), (180.0, 0.01, 100), (360.0, 0.1, 10)])
+def test_window_kernel_equals_the_tiled_kernel(fov, f_max, window):
+    """The active-devices-only kernel (short windows) against the tiled one, coverage and map."""
+    from aiotlib.model.coverage import _tiled_miss_sums, footprints, pack_footprints
+    from aiotlib.model.jit import window_miss_sums
+    from aiotlib.model.operation import operate_static_schedule
+
+    g = np.random.default_rng(int(fov) + window)
+    grid = EvaluationGrid(8.0, 0.1)
+    layout = random_layout(g, 25, fov, region=8.0)
+    counts = window_counts(operate_static_schedule(np.full(25, f_max), EnergyModel(0.1, f_max, 10), 3000, g).sensed,
+                           window)
+    fps = footprints(layout, grid)
+    miss, flat_map = window_miss_sums(*pack_footprints(fps), counts, grid.n_side, True)
+    ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
+    np.testing.assert_allclose(miss, ref_miss, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(flat_map.reshape(grid.n_side, -1), ref_map, rtol=1e-12, atol=1e-12)
+    # evaluate_counts picks the window kernel here (few devices sense per window) and agrees
+    res = evaluate_counts(layout, counts, grid, with_map=True)
+    np.testing.assert_allclose(res.window_effective_coverage, 1 - ref_miss / grid.n_points, rtol=1e-12, atol=1e-14)

@@ -113,7 +113,7 @@ def method_cases(repeat: int) -> tuple[list[dict[str, Any]], dict[str, float]]:
                                    "scenario.f_max=0.1"])
         scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
         results = []
-        reps = repeat if name in ("grid", "lp", "decay_greedy") else 1
+        reps = repeat
         if name == "decay_greedy":  # compile its kernels first (cached on disk after the first run ever)
             METHODS[name](scenario, method, derive_rng(0, "warm-up"))
         t = timed(lambda: results.append(METHODS[name](scenario, method, derive_rng(0, "bench", name))), reps)

@@ -316,7 +316,7 @@ def ours_claims(coverage: pd.DataFrame, runtime: pd.DataFrame, table: DictConfig
         frac, n = fraction_where(means, lambda r: best_within_error(r, OURS, paper))
         gain = means[("mean", OURS)] - means[[("mean", m) for m in paper]].max(axis=1)
         out.append(Claim(
-            "Ours (decay-aware greedy + energy-greedy schedule) is at least the best of the paper's four methods "
+            "Ours (decay-aware greedy with the deferred schedule) is at least the best of the paper's four methods "
             f"in every scenario of the {label} figure", "this artefact (issue #7)", "—",
             f"at least the best (within 2 s.e.) in {frac:.0%} of {n} scenarios; mean gain over the best "
             f"{gain.mean():+.3f}, largest {gain.max():+.3f}, smallest {gain.min():+.3f}",

@@ -186,9 +186,10 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     summary = summarise(df).set_index(["f_max", "method"])
     n_rows, n_cols = 1 + len(f_maxs), len(methods)
     with journal_style(), plt.rc_context({"axes.grid": False}):
-        fig = plt.figure(figsize=(TEXT_WIDTH_IN, 0.44 + 1.66 * n_rows))
-        gs = fig.add_gridspec(n_rows, n_cols + 1, width_ratios=[1] * n_cols + [0.05],
-                              left=0.085, right=0.925, top=0.965, bottom=0.075, wspace=0.12, hspace=0.3)
+        panel_in = (TEXT_WIDTH_IN * 0.80) / n_cols  # square panels across 80 % of the width
+        fig = plt.figure(figsize=(TEXT_WIDTH_IN, 0.75 + 1.22 * panel_in * n_rows))
+        gs = fig.add_gridspec(n_rows, n_cols + 1, width_ratios=[1] * n_cols + [0.06],
+                              left=0.085, right=0.905, top=0.93, bottom=0.09, wspace=0.12, hspace=0.28)
         image = None
         for c, name in enumerate(methods):
             style = METHOD_STYLE.get(name, {"label": name, "color": "0.3"})
@@ -224,7 +225,8 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                                                linewidth=0.3, linestyle=(0, (2, 1.5))))
                     ax.plot(dev.x_m, dev.y_m, ".", color="black", markersize=1.6, markeredgewidth=0)
                     ax.add_patch(Rectangle((0, 0), region, region, fill=False, linewidth=0.6, edgecolor="black"))
-                    ax.set_title(style["label"], fontsize=RC["axes.titlesize"], pad=3)
+                    ax.set_title(style["label"].replace(" (ours)", "\n(ours)").replace(" + static DC", ""),
+                                 fontsize=RC["axes.titlesize"], pad=3)
                     if c == 0:
                         ax.set_ylabel(f"Layout, {_fmax_label(layout_f)}\ny (m)", labelpad=1)
                 else:
@@ -233,7 +235,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                     image = ax.imshow(grid_map, origin="lower", extent=(0, region, 0, region), vmin=0.0, vmax=1.0,
                                       cmap="viridis", interpolation="nearest")
                     mean = float(summary.loc[(f, name), "mean_effective_coverage"])
-                    ax.set_title(f"{style['label']}: {mean:.3f}", fontsize=RC["axes.titlesize"], pad=3)
+                    ax.set_title(f"{mean:.3f}", fontsize=RC["axes.titlesize"], pad=2)
                     if c == 0:
                         ax.set_ylabel(f"{_fmax_label(f)}\ny (m)", labelpad=1)
         if image is not None:
@@ -242,7 +244,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
             bar.set_label(r"P(point monitored in a window $t_{ev}$)")
             bar.ax.tick_params(length=2)
         fig.text(0.005, 0.004,
-                 f"Top: fill opacity grows with $f_j / f_{{\\max}}$; dashed: $f_j = 0$. Map titles: mean effective coverage. "
+                 f"Top: fill opacity grows with $f_j / f_{{\\max}}$; dashed: $f_j = 0$. Map titles: mean effective coverage.\n"
                  f"Profile {cfg.profile.name}: "
                  f"{cfg.profile.mc_runs} runs, h = {cfg.profile.resolution_m} m (maps in {cell:g} m cells); "
                  f"N = {int(fig_cfg.n_devices)}, FoV = {fov:g}°.",

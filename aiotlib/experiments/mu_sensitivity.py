@@ -172,7 +172,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     sc = scenario(cfg)
     prof = profile(cfg, sc.region_m)
     with journal_style():
-        fig, ax = plt.subplots(figsize=(COLUMN_WIDTH_IN, 0.68 * COLUMN_WIDTH_IN))
+        fig, ax = plt.subplots(figsize=(COLUMN_WIDTH_IN, 0.84 * COLUMN_WIDTH_IN))
         # dodge the two methods a little in log x so their error bars do not overlap
         dodge = {n: 1.0 + 0.035 * (i - (len(names) - 1) / 2) for i, n in enumerate(names)}
         curves, refs = {}, {}
@@ -200,13 +200,13 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         lo = float(np.nanmin([*(summary["mean"] - summary["std"]), *references(df)["mean"]]))
         hi = float(np.nanmax([*(summary["mean"] + summary["std"]), *references(df)["mean"]]))
         pad = max(0.02, 0.15 * (hi - lo))
-        ax.set_ylim(max(0.0, lo - pad), min(1.0, hi + 2.8 * pad))
+        ax.set_ylim(max(0.0, lo - pad), min(1.0, hi + pad))
         # one legend column per learning method, its starting method below it (column-major fill)
         handles = [h for n in names for h in (curves[n], refs.get(STARTS.get(n))) if h is not None]
         handles += [h for r, h in refs.items() if h not in handles]
         ax.legend(handles, [h.get_label() for h in handles], loc="upper center",
                   ncol=max(1, len(names)), frameon=False, fontsize=RC["legend.fontsize"] - 0.5,
-                  bbox_to_anchor=(0.5, 1.0), handlelength=2.4, columnspacing=1.0)
+                  bbox_to_anchor=(0.5, -0.22), handlelength=2.4, columnspacing=1.0)
         runs = f"{prof.mc_runs} runs ({prof.training_runs} trained polic{'y' if prof.training_runs == 1 else 'ies'})"
         ax.set_title(rf"$N={sc.devices}$, FoV = {sc.fov_deg:g}°, $f_{{\max}}={sc.f_max:g}$", pad=3)
         fig.text(0.99, 0.005, f"profile {cfg.profile.name}: {runs}, h = {prof.resolution_m} m; bars: ±1 std",

@@ -1,16 +1,19 @@
-"""Decay-aware greedy placement with energy-greedy sensing: this project's own method (issue #7).
+"""Decay-aware greedy placement with battery-aware sensing: this project's own method (issue #7).
 
 One file, top to bottom. Why it is built this way:
 
 * **Schedule first.** More sensing never lowers coverage (each activation can only add
   detections), so every device should sense as often as energy allows. The paper's static
-  pattern at ``f_max`` asks at fixed times and is refused whenever the random harvests have not
-  yet paid for the activation (eq. 4), and energy that arrives while the battery is full is lost.
-  Our schedule, ``energy_greedy``, asks in every TTI: a device senses as soon as its battery
-  holds ``E_act``, so it spends all it harvests and never misses a paid-for activation. It is
-  energy-neutral by construction (no sensing without energy, batteries from empty) and runs
-  through exactly the same simulator (:func:`aiotlib.model.energy.simulate_energy`) as the
-  paper's methods; only the request pattern differs.
+  pattern at ``f_max`` asks at fixed times and a request is refused whenever the random harvests
+  have not yet paid for it (eq. 4); the activation is then lost. Our default schedule,
+  ``deferred``, keeps the pattern (so activations stay evenly spread over the windows, which
+  matters because detection is concave in the number of activations) but serves a refused request
+  as soon as the battery holds ``E_act``. ``energy_greedy`` asks in every TTI instead (it spends
+  every harvest at once; better by up to about 0.003 where a window holds a single activation on
+  average at t_ev = 1 s, worse by about 0.006 at t_ev = 10 ms, f_max = 0.1, where its counts
+  per window vary more). Both are energy-neutral by construction (no sensing without energy,
+  batteries from empty) and run through exactly the same simulator
+  (:func:`aiotlib.model.energy.simulate_energy`) as the paper's methods.
 * **Placement on the true objective.** With ``m = f_max W`` expected activations per window, a
   device's chance of missing an event at point ``i`` is ``d_c(i) = E[(1 - p_c(i))^n]``, ``n``
   taking the two integers around ``m`` with mean ``m`` (eqs. 2-3 with the decay, not the binary

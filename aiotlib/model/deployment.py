@@ -42,9 +42,10 @@ SENSOR_KEYS = ("fov_deg", "r_max_m", "eta_per_m")
 DEVICE_KEYS = ("x_m", "y_m", "orientation_deg", "duty_cycle")
 ENERGY_KEYS = ("harvest_probability", "f_max", "battery_capacity_e_act")
 SCHEDULE_KEYS = ("t_on_tti", "policy")
-#: ``static``: the periodic (t_on, t_off) pattern at ``duty_cycle`` (paper Sec. IV-A); ``energy_greedy``:
+#: ``static``: the periodic (t_on, t_off) pattern at ``duty_cycle`` (paper Sec. IV-A); ``deferred``: the same
+#: pattern, a request refused for lack of energy served as soon as the battery allows; ``energy_greedy``:
 #: ask in every TTI, so a device senses as soon as its battery holds E_act (aiotlib.methods.decay_greedy).
-SCHEDULE_POLICIES = ("static", "energy_greedy")
+SCHEDULE_POLICIES = ("static", "deferred", "energy_greedy")
 
 
 @dataclass

@@ -112,6 +112,7 @@ def simulate_energy(
     energy: EnergyModel,
     rng: np.random.Generator | None = None,
     harvests: np.ndarray | None = None,
+    defer: bool = False,
 ) -> EnergyTrace:
     """Turn a schedule into the TTIs each device really sensed (eq. 4, battery from empty).
 
@@ -120,6 +121,8 @@ def simulate_energy(
         energy: the harvesting/battery model.
         rng: generator for the harvests (ignored when ``harvests`` is given).
         harvests: optional precomputed harvest indicators of shape ``(T, N)``.
+        defer: a request refused for lack of energy is served as soon as the battery allows
+            (the ``deferred`` schedule policy); by default it is lost.
 
     Returns:
         An :class:`EnergyTrace`; ``sensed[t, j]`` implies ``requests[t, j]`` and a battery of at
@@ -140,7 +143,7 @@ def simulate_energy(
         raise ConfigError(f"harvests shape {harvests.shape} != requests shape {requests.shape}")
     q_act, q_h = energy.quanta
     sensed, battery, low, high = battery_trace(np.ascontiguousarray(requests), np.ascontiguousarray(harvests, dtype=bool),
-                                               int(q_act), int(q_h), int(energy.capacity_quanta))
+                                               int(q_act), int(q_h), int(energy.capacity_quanta), bool(defer))
     return EnergyTrace(
         sensed=sensed,
         final_battery_e_act=battery / q_act,

@@ -182,13 +182,18 @@ def batched_sparse_coverage(
 
 
 @njit(cache=True)
-def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harvest: int, capacity: int):
+def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harvest: int, capacity: int,
+                  defer: bool = False):
     """Eq. (4) TTI by TTI for N devices: who senses, and the battery's final, lowest and highest level.
 
     Loop form of :func:`aiotlib.model.energy.simulate_energy`. In TTI ``t`` device ``j`` senses if it
     asks (``requests[t, j]``) and holds ``q_act``; it then spends ``q_act``; the TTI's harvest
     (``q_harvest`` if ``harvests[t, j]``) arrives at its end, capped at ``capacity``:
     ``B(t+1) = min(cap, B(t) - E_C(t) + E_H(t))``, from ``B(0) = 0``. Integer quanta, exact.
+
+    With ``defer``, a request refused for lack of energy stays pending and is served in the first
+    later TTI whose battery holds ``q_act`` (one pending request at most; a new request while one is
+    pending merges with it).
 
     Args:
         requests, harvests: bool arrays (T, N), row-major (the inner loop runs over devices).
@@ -201,14 +206,19 @@ def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harv
     battery = np.zeros(n_dev, dtype=np.int64)
     low = np.zeros(n_dev, dtype=np.int64)
     high = np.zeros(n_dev, dtype=np.int64)
+    pending = np.zeros(n_dev, dtype=np.bool_)
     for t in range(n_tti):
         for j in range(n_dev):
             b = battery[j]
-            if requests[t, j] and b >= q_act:
-                sensed[t, j] = True
-                b -= q_act
-                if b < low[j]:
-                    low[j] = b
+            if requests[t, j] or pending[j]:
+                if b >= q_act:
+                    sensed[t, j] = True
+                    b -= q_act
+                    pending[j] = False
+                    if b < low[j]:
+                        low[j] = b
+                elif defer:
+                    pending[j] = True
             if harvests[t, j]:
                 b = min(capacity, b + q_harvest)
                 if b > high[j]:
@@ -216,3 +226,60 @@ def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harv
             battery[j] = b
     return sensed, battery, low, high
 
+
+
+@njit(cache=True)
+def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, counts: np.ndarray, n_side: int,
+                     with_map: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``sum_i exp(S_k(i))`` per window and, optionally, ``sum_k (1 - exp(S_k(i)))`` per point, window by
+    window over the *active* devices only.
+
+    Same quantity as the tiled numpy kernel of :func:`aiotlib.model.coverage.evaluate_counts`
+    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``), for windows where few devices
+    sense (short t_ev or small f_max): a point no active device covers misses with probability 1,
+    so only the points in the boxes of the window's active devices are touched and exponentiated.
+    Device j's footprint is the row-major box ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at
+    ``flat[offsets[j]:offsets[j + 1]]``; within a point the devices are added in device order.
+
+    Returns:
+        ``(miss_sum (K,), map_sum (n_side * n_side,) or (0,))``.
+    """
+    n_dev, n_win = counts.shape
+    n_pts = n_side * n_side
+    s = np.zeros(n_pts)
+    touched = np.zeros(n_pts, dtype=np.bool_)
+    stack = np.empty(n_pts, dtype=np.int64)
+    miss_sum = np.zeros(n_win)
+    map_sum = np.zeros(n_pts if with_map else 0)
+    for k in range(n_win):
+        top = 0
+        for j in range(n_dev):
+            c = counts[j, k]
+            if c == 0:
+                continue
+            cf = float(c)
+            q = offsets[j]
+            for y in range(boxes[j, 0], boxes[j, 1]):
+                row = y * n_side
+                for x in range(boxes[j, 2], boxes[j, 3]):
+                    v = flat[q]
+                    q += 1
+                    if v == 0.0:
+                        continue
+                    i = row + x
+                    if not touched[i]:
+                        touched[i] = True
+                        stack[top] = i
+                        top += 1
+                    s[i] += cf * v
+        covered = 0.0
+        for t in range(top):
+            i = stack[t]
+            hit = 1.0 - math.exp(s[i])
+            covered += hit
+            if with_map:
+                map_sum[i] += hit
+            s[i] = 0.0
+            touched[i] = False
+        miss_sum[k] = n_pts - covered
+    return miss_sum, map_sum

@@ -41,18 +41,19 @@ def operate_static_schedule(
     """Run the static periodic pattern of each device through the energy model from empty.
 
     Draws the phases first, then the harvests, both from ``rng`` (so the same generator state
-    gives the same trace). ``policy="energy_greedy"`` replaces the pattern by a request in every
-    TTI (the phases are drawn all the same, so both policies consume ``rng`` alike).
+    gives the same trace). ``policy="deferred"`` keeps the pattern but serves a refused request as
+    soon as the battery allows; ``policy="energy_greedy"`` replaces the pattern by a request in every
+    TTI (the phases are drawn all the same, so every policy consumes ``rng`` alike).
     """
     duty_cycle = np.asarray(duty_cycle, dtype=np.float64)
     phases = draw_phases(duty_cycle.shape[0], phase_mode, rng)
     if policy == "energy_greedy":  # ask every TTI: sense whenever the battery allows
         requests = np.ones((horizon_tti, duty_cycle.shape[0]), dtype=bool)
-    elif policy == "static":
+    elif policy in ("static", "deferred"):
         requests = periodic_requests(duty_cycle, phases, horizon_tti, t_on_tti)
     else:
-        raise ValueError(f"unknown schedule policy {policy!r}; allowed: static, energy_greedy")
-    return simulate_energy(requests, energy, rng=rng)
+        raise ValueError(f"unknown schedule policy {policy!r}; allowed: static, deferred, energy_greedy")
+    return simulate_energy(requests, energy, rng=rng, defer=policy == "deferred")
 
 
 def simulate_trace(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random") -> EnergyTrace:

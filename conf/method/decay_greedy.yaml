@@ -1,5 +1,5 @@
 # This project's method (README "Beyond the paper"): lazy greedy + 1-swaps on the decay-aware expected
-# coverage, one device per site, and the energy-greedy schedule. Each number is ours:
+# coverage, one device per site, and a battery-aware (deferred) schedule. Each number is ours:
 name: decay_greedy
 candidate_spacing_m: 0.5        # candidate sites: cell centres of a 0.5 m lattice (1,600 sites on 20 x 20 m)
 orientation_step_deg: null      # null: FoV / 4 (60 deg -> 24 orientations, 180 -> 8, 360 -> 1)
@@ -7,6 +7,7 @@ optimisation_resolution_m: 0.25 # grid of the objective's points (0.5 m misses t
 one_per_site: true              # at most one device per site (a partition matroid: greedy is a 1/2-approximation)
 local_search_rounds: 2          # rounds of 1-swaps after the greedy (0: greedy only); each never lowers the objective
 swap_radius_m: 3.0              # a swap moves a device to a candidate within this distance (null: anywhere)
-schedule: energy_greedy         # energy_greedy: ask every TTI (sense whenever the battery allows) | static: periodic at f_max
+schedule: deferred              # deferred: periodic at f_max, a refused request served as soon as the battery allows
+                                # | energy_greedy: ask every TTI | static: periodic at f_max (the paper's pattern)
 t_on_tti: 1                     # used by schedule=static
 phase: random                   # used by schedule=static
