@@ -30,11 +30,12 @@ TEXT_WIDTH_IN = 7.16
 
 #: One colour, marker and label per method, stable across figures (colour-blind safe palette).
 METHOD_STYLE: dict[str, dict[str, Any]] = {
-    "grid": {"label": "Grid + static DC", "color": "#0072B2", "marker": "o"},
-    "lp": {"label": "LP", "color": "#E69F00", "marker": "s"},
-    "rl": {"label": "RL", "color": "#009E73", "marker": "^", "linestyle": "-.", "fillstyle": "none"},
-    "lp_rl": {"label": "LP+RL", "color": "#D55E00", "marker": "D", "linestyle": ":", "fillstyle": "none"},
-    "decay_greedy": {"label": "Decay-aware greedy (ours)", "color": "#CC79A7", "marker": "*"},
+    "grid": {"label": "Grid + static DC", "short": "Grid", "color": "#0072B2", "marker": "o"},
+    "lp": {"label": "LP", "short": "LP", "color": "#E69F00", "marker": "s"},
+    "rl": {"label": "RL", "short": "RL", "color": "#009E73", "marker": "^", "linestyle": "-.", "fillstyle": "none"},
+    "lp_rl": {"label": "LP+RL", "short": "LP+RL", "color": "#D55E00", "marker": "D", "linestyle": ":",
+              "fillstyle": "none"},
+    "decay_greedy": {"label": "Decay-aware greedy (ours)", "short": "Ours", "color": "#CC79A7", "marker": "*"},
     "upper_bound": {"label": "Upper bound (paper)", "color": "black", "marker": None, "linestyle": "--"},
     "decay_bound": {"label": "Upper bound (decay-aware, ours)", "color": "0.5", "marker": None, "linestyle": "-."},
 }

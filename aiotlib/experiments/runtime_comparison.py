@@ -150,12 +150,12 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                 ax.text(xi, max(o, p) * 1.6, f"{p / o:.0f}×" if p / o >= 10 else f"{p / o:.1f}×",
                         ha="center", va="bottom", fontsize=RC["legend.fontsize"] - 1)
         ax.set_yscale("log")
-        ax.set_xticks(x, [METHOD_STYLE.get(m, {}).get("label", m).replace(" + static DC", "") for m in summary.method])
+        ax.set_xticks(x, [METHOD_STYLE.get(m, {}).get("short", m) for m in summary.method])
         ax.set_ylabel("Runtime per scenario (s)")
         lo = np.nanmin(np.concatenate([ours[ours > 0], summary.paper_s.to_numpy()]))
         hi = np.nanmax(np.concatenate([ours, summary.paper_s.to_numpy()]))
-        ax.set_ylim(lo / 3, hi * 12)
-        ax.legend(frameon=False, loc="upper left", fontsize=RC["legend.fontsize"] - 1)
+        ax.set_ylim(lo / 3, hi * 3000)  # room above the bars for the ratios and the legend
+        ax.legend(frameon=False, loc="upper left", ncol=2, fontsize=RC["legend.fontsize"] - 1)
         ax.set_title("(a) runtime (ratio: paper / ours)")
         curves = df[df.kind == "curve"]
         for name in [m for m in LEARNING if m in set(curves.method)]:
