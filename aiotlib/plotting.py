@@ -82,7 +82,9 @@ def plot_density_panels(
     ylabel: str,
     caption_note: str = "",
 ):
-    """Rows f_max, columns FoV; one line per method with a +-1 std band, and the bound dashed."""
+    """Rows f_max, columns FoV; one line per method with a +-1 std band, and the bounds dashed."""
+    from aiotlib.experiments.monte_carlo import BOUND_METHODS
+
     with journal_style():
         fig, axes = plt.subplots(
             len(f_maxs), len(fovs), figsize=(TEXT_WIDTH_IN, 0.72 * TEXT_WIDTH_IN), sharex=True, squeeze=False
@@ -91,7 +93,7 @@ def plot_density_panels(
             for c, fov in enumerate(fovs):
                 ax = axes[r][c]
                 panel = summary[(summary.fov_deg == fov) & (summary.f_max == f)]
-                for m in [*methods, "upper_bound", "decay_bound"]:
+                for m in [*methods, *BOUND_METHODS]:
                     d = panel[panel.method == m].sort_values("density")
                     if d.empty:
                         continue
@@ -100,7 +102,7 @@ def plot_density_panels(
                     # starting method (grid or LP) stays visible
                     ax.plot(d.density, d["mean"], label=st["label"], color=st["color"], marker=st["marker"],
                             linestyle=st.get("linestyle", "-"), fillstyle=st.get("fillstyle", "full"))
-                    if m not in ("upper_bound", "decay_bound"):
+                    if m not in BOUND_METHODS:
                         ax.fill_between(d.density, d["mean"] - d["std"], d["mean"] + d["std"], color=st["color"],
                                         alpha=0.2, linewidth=0)
                 ax.set_ylim(-0.02, 1.02)

@@ -19,6 +19,7 @@ from omegaconf import DictConfig
 
 from aiotlib.config import resolve_path
 from aiotlib.errors import ConfigError
+from aiotlib.experiments.monte_carlo import BOUND_METHODS
 from aiotlib.model.deployment import atomic_write_text
 
 NAME = "claims"
@@ -54,7 +55,7 @@ def scenario_means(results: pd.DataFrame) -> pd.DataFrame:
     Returns a frame indexed by the scenario keys that vary (of fov_deg, t_ev_s, f_max, density) with
     columns ``(stat, method)``.
     """
-    sims = results[~results.method.isin(["upper_bound", "decay_bound"])]
+    sims = results[~results.method.isin(BOUND_METHODS)]
     keys = [k for k in ("fov_deg", "t_ev_s", "f_max", "density")
             if k in sims.columns and (sims[k].nunique() > 1 or k in ("f_max", "density"))]
     g = sims.groupby([*keys, "method"]).mean_effective_coverage
@@ -287,7 +288,7 @@ def bound_claims(coverage: pd.DataFrame) -> list[Claim]:
     out: list[Claim] = []
     pivot = coverage.groupby(["fov_deg", "f_max", "density", "method"]).mean_effective_coverage.mean().unstack()
     if {"decay_bound", "upper_bound"} <= set(pivot.columns):
-        sims = [m for m in pivot.columns if m not in ("decay_bound", "upper_bound")]
+        sims = [m for m in pivot.columns if m not in BOUND_METHODS]
         worst = (pivot[sims].max(axis=1) - pivot["decay_bound"]).max()
         out.append(Claim(
             "Our decay-aware bound holds: no method's mean coverage exceeds it", "this artefact (issue #7)", "—",

@@ -30,14 +30,13 @@ from omegaconf import DictConfig, OmegaConf
 from aiotlib.config import profile_from, profile_method, resolved_dict, scenario_from
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import experiment_api, figure_config, standard_section  # noqa: F401  (notebook API)
-from aiotlib.experiments.monte_carlo import scenario_rows
+from aiotlib.experiments.monte_carlo import BOUND_METHODS, scenario_rows
 
 FIGURE = "min_density"
 INTERPOLATIONS = ("linear", "none")
 #: configuration keys that only post-process the sweep (not in the results key)
 DERIVED_KEYS = ("targets", "interpolation")
 #: bound rows of the shared scenario table (:mod:`aiotlib.experiments.monte_carlo`), drawn as curves too
-BOUNDS = ("upper_bound", "decay_bound")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -235,7 +234,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     t_evs = [float(v) for v in fig_cfg.t_ev_s]
     f_maxs = [float(v) for v in fig_cfg.f_max]
     present = set(table.method)
-    curves = [*fig_cfg.methods, *(b for b in BOUNDS if b in present)]
+    curves = [*fig_cfg.methods, *(b for b in BOUND_METHODS if b in present)]
     targets = sorted(float(t) for t in fig_cfg.targets)
     lo, hi = float(table.sweep_min.min()), float(table.sweep_max.max())
     sweep = densities(cfg)
@@ -268,7 +267,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                     if not miss.empty:
                         ax.plot(miss.target, np.full(len(miss), band_rows[m]), linestyle="none", marker=marker,
                                 color=st["color"], fillstyle="none", markersize=RC["lines.markersize"] + 0.6,
-                                markeredgewidth=0.9 if m not in BOUNDS else 1.4, zorder=3, clip_on=False)
+                                markeredgewidth=0.9 if m not in BOUND_METHODS else 1.4, zorder=3, clip_on=False)
                 ax.set_yscale("log")
                 ax.set_ylim(lo / 1.6, band_hi)
                 ax.yaxis.set_major_locator(FixedLocator(sweep))  # ticks at the swept densities only

@@ -14,6 +14,7 @@ from omegaconf import DictConfig
 from aiotlib.config import resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density
+from aiotlib.experiments.monte_carlo import BOUND_METHODS
 from aiotlib.model.deployment import atomic_write_text
 
 NAME = "runtime"
@@ -34,7 +35,7 @@ def validate(cfg: DictConfig) -> None:
 def summarise(results: pd.DataFrame, cfg: DictConfig) -> pd.DataFrame:
     table = cfg.table_configs[NAME]
     rep = table.representative
-    runs = results[~results.method.isin(["upper_bound", "decay_bound"])]
+    runs = results[~results.method.isin(BOUND_METHODS)]
     at_rep = runs[(runs.fov_deg == float(rep.fov_deg)) & (runs.f_max == float(rep.f_max))
                   & (runs.density == float(rep.density))]
     rows = []

@@ -60,9 +60,8 @@ def candidates(scenario: ScenarioConfig, method: DecayGreedyMethodConfig) -> tup
     return c.x_m, c.y_m, c.orientation_deg, c.position_id
 
 
-def expected_activations(scenario: ScenarioConfig, policy: str) -> float:
-    """``m``: mean activations per window that the schedule sustains, ``f_max W`` (eq. 5)."""
-    del policy  # both schedules are energy-neutral at f_max on average; energy_greedy also attains it
+def expected_activations(scenario: ScenarioConfig) -> float:
+    """``m``: mean activations per window an energy-neutral schedule at ``f_max`` sustains, ``f_max W`` (eq. 5)."""
     return scenario.f_max * scenario.window_tti
 
 
@@ -221,7 +220,7 @@ def optimize_decay_greedy(scenario: ScenarioConfig, method: DecayGreedyMethodCon
     grid = EvaluationGrid(scenario.region_m, method.optimisation_resolution_m)
     x, y, o, site = candidates(scenario, method)
     bank = sparse_footprints(x, y, o, scenario.sensor, grid)
-    m = expected_activations(scenario, method.schedule)
+    m = expected_activations(scenario)
     log_d = window_miss_log(bank.log_miss, m)
     gain_weight = -np.expm1(log_d)  # 1 - d_c(i)
     n_sites = int(site.max()) + 1

@@ -242,8 +242,8 @@ def sparse_footprints(
 def effective_coverage_sparse(fps: list[SparseFootprint], counts: np.ndarray, n_points: int) -> np.ndarray:
     """``EffCov(w)`` from sparse footprints: one ``bincount`` per window over all devices' entries.
 
-    Same quantity as :func:`evaluate_counts` (tests check it); faster when the grid is coarse and
-    the same footprints serve many count matrices (RL training).
+    Same quantity as :func:`evaluate_counts` (tests check it); the plain numpy reference of the
+    compiled batch kernel RL training uses (:func:`aiotlib.model.jit.batched_sparse_coverage`).
     """
     counts = np.asarray(counts)
     index = np.concatenate([fp.index for fp in fps])
