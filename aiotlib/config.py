@@ -183,6 +183,7 @@ class LPMethodConfig:
     exact_milp: bool = MISSING
     milp_time_limit_s: float = MISSING
     lp_solver: str = MISSING
+    lp_crossover: bool = MISSING
     k_avg_fraction: float = MISSING
     t_on_tti: int = MISSING
     phase: str = MISSING
@@ -207,6 +208,8 @@ class LPMethodConfig:
             _require(_finite(self.budget) and self.budget > 0, f"method.budget={self.budget} must be > 0 (or null for N)")
         _require(self.milp_time_limit_s > 0, f"method.milp_time_limit_s={self.milp_time_limit_s} must be > 0")
         _require(self.lp_solver in LP_SOLVERS, f"method.lp_solver={self.lp_solver!r} must be one of {list(LP_SOLVERS)}")
+        _require(self.lp_crossover or self.lp_solver == "highs-ipm",
+                 f"method.lp_crossover=false needs method.lp_solver=highs-ipm (got {self.lp_solver!r})")
         _require(
             _finite(self.k_avg_fraction) and self.k_avg_fraction > 0,
             f"method.k_avg_fraction={self.k_avg_fraction} must be > 0",
@@ -236,6 +239,9 @@ class DecayGreedyMethodConfig:
     one_per_site: bool = MISSING
     local_search_rounds: int = MISSING
     swap_radius_m: Optional[float] = None
+    grid_start: bool = MISSING
+    selection_resolution_m: Optional[float] = None
+    selection_margin: float = MISSING
     schedule: str = MISSING
     t_on_tti: int = MISSING
     phase: str = MISSING
@@ -252,12 +258,19 @@ class DecayGreedyMethodConfig:
         if self.swap_radius_m is not None:
             _require(_finite(self.swap_radius_m) and self.swap_radius_m > 0,
                      f"method.swap_radius_m={self.swap_radius_m} must be > 0 (or null: anywhere)")
+        if self.selection_resolution_m is not None:
+            _require(_finite(self.selection_resolution_m) and self.selection_resolution_m > 0,
+                     f"method.selection_resolution_m={self.selection_resolution_m} must be > 0 (or null)")
+        _require(_finite(self.selection_margin) and self.selection_margin >= 0,
+                 f"method.selection_margin={self.selection_margin} must be >= 0")
         _require(self.schedule in SCHEDULES, f"method.schedule={self.schedule!r} must be one of {list(SCHEDULES)}")
         _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
 
     def check_region(self, region_m: float) -> None:
         evaluation_grid(region_m, self.optimisation_resolution_m, "method.optimisation_resolution_m")
+        if self.selection_resolution_m is not None:
+            evaluation_grid(region_m, self.selection_resolution_m, "method.selection_resolution_m")
         _require(self.candidate_spacing_m <= region_m,
                  f"method.candidate_spacing_m={self.candidate_spacing_m} exceeds the region ({region_m} m)")
 

@@ -13,6 +13,7 @@ from aiotlib.errors import ConfigError
 from aiotlib.experiments.optimize import optimize_and_evaluate, run_optimize
 from aiotlib.methods import decay_greedy as dg
 from aiotlib.model.energy import EnergyModel
+from aiotlib.model.geometry import EvaluationGrid
 from aiotlib.model.operation import operate_static_schedule
 
 
@@ -144,3 +145,41 @@ def test_bad_config_names_the_parameter():
     with pytest.raises(ConfigError, match="method.one_per_site"):
         s, m = scenario_and_method("method.candidate_spacing_m=4", "scenario.n_devices=12")
         dg.optimize_decay_greedy(s, m, None)
+
+
+@pytest.mark.parametrize("fov,n,f_max", [(60.0, 9, 0.01), (180.0, 6, 0.1), (360.0, 4, 0.1), (360.0, 7, 0.001)])
+def test_grid_start_is_never_below_the_grid_layout(fov, n, f_max):
+    """Ranked on the coarse grid, the result's objective is >= the grid layout's and the greedy's."""
+    scenario, method = scenario_and_method(f"scenario.fov_deg={fov}", f"scenario.n_devices={n}",
+                                           f"scenario.f_max={f_max}", "method.selection_resolution_m=null")
+    result = dg.optimize_decay_greedy(scenario, method, None)
+    gx, gy, go = dg.grid_start_candidates(scenario)
+    grid = EvaluationGrid(scenario.region_m, method.optimisation_resolution_m)
+    grid_obj = dg.layout_objective(gx, gy, go, scenario, grid, dg.expected_activations(scenario))
+    if not np.isnan(result.grid_objective):
+        np.testing.assert_allclose(result.grid_objective, grid_obj, rtol=0, atol=1e-12)
+    assert result.final_objective >= grid_obj - 1e-12
+    assert result.final_objective >= result.greedy_objective - 1e-12
+
+
+def test_saturated_disks_tie_the_grid_on_the_fine_grid():
+    """FoV 360, f_max 0.1, N = 4 on 20 x 20 m: four disjoint full disks; on the 0.25 m grid every such
+    layout ties, and the fine ranking must not pick one that covers fewer 5 cm points than the grid."""
+    cfg = compose("optimize", ["method=decay_greedy", "scenario.n_devices=4", "scenario.fov_deg=360",
+                               "scenario.f_max=0.1"])
+    scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
+    d = dg.optimize_decay_greedy(scenario, method, None).deployment
+    fine = EvaluationGrid(scenario.region_m, method.selection_resolution_m)
+    m = dg.expected_activations(scenario)
+    ours = dg.layout_objective(d.x_m, d.y_m, d.orientation_deg, scenario, fine, m)
+    assert ours >= dg.layout_objective(*dg.grid_start_candidates(scenario), scenario, fine, m) - 1e-12
+
+
+def test_finalists_dedupe_apply_the_margin_and_stop_at_full_coverage():
+    x, y, o = np.array([0.0, 1.0, 2.0, 3.0]), np.zeros(4), np.zeros(4)
+    a, b, c = np.array([0, 1]), np.array([1, 0]), np.array([2, 3])  # a and b are the same layout
+    opts = [("greedy", a, 0, 0.90), ("grid", b, 0, 0.90), ("grid_unchanged", c, 0, 0.897)]
+    assert [n for n, *_ in dg._finalists(opts, x, y, o, 0.005)] == ["greedy", "grid_unchanged"]
+    assert [n for n, *_ in dg._finalists(opts, x, y, o, 0.001)] == ["greedy"]
+    full = [("greedy", a, 0, 1.0), ("grid_unchanged", c, 0, 1.0)]
+    assert [n for n, *_ in dg._finalists(full, x, y, o, 0.005)] == ["greedy"]

@@ -24,6 +24,12 @@ One file, top to bottom. Why it is built this way:
   Minoux's accelerated greedy), then ``local_search_rounds`` rounds of 1-swaps: each device in
   turn is taken out and put back at the best free candidate, kept only if coverage increases,
   so the result is never below the greedy's.
+* **Never below the grid.** With ``grid_start`` the paper's grid layout joins the candidates and the
+  swaps run a second time from it. The two local optima and the grid layout itself are ranked by
+  the same objective; those within ``selection_margin`` of the best are ranked again on the finer
+  ``selection_resolution_m`` grid, because where coverage saturates (FoV 360, f_max 0.1) layouts
+  differ by less than the 0.25 m grid's error on a disk's area (at N = 20 the coarse objective
+  preferred ours by 0.004 while 1 cm points preferred the grid by 0.0002 before this step).
 * **Speed.** Candidates' footprints are sparse (only the points each sector covers, on the coarse
   optimisation grid); the greedy and the swaps are compiled loops over those entries.
 
@@ -42,6 +48,7 @@ import numpy as np
 from numba import njit
 
 from aiotlib.config import DecayGreedyMethodConfig, ScenarioConfig
+from aiotlib.methods.grid import lattice_orientations, lattice_positions
 from aiotlib.methods.lp import make_candidates
 from aiotlib.model.coverage import sparse_footprints
 from aiotlib.model.deployment import Deployment
@@ -203,42 +210,128 @@ class DecayGreedyResult:
     greedy_objective: float = math.nan
     final_objective: float = math.nan
     swaps: int = 0
+    grid_objective: float = math.nan  # the grid layout's objective (``grid_start``), NaN otherwise
+    start: str = "greedy"             # which starting point the result's local search began from
 
     def report(self) -> dict:
-        return {"greedy_objective": self.greedy_objective, "final_objective": self.final_objective,
-                "swaps": self.swaps}
+        out = {"greedy_objective": self.greedy_objective, "final_objective": self.final_objective,
+               "swaps": self.swaps, "start": self.start}
+        if not math.isnan(self.grid_objective):
+            out["grid_objective"] = self.grid_objective
+        return out
+
+
+def grid_start_candidates(scenario: ScenarioConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paper's grid layout (square lattice, centred last row, aligned FoVs, Sec. IV-A) as
+    ``(x_m, y_m, orientation_deg)``, each ``(N,)``: extra candidates and a second starting point."""
+    x, y, row, col = lattice_positions(scenario.devices, scenario.region_m, "square", "centered")
+    return x, y, lattice_orientations(x, y, row, col, scenario.region_m, scenario.fov_deg, "aligned", None)
+
+
+def _with_grid_start(scenario, x, y, o, site):
+    """Append the grid layout's configurations to the candidates; a grid position that coincides with
+    a lattice site shares that site's id (so ``one_per_site`` still holds), others get new ids.
+    Returns the extended ``(x, y, o, site)`` and the indices of the grid candidates."""
+    gx, gy, go = grid_start_candidates(scenario)
+    key = {(round(float(a), 9), round(float(b), 9)): int(c) for a, b, c in zip(x, y, site)}
+    next_site = int(site.max()) + 1
+    gsite = np.empty(gx.size, dtype=site.dtype)
+    for j, (a, b) in enumerate(zip(gx, gy)):
+        k = (round(float(a), 9), round(float(b), 9))
+        if k not in key:
+            key[k] = next_site
+            next_site += 1
+        gsite[j] = key[k]
+    start = np.arange(x.size, x.size + gx.size, dtype=np.int64)
+    return (np.concatenate([x, gx]), np.concatenate([y, gy]), np.concatenate([o, go]),
+            np.concatenate([site, gsite]), start)
+
+
+def layout_objective(x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, scenario: ScenarioConfig,
+                     grid: EvaluationGrid, m: float) -> float:
+    """The objective ``F(S) / P`` of one layout (arrays ``(N,)``) on ``grid``, ``m`` activations per window."""
+    bank = sparse_footprints(x_m, y_m, orientation_deg, scenario.sensor, grid)
+    log_d = window_miss_log(bank.log_miss, m)
+    return float(expected_coverage(np.arange(x_m.size, dtype=np.int64), bank.ptr, bank.index, log_d, grid.n_points))
+
+
+def _finalists(options: list, x: np.ndarray, y: np.ndarray, o: np.ndarray, margin: float) -> list:
+    """The options ``(name, chosen, swaps, objective)`` worth ranking on the fine grid: distinct
+    layouts whose objective is within ``margin`` of the best; just the best (first) one where the
+    best covers every point of the coarse grid (objective 1) or none is that close."""
+    best = max(obj for *_, obj in options)
+    first_best = next(opt for opt in options if opt[3] == best)
+    if best >= 1.0 - 1e-12:
+        return [first_best]
+    out, seen = [], set()
+    for opt in options:
+        c = opt[1]
+        layout = tuple(sorted(zip(x[c].round(9), y[c].round(9), o[c].round(9))))
+        if opt[3] >= best - margin and layout not in seen:
+            seen.add(layout)
+            out.append(opt)
+    return out
 
 
 def optimize_decay_greedy(scenario: ScenarioConfig, method: DecayGreedyMethodConfig,
                           rng: np.random.Generator) -> DecayGreedyResult:
     """Place N devices by lazy greedy + swaps on the decay-aware objective; schedule ``method.schedule``.
 
+    With ``method.grid_start`` the grid layout's configurations are candidates too and the swaps
+    also run from the grid layout; the best of the two local optima and the grid layout itself, by
+    the objective on ``method.selection_resolution_m`` (a tie keeps the greedy's), is the result,
+    so it is never below the grid's objective.
     ``rng`` is unused (the method is deterministic); it is accepted for a uniform interface.
     """
     del rng
     t0 = time.perf_counter()
     grid = EvaluationGrid(scenario.region_m, method.optimisation_resolution_m)
     x, y, o, site = candidates(scenario, method)
+    n = scenario.devices
+    if method.one_per_site and n > int(site.max()) + 1:
+        from aiotlib.errors import ConfigError
+
+        raise ConfigError(f"method.one_per_site: {n} devices but only {int(site.max()) + 1} candidate sites; "
+                          "use a smaller method.candidate_spacing_m or one_per_site=false")
+    grid_chosen = None
+    if method.grid_start:
+        x, y, o, site, grid_chosen = _with_grid_start(scenario, x, y, o, site)
+    n_sites = int(site.max()) + 1
     bank = sparse_footprints(x, y, o, scenario.sensor, grid)
     m = expected_activations(scenario)
     log_d = window_miss_log(bank.log_miss, m)
     gain_weight = -np.expm1(log_d)  # 1 - d_c(i)
-    n_sites = int(site.max()) + 1
-    n = scenario.devices
-    if method.one_per_site and n > n_sites:
-        from aiotlib.errors import ConfigError
-
-        raise ConfigError(f"method.one_per_site: {n} devices but only {n_sites} candidate sites; "
-                          "use a smaller method.candidate_spacing_m or one_per_site=false")
     t1 = time.perf_counter()
     chosen = lazy_greedy(n, bank.ptr, bank.index, log_d, gain_weight, site, grid.n_points, n_sites,
                          method.one_per_site)
     greedy_obj = expected_coverage(chosen, bank.ptr, bank.index, log_d, grid.n_points)
     t2 = time.perf_counter()
     radius = math.inf if method.swap_radius_m is None else float(method.swap_radius_m)
-    chosen, swaps = swap_rounds(chosen.copy(), method.local_search_rounds, bank.ptr, bank.index, log_d,
-                                gain_weight, site, grid.n_points, n_sites, method.one_per_site, x, y, radius)
-    final_obj = expected_coverage(chosen, bank.ptr, bank.index, log_d, grid.n_points)
+
+    def local_search(start: np.ndarray) -> tuple[np.ndarray, int, float]:
+        out, moves = swap_rounds(start.copy(), method.local_search_rounds, bank.ptr, bank.index, log_d,
+                                 gain_weight, site, grid.n_points, n_sites, method.one_per_site, x, y, radius)
+        return out, int(moves), float(expected_coverage(out, bank.ptr, bank.index, log_d, grid.n_points))
+
+    chosen, swaps, final_obj = local_search(chosen)
+    start, grid_obj, selection_s = "greedy", math.nan, 0.0
+    if grid_chosen is not None and final_obj < 1.0 - 1e-12:  # at 1 every coarse point is covered already
+        grid_obj = float(expected_coverage(grid_chosen, bank.ptr, bank.index, log_d, grid.n_points))
+        from_grid, grid_swaps, from_grid_obj = local_search(grid_chosen)
+        options = [("greedy", chosen, swaps, final_obj), ("grid", from_grid, grid_swaps, from_grid_obj),
+                   ("grid_unchanged", grid_chosen, 0, grid_obj)]
+        t_sel = time.perf_counter()
+        options = _finalists(options, x, y, o, method.selection_margin)
+        if len(options) > 1 and method.selection_resolution_m is not None:
+            # Rank the near-tied local optima on a finer grid: on the coarse one a sector's area is
+            # off by more than such layouts differ (README "Beyond the paper").
+            fine = EvaluationGrid(scenario.region_m, method.selection_resolution_m)
+            score = [layout_objective(x[c], y[c], o[c], scenario, fine, m) for _, c, _, _ in options]
+        else:
+            score = [obj for *_, obj in options]
+        best = int(np.argmax(score))  # first maximum: a tie keeps the greedy's
+        start, chosen, swaps, final_obj = options[best]
+        selection_s = time.perf_counter() - t_sel
     t3 = time.perf_counter()
     dep = Deployment(
         region_m=scenario.region_m, sensor=scenario.sensor, window_tti=scenario.window_tti,
@@ -249,6 +342,8 @@ def optimize_decay_greedy(scenario: ScenarioConfig, method: DecayGreedyMethodCon
     )
     return DecayGreedyResult(
         deployment=dep, runtime_s=time.perf_counter() - t0,
-        runtime_breakdown_s={"footprints_s": t1 - t0, "greedy_s": t2 - t1, "swaps_s": t3 - t2},
-        greedy_objective=float(greedy_obj), final_objective=float(final_obj), swaps=int(swaps),
+        runtime_breakdown_s={"footprints_s": t1 - t0, "greedy_s": t2 - t1, "swaps_s": t3 - t2 - selection_s,
+                             "selection_s": selection_s},
+        greedy_objective=float(greedy_obj), final_objective=float(final_obj), swaps=swaps,
+        grid_objective=grid_obj, start=start,
     )
