@@ -204,6 +204,23 @@ def test_lp_config_errors():
         lp_configs("method.lp_solver=cplex")
     with pytest.raises(ConfigError, match="method.orientation_step_deg"):
         lp_configs("method.orientation_step_deg=0")
+    with pytest.raises(ConfigError, match="method.lp_crossover"):
+        lp_configs("method.lp_solver=highs-ds", "method.lp_crossover=false")
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_relaxation_without_crossover_has_the_same_optimum(seed):
+    """The interior-point optimum (no crossover) is feasible and as good as the vertex, and bounds
+    the exact MILP; it is also the same bit for bit on a second solve."""
+    model = random_model(seed, p=30, m=10, budget=4.0, groups=True)
+    vertex = solve_relaxation(model)
+    interior = solve_relaxation(model, crossover=False)
+    again = solve_relaxation(model, crossover=False)
+    assert interior.objective == pytest.approx(vertex.objective, abs=1e-6)
+    assert interior.objective >= brute_force_optimum(model) - 1e-6
+    np.testing.assert_array_equal(interior.x, again.x)
+    with pytest.raises(SolverError, match="crossover"):
+        solve_relaxation(model, method="highs-ds", crossover=False)
 
 
 def test_cost_per_device_scales_the_budget():

@@ -31,11 +31,12 @@ from __future__ import annotations
 import heapq
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, linprog, milp
+from scipy.optimize import Bounds, LinearConstraint, OptimizeWarning, linprog, milp
 
 from aiotlib.config import LPMethodConfig, ScenarioConfig
 from aiotlib.errors import SolverError
@@ -203,11 +204,23 @@ def _verify(model: MaxCoverageModel, z: np.ndarray, fun: float, what: str, tol: 
         raise SolverError(f"{what} of {model.name}: reported objective {fun} != recomputed {obj @ z}")
 
 
-def solve_relaxation(model: MaxCoverageModel, method: str = "highs-ipm") -> RelaxationResult:
-    """LP relaxation of eq. (11) (``x, u`` in [0, 1]) with HiGHS; verified before returning."""
+def solve_relaxation(model: MaxCoverageModel, method: str = "highs-ipm", crossover: bool = True) -> RelaxationResult:
+    """LP relaxation of eq. (11) (``x, u`` in [0, 1]) with HiGHS; verified before returning.
+
+    ``crossover=False`` (``highs-ipm`` only) stops at the interior-point optimum instead of
+    crossing over to an optimal vertex: the same objective (within the IPM tolerance, checked by
+    the verification), a different optimal ``x*`` where the optimum is not unique.
+    """
     t0 = time.perf_counter()
     obj, a_ub, b_ub = _lp_matrices(model)
-    res = linprog(obj, A_ub=a_ub, b_ub=b_ub, bounds=(0.0, 1.0), method=method)
+    options = {}
+    if not crossover:
+        if method != "highs-ipm":
+            raise SolverError(f"LP relaxation of {model.name}: crossover=False needs method='highs-ipm', not {method!r}")
+        options["run_crossover"] = "off"  # a HiGHS option, passed through by linprog
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Unrecognized options detected", category=OptimizeWarning)
+        res = linprog(obj, A_ub=a_ub, b_ub=b_ub, bounds=(0.0, 1.0), method=method, options=options)
     if res.status != 0:
         raise SolverError(f"LP relaxation of {model.name} failed: {res.message}")
     z = np.clip(res.x, 0.0, 1.0)
@@ -398,7 +411,7 @@ def optimize_lp(scenario: ScenarioConfig, method: LPMethodConfig, rng: np.random
     t0 = time.perf_counter()
     cands, model = build_model(scenario, method)
     times["matrix_s"] = time.perf_counter() - t0
-    relax = solve_relaxation(model, method=method.lp_solver)
+    relax = solve_relaxation(model, method=method.lp_solver, crossover=method.lp_crossover)
     times["lp_s"] = relax.runtime_s
     t1 = time.perf_counter()
     milp_result = None

@@ -9,6 +9,9 @@ one_per_position: false         # eq. (11) as written allows co-located configur
 exact_milp: false               # true: solve eq. (11) exactly (HiGHS B&B) instead of Algorithm 1
 milp_time_limit_s: 60.0         # time limit of the exact MILP; the optimality gap is reported
 lp_solver: highs-ipm            # linprog method for the relaxation
+lp_crossover: true              # false (highs-ipm only): stop at the interior-point optimum, no crossover to a vertex:
+                                # 0.2 s instead of 0.75 s at N = 100, FoV 60, but the greedy's coverage moves by up to
+                                # +-0.1 (mean -0.01), because x* only orders ties; README "LP method"
 k_avg_fraction: 1.0             # K_avg = k_avg_fraction * N * f_max (the fleet's energy-neutral activity)
 t_on_tti: 1                     # static pattern of the deployed devices, as for the grid
 phase: random
