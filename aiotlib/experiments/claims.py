@@ -10,7 +10,8 @@ except the paper's numbers, which are quoted with the claim. Tolerances: ``conf/
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import Any
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -303,6 +304,14 @@ def bound_claims(coverage: pd.DataFrame) -> list[Claim]:
     return out
 
 
+def _scenario_label(names: Sequence[str], idx: Any) -> str:
+    """``FoV 360°, f_max 0.1, ρ 0.05`` for an index tuple of :func:`scenario_means`."""
+    values = dict(zip(names, idx if isinstance(idx, tuple) else (idx,)))
+    fmt = {"fov_deg": lambda v: f"FoV {v:g}°", "t_ev_s": lambda v: f"t_ev {v:g} s",
+           "f_max": lambda v: f"f_max {v:g}", "density": lambda v: f"ρ {v:g}"}
+    return ", ".join(fmt[k](float(v)) for k, v in values.items() if k in fmt)
+
+
 def ours_claims(coverage: pd.DataFrame, runtime: pd.DataFrame, table: DictConfig,
                 min_density_results: pd.DataFrame | None = None) -> list[Claim]:
     """What this project adds (issue #7): our method against the best of the paper's four."""
@@ -316,11 +325,14 @@ def ours_claims(coverage: pd.DataFrame, runtime: pd.DataFrame, table: DictConfig
             continue
         frac, n = fraction_where(means, lambda r: best_within_error(r, OURS, paper))
         gain = means[("mean", OURS)] - means[[("mean", m) for m in paper]].max(axis=1)
+        misses = [f"{_scenario_label(means.index.names, idx)}: {gain[idx]:+.4f}"
+                  for idx, row in means.iterrows() if not best_within_error(row, OURS, paper)]
         out.append(Claim(
             "Ours (decay-aware greedy with the deferred schedule) is at least the best of the paper's four methods "
             f"in every scenario of the {label} figure", "this artefact (issue #7)", "—",
             f"at least the best (within 2 s.e.) in {frac:.0%} of {n} scenarios; mean gain over the best "
-            f"{gain.mean():+.3f}, largest {gain.max():+.3f}, smallest {gain.min():+.3f}",
+            f"{gain.mean():+.3f}, largest {gain.max():+.3f}, smallest {gain.min():+.3f}"
+            + (f"; below it in {'; '.join(misses)}" if misses else ""),
             "at least the best in every scenario", verdict(frac >= 1.0)))
     med = runtime[runtime.kind == "runtime"].groupby("method").runtime_s.median()
     if {OURS, "lp_rl"} <= set(med.index):
