@@ -15,12 +15,15 @@ JOBS        ?= 2
 LAUNCHER    ?= joblib
 OVERRIDES   ?=
 SWEEP_ARGS  ?=
+STALE       ?= compute
+COMMIT      ?= false
 
 .PHONY: help env test figures figure sweep table lab bench lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
 	@echo "  variables: PROFILE=$(PROFILE) (quick|paper)  NAME=<figure or table> for 'make figure' / 'make table'"
+	@echo "             STALE=$(STALE) (compute|plot: committed results of other code/config)  COMMIT=$(COMMIT) (true: copy results to data/committed)"
 	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (shards, run at once) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
 	@echo "             OVERRIDES='k=v ...' (config: sweep and driver)  SWEEP_ARGS='hydra.launcher.partition=cpu ...' (sweep only);"
 	@echo "             'make figures' (same PROFILE, no OVERRIDES) then reuses the swept results"
@@ -40,10 +43,10 @@ test: $(STAMP) ## run the test suite (a few minutes on 2 cores)
 	$(PY) -m pytest -q
 
 figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=quick|paper)
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE)
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) stale_results=$(STALE) commit_results=$(COMMIT)
 
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[]
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[] stale_results=$(STALE) commit_results=$(COMMIT)
 
 # The jobs compute the parts (resumable: rerun after a kill); the driver then only assembles them.
 sweep: $(STAMP) ## one figure in JOBS parallel jobs, then its notebook: make sweep FIGURE=min_density JOBS=4

@@ -398,6 +398,7 @@ class PathsConfig:
     data_dir: str = MISSING
     figures_dir: str = MISSING
     notebooks_dir: str = MISSING
+    committed_dir: str = MISSING
 
 
 def _to_dataclass(schema: type, node: Any, where: str) -> Any:

@@ -29,4 +29,6 @@ figures:                          # which figures to (re)build, in order
   - mu_sensitivity
   - runtime_comparison
 tables: [grid_ablation, runtime, paper_tables, resolution_study, claims]  # tables written under figures/ (claims last: it reads the figures)
+stale_results: compute           # committed results made by other code or config: compute (say so, then recompute) | plot (say so, plot them)
+commit_results: false             # true: copy each figure's finished table into paths.committed_dir (to commit it)
 kernel_name: aiot-coverage        # Jupyter kernel registered by the Makefile

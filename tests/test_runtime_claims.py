@@ -70,7 +70,8 @@ def test_runtime_rules():
 def tiny(tmp_path_factory):
     d = tmp_path_factory.mktemp("rt")
     overrides = [f"paths.data_dir={d / 'data'}", f"paths.figures_dir={d / 'figures'}",
-                 "figure_configs.runtime_comparison.repeats=2", "figure_configs.runtime_comparison.method_settings=profile"]
+                 "figure_configs.runtime_comparison.repeats=2", "figure_configs.runtime_comparison.method_settings=profile",
+                 "table_configs.resolution_study.resolutions_m=[0.5,0.25]", "table_configs.resolution_study.reference_m=0.25"]
     return figure_config("tiny", overrides), overrides, d
 
 
@@ -99,6 +100,25 @@ def test_claims_table_end_to_end(tiny):
     md = (d / "figures" / "claims.md").read_text()
     assert "| claim | where | paper | ours | rule | verdict |" in md and "89%" in md
     assert len(frame) >= 10 and pd.read_csv(d / "figures" / "claims.csv").shape == frame.shape
+
+
+def test_resolution_claim_flips_with_the_data():
+    rows = [{"scenario": s, "method": m, "resolution_m": h, "mean_effective_coverage": v}
+            for s, vals in {"A": {"grid": 0.50, "lp": 0.60, "decay_greedy": 0.61},
+                            "B": {"grid": 0.9913, "lp": 0.95, "decay_greedy": 0.9915}}.items()
+            for m, v in vals.items() for h in (0.1, 0.01)]
+    good = pd.DataFrame(rows)
+    (claim,) = claims.resolution_claims(good, 0.01)
+    assert claim.verdict == "reproduced" and "2 of 2" in claim.ours
+    bad = good.copy()
+    bad.loc[(bad.scenario == "B") & (bad.method == "decay_greedy") & (bad.resolution_m == 0.01),
+            "mean_effective_coverage"] = 0.9912
+    (claim,) = claims.resolution_claims(bad, 0.01)
+    assert claim.verdict == "not reproduced" and "(B)" in claim.ours and "-0.0001" in claim.ours
+    # only the reference resolution counts
+    coarse = good.copy()
+    coarse.loc[(coarse.method == "decay_greedy") & (coarse.resolution_m == 0.1), "mean_effective_coverage"] = 0.0
+    assert claims.resolution_claims(coarse, 0.01)[0].verdict == "reproduced"
 
 
 def test_claims_config_errors(tiny):

@@ -342,6 +342,23 @@ def ours_claims(coverage: pd.DataFrame, runtime: pd.DataFrame, table: DictConfig
     return out
 
 
+def resolution_claims(study: pd.DataFrame, reference_m: float) -> list[Claim]:
+    """Our method against the paper's deterministic methods on the resolution study's deployments,
+    measured at the reference (the paper's 1 cm) grid: the check that does not depend on h."""
+    ref = study[np.isclose(study.resolution_m, reference_m)]
+    pivot = ref.pivot_table(index="scenario", columns="method", values="mean_effective_coverage", sort=False)
+    paper = [m for m in PAPER_METHODS if m in pivot.columns]
+    if OURS not in pivot.columns or not paper:
+        return []
+    margin = pivot[OURS] - pivot[paper].max(axis=1)
+    return [Claim(
+        f"Ours is at least the best of {', '.join(paper)} at the paper's {reference_m * 100:g} cm resolution",
+        "this artefact (issue #7), resolution study", "—",
+        f"{int((margin >= 0).sum())} of {len(margin)} scenarios; smallest margin {margin.min():+.4f} "
+        f"({margin.idxmin()}), mean {margin.mean():+.4f} (one Monte Carlo run per deployment)",
+        "ours >= best in every scenario", verdict(bool((margin >= 0).all())))]
+
+
 # ----------------------------------------------------------------------------------------------
 # The table
 # ----------------------------------------------------------------------------------------------
@@ -382,6 +399,10 @@ def compute(cfg: DictConfig, progress: bool = True) -> list[Claim]:
         claims.extend(check(data[name], table, cfg))
     claims.extend(ours_claims(data["coverage_vs_density"], data["runtime_comparison"], table, data["min_density"]))
     claims.extend(bound_claims(data["coverage_vs_density"]))
+    from aiotlib.experiments import resolution_study
+
+    claims.extend(resolution_claims(resolution_study.results(cfg, progress=progress),
+                                    float(cfg.table_configs.resolution_study.reference_m)))
     return claims
 
 

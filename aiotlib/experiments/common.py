@@ -17,6 +17,7 @@ assembles them.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from types import ModuleType
 from typing import Any
@@ -26,7 +27,7 @@ from omegaconf import DictConfig
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.experiments.store import ResultStore, compute_parts, store_for
+from aiotlib.experiments.store import STALE_OPTIONS, ResultStore, compute_parts, find_committed, stale_reasons, store_for
 
 
 def figure_config(profile: str = "quick", overrides: Sequence[str] | None = None) -> DictConfig:
@@ -70,9 +71,13 @@ def load_or_compute(
     module: ModuleType, cfg: DictConfig, progress: bool = True, expected_key: str | None = None,
     only: Sequence[str] | None = None, assemble: bool = True,
 ) -> pd.DataFrame | None:
-    """The figure's tidy table: read from ``data/`` when computed, else computed part by part.
+    """The figure's tidy table: read from ``data/`` when computed, else from the committed results
+    (``paths.committed_dir``) when they match the key, else computed part by part.
 
-    ``only`` restricts the work to some part ids (a shard of a multirun); with ``assemble=False``
+    Committed results of the same figure and profile that do *not* match (other code or config)
+    are stale: a message says what differs, then ``stale_results=compute`` (default) recomputes
+    and ``stale_results=plot`` returns them as they are. ``only`` restricts the work to some part
+    ids (a shard of a multirun; committed results are not consulted); with ``assemble=False``
     nothing is concatenated and None is returned.
     """
     module.validate(cfg)
@@ -81,10 +86,66 @@ def load_or_compute(
     unknown = sorted(set(only or ()) - set(params))
     if unknown:
         raise ConfigError(f"parts {unknown} are not parts of {module.FIGURE}")
+    store = results_store(module, cfg)
+    if only is None and assemble and not store.has_results():
+        found = committed_table(module, cfg, announce=True)
+        if found is not None:
+            return found
     return compute_parts(
-        results_store(module, cfg), list(params), lambda pid: module.compute_part(cfg, *params[pid]),
+        store, list(params), lambda pid: module.compute_part(cfg, *params[pid]),
         desc=f"{module.FIGURE} [{cfg.profile.name}]", progress=progress, only=only, assemble=assemble,
     )
+
+
+def committed_table(module: ModuleType, cfg: DictConfig, announce: bool = False) -> pd.DataFrame | None:
+    """The committed table to use for this figure and config, or None (compute instead).
+
+    The exact match is used silently; stale ones (see :func:`load_or_compute`) are announced on
+    stderr with what differs when ``announce``, and returned only with ``stale_results=plot``.
+    """
+    exact, closest = _committed(module, cfg)
+    if exact is not None:
+        return exact.load()
+    if closest is None:
+        return None
+    if announce:
+        reasons = stale_reasons(closest.meta, results_store(module, cfg).key_material)
+        what = "plotting them as they are" if cfg.stale_results == "plot" else (
+            "recomputing (make sweep runs the parts in parallel; stale_results=plot, or make figures STALE=plot, "
+            "plots the committed ones instead)")
+        print(f"[{module.FIGURE}] the committed {cfg.profile.name} results {closest.folder} are stale for the current "
+              f"code or config (differs: {', '.join(reasons) or 'the key'}); {what}", file=sys.stderr, flush=True)
+    return closest.load() if cfg.stale_results == "plot" else None
+
+
+def check_stale_option(cfg: DictConfig) -> None:
+    if cfg.stale_results not in STALE_OPTIONS:
+        raise ConfigError(f"stale_results={cfg.stale_results!r} must be one of {list(STALE_OPTIONS)}")
+
+
+def _committed(module: ModuleType, cfg: DictConfig):
+    """The exact committed folder (or None) and, of the stale ones, the one closest to the current
+    key material (fewest differences; or None)."""
+    check_stale_option(cfg)
+    store = results_store(module, cfg)
+    exact, stale = find_committed(resolve_path(cfg.paths.committed_dir), store)
+    closest = min(stale, key=lambda c: len(stale_reasons(c.meta, store.key_material)), default=None)
+    return exact, closest
+
+
+def results_source(module: ModuleType, cfg: DictConfig) -> dict[str, Any]:
+    """Where the figure's table comes from, for the provenance: ``data`` (computed here),
+    ``committed`` (the matching committed folder) or ``committed-stale`` (with that folder's key)."""
+    store = results_store(module, cfg)
+    if store.has_results():
+        return {"results_source": "data", "results_key": store.folder.name}
+    exact, closest = _committed(module, cfg)
+    if exact is not None:
+        return {"results_source": "committed", "results_key": exact.folder.name}
+    if closest is not None and cfg.stale_results == "plot":
+        return {"results_source": "committed-stale", "results_key": closest.folder.name,
+                "stale": stale_reasons(closest.meta, store.key_material)}
+    return {"results_source": "data", "results_key": store.folder.name}
 
 
 def save(module: ModuleType, fig, cfg: DictConfig, extra: dict[str, Any] | None = None) -> list:
@@ -94,7 +155,7 @@ def save(module: ModuleType, fig, cfg: DictConfig, extra: dict[str, Any] | None 
     store = results_store(module, cfg)
     prov = provenance(store.key, str(cfg.profile.name),
                       {"figure": module.FIGURE, "results": str(store.results_path.name),
-                       "results_key": store.folder.name, **(extra or {})})
+                       **results_source(module, cfg), **(extra or {})})
     return save_figure(fig, resolve_path(cfg.paths.figures_dir) / module.FIGURE, prov)
 
 

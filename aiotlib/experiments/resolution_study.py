@@ -83,14 +83,20 @@ def summarise(df: pd.DataFrame, reference_m: float) -> pd.DataFrame:
 
 
 def load_or_compute(cfg: DictConfig, progress: bool = True) -> pd.DataFrame:
+    """The study's table (computed once, then read from ``data/``); writes ``figures/resolution_study.*``."""
+    df = results(cfg, progress)
+    write(cfg, df)
+    return df
+
+
+def results(cfg: DictConfig, progress: bool = True) -> pd.DataFrame:
+    """The study's tidy table: one row per (scenario, method, resolution)."""
     validate(cfg)
     section = {"scenario": resolved_dict(cfg.scenario), "table": resolved_dict(_table(cfg)),
                "methods": {m: resolved_dict(cfg.methods[m]) for m in _table(cfg).methods}, "seed": int(cfg.seed)}
     store = store_for(resolve_path(cfg.paths.data_dir), NAME, section)
     ids = {f"s{i}": i for i in range(len(_scenarios(cfg)))}
-    df = compute_parts(store, list(ids), lambda pid: compute_part(cfg, ids[pid]), desc=NAME, progress=progress)
-    write(cfg, df)
-    return df
+    return compute_parts(store, list(ids), lambda pid: compute_part(cfg, ids[pid]), desc=NAME, progress=progress)
 
 
 def write(cfg: DictConfig, df: pd.DataFrame) -> None:

@@ -18,6 +18,8 @@ from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
 from aiotlib.experiments import instantaneous_trace, layouts_time_maps, min_density, mu_sensitivity
 from aiotlib.experiments import claims, resolution_study, runtime_comparison
+from aiotlib.experiments.common import check_stale_option
+from aiotlib.experiments.store import commit_results
 
 #: figure name -> experiment module (the protocol of :mod:`aiotlib.experiments.common`), in paper order.
 FIGURES = {
@@ -48,6 +50,7 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     unknown = [n for n in tables if n not in TABLES]
     if unknown:
         raise ConfigError(f"tables={unknown} not known; allowed: {sorted(TABLES)}")
+    check_stale_option(cfg)
     for name in names:
         FIGURES[name].validate(cfg)
     for name in tables:
@@ -58,6 +61,10 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     for name in names:
         t0 = time.perf_counter()
         FIGURES[name].load_or_compute(cfg)
+        if cfg.commit_results:
+            store = FIGURES[name].results_store(cfg)
+            if store.has_results():  # not when the table came from committed results already
+                print(f"[{name}] committed -> {commit_results(store, resolve_path(cfg.paths.committed_dir))}", flush=True)
         t1 = time.perf_counter()
         if execute_notebooks:
             execute_notebook(cfg, name, profile, passed, FIGURES[name].results_store(cfg).key)

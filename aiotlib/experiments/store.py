@@ -5,14 +5,20 @@ Layout of one experiment's results::
     data/<figure>/<key>/meta.json          resolved config, code version, what the key hashes
     data/<figure>/<key>/parts/<part>.csv   one finished unit of work (written atomically)
     data/<figure>/<key>/results.csv        all parts, concatenated once every part is done
+    data/committed/<figure>/<key>/         a long profile's meta.json and results.csv.gz, kept in git
 
 A sweep that is killed loses at most the part it was computing: on the next run the finished
 parts are read back and only the missing ones are computed. Every write goes through a temporary
 file and an atomic rename, so no reader ever sees half a file.
+
+Committed results (:func:`commit_results`, :func:`find_committed`) let a reviewer replot a profile
+that takes hours without its sweep; when the code or the config has changed since, the committed
+folder no longer matches the key and :func:`stale_reasons` says what differs.
 """
 
 from __future__ import annotations
 
+import gzip
 import io
 import json
 from collections.abc import Callable, Sequence
@@ -24,7 +30,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from aiotlib.config import code_version, config_hash
-from aiotlib.model.deployment import atomic_write_text
+from aiotlib.model.deployment import atomic_write_bytes, atomic_write_text
 
 
 @dataclass(frozen=True)
@@ -105,3 +111,73 @@ def compute_parts(
     table = pd.concat(frames, ignore_index=True)
     atomic_write_text(store.results_path, _frame_to_csv(table))
     return pd.read_csv(store.results_path)
+
+
+# ----------------------------------------------------------------------------------------------
+# Committed results (a long profile's tables kept in git, so a reviewer replots without the sweep)
+# ----------------------------------------------------------------------------------------------
+
+#: Compressed table of a committed folder (``meta.json`` beside it).
+COMMITTED_TABLE = "results.csv.gz"
+STALE_OPTIONS = ("compute", "plot")
+
+
+@dataclass(frozen=True)
+class CommittedResults:
+    """One committed folder ``<committed_dir>/<figure>/<profile>-<key>/``: ``meta.json`` and the table."""
+
+    folder: Path
+    meta: dict[str, Any]
+
+    def load(self) -> pd.DataFrame:
+        return pd.read_csv(self.folder / COMMITTED_TABLE)
+
+
+def commit_results(store: ResultStore, committed_dir: Path) -> Path:
+    """Copy a finished store's table (gzip, byte-for-byte reproducible) and its ``meta.json`` into
+    ``committed_dir/<figure>/<folder name>/``; returns that folder."""
+    if not store.has_results():
+        raise FileNotFoundError(f"{store.results_path} does not exist: compute the figure first")
+    folder = committed_dir / store.figure / store.folder.name
+    folder.mkdir(parents=True, exist_ok=True)
+    data = gzip.compress(store.results_path.read_bytes(), compresslevel=9, mtime=0)
+    atomic_write_bytes(folder / COMMITTED_TABLE, data)
+    meta = {"figure": store.figure, "key": store.key, **store.key_material}
+    atomic_write_text(folder / "meta.json", json.dumps(meta, indent=1, sort_keys=True, default=str) + "\n")
+    return folder
+
+
+def find_committed(committed_dir: Path, store: ResultStore) -> tuple[CommittedResults | None, list[CommittedResults]]:
+    """The committed folder for exactly this store (or None), and the other committed folders of the same
+    figure and profile (stale for the current code or config), in name order."""
+    base = committed_dir / store.figure
+    if not base.is_dir():
+        return None, []
+    profile = store.folder.name.rsplit("-", 1)[0]
+    exact, stale = None, []
+    for folder in sorted(base.iterdir()):
+        if not (folder / COMMITTED_TABLE).is_file() or folder.name.rsplit("-", 1)[0] != profile:
+            continue
+        found = CommittedResults(folder, json.loads((folder / "meta.json").read_text()))
+        if folder.name == store.folder.name:
+            exact = found
+        else:
+            stale.append(found)
+    return exact, stale
+
+
+def stale_reasons(meta: dict[str, Any], key_material: dict[str, Any]) -> list[str]:
+    """Dotted names of what differs between a committed ``meta.json`` and the current key material
+    (one level into each section: ``code_version``, ``profile.mc_runs``, ``methods.lp``, ...)."""
+    current = json.loads(json.dumps(key_material, default=str))
+    out = []
+    for key in sorted(set(current) | (set(meta) - {"figure", "key"})):
+        a, b = meta.get(key), current.get(key)
+        if a == b:
+            continue
+        if isinstance(a, dict) and isinstance(b, dict):
+            out.extend(f"{key}.{k}" for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k))
+        else:
+            out.append(key)
+    return out
+

@@ -1,0 +1,83 @@
+"""Committed results: replotting without the sweep, and a plain message when they are stale."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from aiotlib.config import compose
+from aiotlib.errors import ConfigError
+from aiotlib.experiments import coverage_vs_density as exp
+from aiotlib.experiments.common import results_store
+from aiotlib.experiments.run_figures import run
+from aiotlib.experiments.store import commit_results, find_committed, stale_reasons
+
+SMALL = ["profile=tiny", "figure_configs.coverage_vs_density.fov_deg=[60]",
+         "figure_configs.coverage_vs_density.f_max=[0.1]", "figure_configs.coverage_vs_density.methods=[grid]"]
+
+
+def paths(root):
+    return [f"paths.data_dir={root / 'data'}", f"paths.figures_dir={root / 'figures'}",
+            f"paths.committed_dir={root / 'committed'}"]
+
+
+def must_not_compute(*_):
+    raise AssertionError("a committed table was recomputed")
+
+
+def test_committed_results_replot_without_computing(tmp_path, monkeypatch):
+    src = tmp_path / "src"
+    assert run([*SMALL, *paths(src), "figures=[coverage_vs_density]", "tables=[]", "commit_results=true"],
+               execute_notebooks=False)
+    cfg = compose("figures", [*SMALL, *paths(src)])
+    committed = src / "committed" / "coverage_vs_density" / results_store(exp, cfg).folder.name
+    assert sorted(p.name for p in committed.iterdir()) == ["meta.json", "results.csv.gz"]
+    original = results_store(exp, cfg).load()
+
+    # A fresh clone: no data/, only the committed folder (same code, same config).
+    clone = tmp_path / "clone"
+    (clone / "committed").mkdir(parents=True)
+    (committed.parent).rename(clone / "committed" / "coverage_vs_density")
+    monkeypatch.setattr(exp, "compute_part", must_not_compute)
+    table = exp.load_or_compute(compose("figures", [*SMALL, *paths(clone)]), progress=False)
+    pd.testing.assert_frame_equal(table, original)
+    assert not (clone / "data").exists()  # read in place, nothing recomputed or copied
+
+
+def test_stale_committed_results_are_named_and_recomputed_or_plotted(tmp_path, monkeypatch, capsys):
+    root = tmp_path
+    cfg = compose("figures", [*SMALL, *paths(root)])
+    store = results_store(exp, cfg)
+    table = exp.load_or_compute(cfg, progress=False)
+    folder = commit_results(store, root / "committed")
+    # Pretend the committed table came from other code and another Monte Carlo count.
+    meta = json.loads((folder / "meta.json").read_text())
+    meta["code_version"], meta["profile"]["mc_runs"], meta["key"] = "0123456789abcdef", 99, "feedfacefeedface"
+    stale_folder = folder.with_name("tiny-feedfacefeedface")
+    folder.rename(stale_folder)
+    (stale_folder / "meta.json").write_text(json.dumps(meta))
+    for p in (root / "data").rglob("*"):
+        if p.is_file():
+            p.unlink()
+
+    exact, stale = find_committed(root / "committed", store)
+    assert exact is None and [s.folder for s in stale] == [stale_folder]
+    assert stale_reasons(stale[0].meta, store.key_material) == ["code_version", "profile.mc_runs"]
+
+    recomputed = exp.load_or_compute(cfg, progress=False)  # default: say so, then recompute
+    err = capsys.readouterr().err
+    assert "stale" in err and "code_version" in err and "profile.mc_runs" in err and "stale_results=plot" in err
+    pd.testing.assert_frame_equal(recomputed.drop(columns="runtime_s"), table.drop(columns="runtime_s"))
+
+    for p in (root / "data").rglob("*"):
+        if p.is_file():
+            p.unlink()
+    monkeypatch.setattr(exp, "compute_part", must_not_compute)
+    plotted = exp.load_or_compute(compose("figures", [*SMALL, *paths(root), "stale_results=plot"]), progress=False)
+    assert "plotting them as they are" in capsys.readouterr().err
+    pd.testing.assert_frame_equal(plotted, table)
+
+
+def test_bad_stale_option_names_the_parameter(tmp_path):
+    with pytest.raises(ConfigError, match="stale_results"):
+        exp.load_or_compute(compose("figures", [*SMALL, *paths(tmp_path), "stale_results=maybe"]), progress=False)
