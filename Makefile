@@ -16,9 +16,11 @@ LAUNCHER    ?= joblib
 OVERRIDES   ?=
 SWEEP_ARGS  ?=
 STALE       ?= compute
+STRIDE      ?= 17
+PROFILE_ESTIMATE ?= paper
 COMMIT      ?= false
 
-.PHONY: help env test figures figure sweep table lab bench lock clean-figures
+.PHONY: help env test figures figure sweep table lab bench bench-paper lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
@@ -59,6 +61,9 @@ table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|pape
 
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
 	$(PY) -m aiotlib.experiments.bench
+
+bench-paper: $(STAMP) ## estimate the paper profile's sweeps from a timed fraction of their parts -> BENCHMARKS.md (STRIDE=17)
+	$(PY) -m aiotlib.experiments.bench estimate --profile $(PROFILE_ESTIMATE) --stride $(STRIDE)
 
 lab: $(STAMP) ## open JupyterLab on notebooks/ (extra flags: LAB_ARGS=--no-browser)
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)

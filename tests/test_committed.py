@@ -81,3 +81,13 @@ def test_stale_committed_results_are_named_and_recomputed_or_plotted(tmp_path, m
 def test_bad_stale_option_names_the_parameter(tmp_path):
     with pytest.raises(ConfigError, match="stale_results"):
         exp.load_or_compute(compose("figures", [*SMALL, *paths(tmp_path), "stale_results=maybe"]), progress=False)
+
+
+def test_profile_estimate_scales_a_timed_fraction():
+    from aiotlib.experiments.bench import estimate_markdown, estimate_profile
+
+    est = estimate_profile("tiny", ["coverage_vs_density"], stride=2, progress=False, overrides=SMALL[1:])
+    (row,) = est["figures"]
+    assert row["parts"] == 2 and row["sampled"] == ["fov60_fmax0.1_rho0.02"]  # parts 0, 2, ...: the first
+    assert row["estimate_s"] == pytest.approx(2 * row["sampled_s"][0])
+    assert "| coverage_vs_density | 2 | 1 |" in "\n".join(estimate_markdown(est))

@@ -11,6 +11,12 @@ in tests. Cases:
 * the energy simulator for N = 400 over 10,000 TTIs;
 * each method end to end on the paper's representative scenario (N = 100, FoV 60 deg,
   f_max = 0.1), with the ratio to the paper's reported time (``conf/table/runtime.yaml``).
+
+``python -m aiotlib.experiments.bench estimate`` (``make bench-paper``) estimates a profile's
+figure sweeps from a measured fraction: it computes every ``stride``-th part of each figure (in
+``part_params`` order; a stride coprime to the number of densities samples every density and
+panel) in this process, times each, and scales the sum by (parts / sampled parts). The result goes
+to ``BENCHMARKS.estimate.json`` and into ``BENCHMARKS.md``.
 """
 
 from __future__ import annotations
@@ -196,10 +202,61 @@ def write_markdown(data: dict[str, Any]) -> str:
         "coverage matrix; the kernel touches only sector boxes, so its work grows with N times the points "
         "per sector (∝ P at fixed N), not with P times N.",
     ]
+    estimate = REPO_DIR / "BENCHMARKS.estimate.json"
+    if estimate.exists():
+        lines += estimate_markdown(json.loads(estimate.read_text()))
     return "\n".join(lines) + "\n"
 
 
+def estimate_profile(profile: str, figures: list[str], stride: int, progress: bool = True,
+                     overrides: list[str] | None = None) -> dict[str, Any]:
+    """Time every ``stride``-th part of each figure under ``profile``; scale to all parts."""
+    from tqdm.auto import tqdm
+
+    from aiotlib.experiments.run_figures import FIGURES
+
+    cfg = compose("figures", [f"profile={profile}", *(overrides or [])])
+    rows = []
+    for name in figures:
+        module = FIGURES[name]
+        module.validate(cfg)
+        params = module.part_params(cfg)
+        ids = list(params)
+        sample = ids[::stride]
+        times = []
+        for pid in tqdm(sample, desc=f"estimate {name} [{profile}]", unit="part", disable=not progress):
+            t0 = time.perf_counter()
+            module.compute_part(cfg, *params[pid])
+            times.append(time.perf_counter() - t0)
+        rows.append({"figure": name, "parts": len(ids), "sampled": sample, "sampled_s": times,
+                     "estimate_s": sum(times) * len(ids) / len(sample)})
+    return {"profile": profile, "stride": stride, "figures": rows,
+            "total_estimate_s": sum(r["estimate_s"] for r in rows)}
+
+
+def estimate_markdown(est: dict[str, Any]) -> list[str]:
+    lines = [
+        "",
+        f"## `{est['profile']}` profile: estimated from a measured fraction",
+        "",
+        f"`make bench-paper` computed every {est['stride']}-th part (scenario) of each figure below in one "
+        "process, timed each, and scaled the sum by parts / sampled parts. One process on one core; "
+        "`make sweep JOBS=k` divides the wall time by about k.",
+        "",
+        "| figure | parts | sampled | sampled time (s) | estimate, all parts (h) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in est["figures"]:
+        lines.append(f"| {r['figure']} | {r['parts']} | {len(r['sampled'])} | {sum(r['sampled_s']):.0f} | "
+                     f"{r['estimate_s'] / 3600:.2f} |")
+    lines += ["", f"Total of these figures: about {est['total_estimate_s'] / 3600:.1f} h in one process."]
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(argv if argv is not None else __import__("sys").argv[1:])
+    if argv[:1] == ["estimate"]:
+        return estimate_main(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1])
@@ -222,6 +279,23 @@ def main(argv: list[str] | None = None) -> int:
     text = write_markdown(data)
     atomic_write_text(REPO_DIR / "BENCHMARKS.md", text)
     print(text)
+    return 0
+
+
+def estimate_main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench estimate")
+    parser.add_argument("--profile", default="paper")
+    parser.add_argument("--stride", type=int, default=17)
+    parser.add_argument("--figures", nargs="+", default=["coverage_vs_density", "min_density"])
+    args = parser.parse_args(argv)
+    if args.stride < 1:
+        parser.error(f"--stride={args.stride} must be >= 1")
+    est = estimate_profile(args.profile, args.figures, args.stride)
+    atomic_write_text(REPO_DIR / "BENCHMARKS.estimate.json", json.dumps(est, indent=1) + "\n")
+    bench = REPO_DIR / "BENCHMARKS.json"
+    if bench.exists():
+        atomic_write_text(REPO_DIR / "BENCHMARKS.md", write_markdown(json.loads(bench.read_text())))
+    print("\n".join(estimate_markdown(est)))
     return 0
 
 
