@@ -16,7 +16,7 @@ LAUNCHER    ?= joblib
 OVERRIDES   ?=
 SWEEP_ARGS  ?=
 STALE       ?= compute
-STRIDE      ?= 17
+STRIDE      ?= 9
 PROFILE_ESTIMATE ?= paper
 COMMIT      ?= false
 
@@ -62,7 +62,7 @@ table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|pape
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
 	$(PY) -m aiotlib.experiments.bench
 
-bench-paper: $(STAMP) ## estimate the paper profile's sweeps from a timed fraction of their parts -> BENCHMARKS.md (STRIDE=17)
+bench-paper: $(STAMP) ## estimate the paper profile's sweeps from a timed fraction of their parts -> BENCHMARKS.md (STRIDE=9)
 	$(PY) -m aiotlib.experiments.bench estimate --profile $(PROFILE_ESTIMATE) --stride $(STRIDE)
 
 lab: $(STAMP) ## open JupyterLab on notebooks/ (extra flags: LAB_ARGS=--no-browser)

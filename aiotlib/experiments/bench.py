@@ -14,9 +14,10 @@ in tests. Cases:
 
 ``python -m aiotlib.experiments.bench estimate`` (``make bench-paper``) estimates a profile's
 figure sweeps from a measured fraction: it computes every ``stride``-th part of each figure (in
-``part_params`` order; a stride coprime to the number of densities samples every density and
-panel) in this process, times each, and scales the sum by (parts / sampled parts). The result goes
-to ``BENCHMARKS.estimate.json`` and into ``BENCHMARKS.md``.
+``part_params`` order) in this process, times each, and scales the sum by (parts / sampled parts).
+The default stride 9 takes each of the paper profile's 16 densities once (9 panels x 16 densities
+= 144 parts; part ``9k`` has density index ``9k mod 16``), since a part's cost grows with N. The
+result goes to ``BENCHMARKS.estimate.json`` and into ``BENCHMARKS.md``.
 """
 
 from __future__ import annotations
@@ -285,13 +286,23 @@ def main(argv: list[str] | None = None) -> int:
 def estimate_main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench estimate")
     parser.add_argument("--profile", default="paper")
-    parser.add_argument("--stride", type=int, default=17)
+    parser.add_argument("--stride", type=int, default=9)
     parser.add_argument("--figures", nargs="+", default=["coverage_vs_density", "min_density"])
+    parser.add_argument("--merge", action="store_true",
+                        help="add these figures to BENCHMARKS.estimate.json instead of replacing it")
     args = parser.parse_args(argv)
     if args.stride < 1:
         parser.error(f"--stride={args.stride} must be >= 1")
     est = estimate_profile(args.profile, args.figures, args.stride)
-    atomic_write_text(REPO_DIR / "BENCHMARKS.estimate.json", json.dumps(est, indent=1) + "\n")
+    path = REPO_DIR / "BENCHMARKS.estimate.json"
+    if args.merge and path.exists():  # keep the other figures of an earlier estimate of this profile
+        old = json.loads(path.read_text())
+        if old.get("profile") == est["profile"] and old.get("stride") == est["stride"]:
+            rows = {r["figure"]: r for r in old["figures"]}
+            rows.update({r["figure"]: r for r in est["figures"]})
+            est["figures"] = list(rows.values())
+            est["total_estimate_s"] = sum(r["estimate_s"] for r in est["figures"])
+    atomic_write_text(path, json.dumps(est, indent=1) + "\n")
     bench = REPO_DIR / "BENCHMARKS.json"
     if bench.exists():
         atomic_write_text(REPO_DIR / "BENCHMARKS.md", write_markdown(json.loads(bench.read_text())))
