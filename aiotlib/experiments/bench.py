@@ -26,6 +26,7 @@ import argparse
 import json
 import platform
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -255,7 +256,7 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = list(argv if argv is not None else __import__("sys").argv[1:])
+    argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["estimate"]:
         return estimate_main(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench")
