@@ -132,16 +132,30 @@ def test_coverage_in_unit_interval_and_monotone_in_devices(n, fov, seed):
 
 
 def test_chunking_and_footprint_reuse_are_bit_identical():
+    """Within a kernel, chunking windows and reusing footprints change no bit; the two kernels
+    (window-by-window below SPARSE_MAX_POINTS, tiled when the footprints exceed the budget) agree."""
+    from aiotlib.model.coverage import _tiled_miss_sums, pack_footprints
+
     g = np.random.default_rng(3)
     grid = EvaluationGrid(4.0, 0.1)
     layout = random_layout(g, 6, 60.0)
     counts = g.integers(0, 7, size=(6, 9))
+    fps = footprints(layout, grid)
     a = evaluate_counts(layout, counts, grid, with_map=True)
-    b = evaluate_counts(layout, counts, grid, with_map=True, memory_budget_bytes=8 * grid.n_points * 2)
-    c = evaluate_counts(layout, counts, grid, with_map=True, fps=footprints(layout, grid))
-    for other in (b, c):
+    c = evaluate_counts(layout, counts, grid, with_map=True, fps=fps)
+    d = evaluate_counts(layout, counts, grid, with_map=True, packed=pack_footprints(fps))
+    for other in (c, d):
         np.testing.assert_array_equal(a.window_effective_coverage, other.window_effective_coverage)
-        np.testing.assert_allclose(a.time_coverage_map, other.time_coverage_map, rtol=1e-14)
+        np.testing.assert_array_equal(a.time_coverage_map, other.time_coverage_map)
+    tiled = [_tiled_miss_sums(layout, counts, grid, f, True, budget)
+             for f in (None, fps) for budget in (2**26, 8 * 128 * 128 * 2)]
+    for miss, cmap in tiled[1:]:
+        np.testing.assert_array_equal(tiled[0][0], miss)
+        np.testing.assert_allclose(tiled[0][1], cmap, rtol=1e-14)
+    b = evaluate_counts(layout, counts, grid, with_map=True, memory_budget_bytes=8 * grid.n_points * 2)  # tiled
+    np.testing.assert_array_equal(b.window_effective_coverage, 1 - tiled[0][0] / grid.n_points)
+    np.testing.assert_allclose(a.window_effective_coverage, b.window_effective_coverage, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a.time_coverage_map, b.time_coverage_map, rtol=1e-12, atol=1e-12)
     # the map's spatial mean is the mean effective coverage
     assert a.time_coverage_map.mean() == pytest.approx(a.mean_effective_coverage, rel=1e-12)
 

@@ -101,7 +101,10 @@ def test_sparse_footprints_equal_one_at_a_time():
             np.testing.assert_array_equal(bank.log_miss[sl], one.log_miss)
 
 
-def test_batched_sparse_coverage_equals_the_tiled_kernel():
+@pytest.mark.parametrize("counts_kind", ["random", "near_mode"])
+def test_batched_sparse_coverage_equals_the_tiled_kernel(counts_kind):
+    """Random counts (exact path) and counts near their modes (one request per window, a few
+    refused: the +-1 product path, with one -2 deviation) against the tiled and numpy kernels."""
     g = np.random.default_rng(9)
     grid = EvaluationGrid(6.0, 0.25)
     layouts = [random_layout(g, 6, 90.0, region=6.0) for _ in range(3)]
@@ -110,7 +113,12 @@ def test_batched_sparse_coverage_equals_the_tiled_kernel():
     os_ = np.concatenate([lay.orientation_deg for lay in layouts])
     bank = sparse_footprints(xs, ys, os_, layouts[0].sensor, grid)
     slots = np.arange(18).reshape(3, 6)
-    counts = g.integers(0, 5, size=(3, 6, 4))
+    if counts_kind == "random":
+        counts = g.integers(0, 5, size=(3, 6, 4))
+    else:
+        counts = np.full((3, 6, 8), 2, dtype=np.int64)
+        counts += (g.random((3, 6, 8)) < 0.2).astype(np.int64) - (g.random((3, 6, 8)) < 0.2).astype(np.int64)
+        counts[1, 2, 5] = 0
     out = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, counts, grid.n_points)
     for b, lay in enumerate(layouts):
         ref = evaluate_counts(lay, counts[b], grid).window_effective_coverage
@@ -120,11 +128,14 @@ def test_batched_sparse_coverage_equals_the_tiled_kernel():
     assert math.isfinite(out.sum()) and np.all((out >= 0) & (out <= 1))
 
 
+@pytest.mark.parametrize("baseline", ["zero", "mode", "arbitrary"])
 @pytest.mark.parametrize("fov,f_max,window", [(60.0, 0.001, 10), (180.0, 0.01, 100), (360.0, 0.1, 10)])
-def test_window_kernel_equals_the_tiled_kernel(fov, f_max, window):
-    """The active-devices-only kernel (short windows) against the tiled one, coverage and map."""
+def test_window_kernel_equals_the_tiled_kernel(fov, f_max, window, baseline):
+    """The window-by-window kernel (only devices whose count differs from a baseline are visited)
+    against the tiled one, coverage and map, whatever the baseline: the identity
+    S_k = S_b + sum_j (n_j(k) - b_j) log(1 - p_j) holds for every b."""
     from aiotlib.model.coverage import _tiled_miss_sums, footprints, pack_footprints
-    from aiotlib.model.jit import window_miss_sums
+    from aiotlib.model.jit import row_modes, window_miss_sums
     from aiotlib.model.operation import operate_static_schedule
 
     g = np.random.default_rng(int(fov) + window)
@@ -132,11 +143,66 @@ def test_window_kernel_equals_the_tiled_kernel(fov, f_max, window):
     layout = random_layout(g, 25, fov, region=8.0)
     counts = window_counts(operate_static_schedule(np.full(25, f_max), EnergyModel(0.1, f_max, 10), 3000, g).sensed,
                            window)
+    base = {"zero": np.zeros(25, np.int64), "mode": row_modes(counts),
+            "arbitrary": g.integers(0, 4, size=25)}[baseline]
     fps = footprints(layout, grid)
-    miss, flat_map = window_miss_sums(*pack_footprints(fps), counts, grid.n_side, True)
+    miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts, base, grid.n_side, True)
     ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
     np.testing.assert_allclose(miss, ref_miss, rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(flat_map.reshape(grid.n_side, -1), ref_map, rtol=1e-12, atol=1e-12)
-    # evaluate_counts picks the window kernel here (few devices sense per window) and agrees
+    np.testing.assert_allclose(flat_map.reshape(grid.n_side, -1), ref_map, rtol=1e-12, atol=1e-9)
+    # evaluate_counts agrees (whichever kernel it picks for these counts)
     res = evaluate_counts(layout, counts, grid, with_map=True)
     np.testing.assert_allclose(res.window_effective_coverage, 1 - ref_miss / grid.n_points, rtol=1e-12, atol=1e-14)
+
+
+def test_row_modes_by_hand():
+    from aiotlib.model.jit import row_modes
+
+    counts = np.array([[1, 1, 0, 2], [0, 0, 0, 0], [3, 2, 2, 3], [5, 4, 4, 4], [7, 0, 9, 8]], dtype=np.int64)
+    assert row_modes(counts).tolist() == [1, 0, 2, 4, 0]  # ties -> the smallest value
+
+
+def test_evaluate_counts_uses_the_mode_when_few_requests_are_refused():
+    """f_max = 0.1, t_ev = 10 TTIs: one request per window and period, so the mode is 1 and only the
+    refused requests deviate; evaluate_counts takes the window kernel and agrees with the tiled one."""
+    from aiotlib.model.coverage import _tiled_miss_sums, footprints, window_baseline
+    from aiotlib.model.operation import operate_static_schedule
+
+    g = np.random.default_rng(5)
+    grid = EvaluationGrid(8.0, 0.1)
+    layout = random_layout(g, 25, 180.0, region=8.0)
+    counts = window_counts(operate_static_schedule(np.full(25, 0.1), EnergyModel(0.1, 0.1, 10), 3000, g).sensed, 10)
+    base = window_baseline(counts, grid)
+    assert base is not None and np.all(base == 1) and (counts > 0).mean() > 0.5
+    res = evaluate_counts(layout, counts, grid, with_map=True)
+    ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, footprints(layout, grid), True, 2**26)
+    np.testing.assert_allclose(res.window_effective_coverage, 1 - ref_miss / grid.n_points, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(res.time_coverage_map, ref_map / counts.shape[1], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("on_a_point", [False, True])
+def test_window_kernel_product_and_exact_paths(on_a_point):
+    """+-1 deviations take the product path, other windows (and a device on a grid point, p = 1, whose
+    factor would underflow) the exact one; both equal the tiled kernel, windows mixed in one call."""
+    from aiotlib.model.coverage import _tiled_miss_sums, footprints, pack_footprints
+    from aiotlib.model.jit import window_miss_sums
+
+    g = np.random.default_rng(11)
+    grid = EvaluationGrid(6.0, 0.2)
+    layout = random_layout(g, 12, 180.0, region=6.0)
+    if on_a_point:  # device 0 exactly on the centre of cell (7, 9): log m = LOG_FLOOR there
+        layout = Layout(np.r_[9.5 * 0.2, layout.x_m[1:]], np.r_[7.5 * 0.2, layout.y_m[1:]],
+                        layout.orientation_deg, layout.sensor)
+    base = np.full(12, 2, dtype=np.int64)
+    counts = np.repeat(base[:, None], 6, axis=1)
+    counts[[0, 3, 5], 1] += 1           # +1: product path
+    counts[[0, 1, 2], 2] -= 1           # -1: product path
+    counts[0, 3], counts[4, 3] = 1, 3   # mixed +-1 in one window
+    counts[0, 4] = 0                    # -2: exact path
+    fps = footprints(layout, grid)
+    if on_a_point:
+        assert fps[0].log_miss.min() <= -700
+    miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts, base, grid.n_side, True)
+    ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
+    np.testing.assert_allclose(miss, ref_miss, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(flat_map.reshape(grid.n_side, -1), ref_map, rtol=1e-12, atol=1e-9)

@@ -44,7 +44,9 @@ def method_rows(
     fps_cache: dict = {}
     result_cache: dict = {}
     rows: list[dict[str, Any]] = []
-    for run in range(profile.mc_runs):
+    # runs of one training (one layout) in a row, so that they share the footprint cache; the
+    # numbers do not depend on the order (every run has its own streams), the rows come out by run
+    for run in sorted(range(profile.mc_runs), key=lambda r: (r % profile.training_runs, r)):
         mkeys = (*keys, name, "training", run % profile.training_runs)
         out = optimize_and_evaluate(
             scenario, method, profile.resolution_m, int(cfg.seed), *keys, name, run,
@@ -58,7 +60,7 @@ def method_rows(
             window = int(getattr(method, "final_window", 1))
             row["training_coverage"] = float(episodes[-window:].mean()) if episodes.size else float("nan")
         rows.append(row)
-    return rows
+    return sorted(rows, key=lambda row: row["run"])
 
 
 def bound_row(scenario: ScenarioConfig, common: dict[str, Any]) -> dict[str, Any]:

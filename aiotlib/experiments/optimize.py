@@ -10,10 +10,12 @@ from aiotlib.config import compose, config_hash, evaluation_grid, method_from, p
 from aiotlib.methods import DETERMINISTIC, METHODS
 from aiotlib.model.coverage import (
     DEFAULT_MEMORY_BUDGET,
+    SPARSE_MAX_POINTS,
     CoverageResult,
     evaluate_counts,
     footprint_bytes,
     footprints,
+    pack_footprints,
 )
 from aiotlib.model.deployment import Deployment, save_deployment
 from aiotlib.model.operation import simulate_counts
@@ -57,15 +59,16 @@ def optimize_and_evaluate(
     phase_mode = getattr(method, "phase", "random")
     counts = simulate_counts(dep, derive_rng(seed, *keys, "operation"), phase_mode=phase_mode)
     grid = evaluation_grid(scenario.region_m, resolution_m, "profile.resolution_m")
-    fps = None
+    fps = packed = None
     layout = dep.layout
     if footprint_cache is not None and footprint_bytes(layout, grid) <= DEFAULT_MEMORY_BUDGET:
         key = (resolution_m, layout.x_m.tobytes(), layout.y_m.tobytes(), layout.orientation_deg.tobytes())
         if key not in footprint_cache:
             footprint_cache.clear()
-            footprint_cache[key] = footprints(layout, grid)
-        fps = footprint_cache[key]
-    coverage = evaluate_counts(layout, counts, grid, fps=fps)
+            fps = footprints(layout, grid)  # the window kernel reads the packed form, the tiled one the list
+            footprint_cache[key] = (None, pack_footprints(fps)) if grid.n_points <= SPARSE_MAX_POINTS else (fps, None)
+        fps, packed = footprint_cache[key]
+    coverage = evaluate_counts(layout, counts, grid, fps=fps, packed=packed)
     dep.activity_counts = counts
     return OptimizeOutcome(deployment=dep, coverage=coverage, runtime_s=result.runtime_s,
                            runtime_breakdown_s=dict(getattr(result, "runtime_breakdown_s", {})),

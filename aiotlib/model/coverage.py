@@ -26,7 +26,7 @@ import numpy as np
 
 from aiotlib.errors import ConfigError
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
-from aiotlib.model.jit import window_miss_sums
+from aiotlib.model.jit import row_modes, window_miss_sums
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
 #: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
@@ -348,24 +348,64 @@ class CoverageResult:
         return float(np.mean(self.window_effective_coverage))
 
 
-#: Windows count as *sparse* when at most this fraction of the (device, window) pairs sense.
-SPARSE_ACTIVE_FRACTION = 0.5
-#: ... and the grid is small enough for a whole-grid accumulator to stay in cache (h >= 2 cm on 20 m).
+#: The window-by-window kernel needs a whole-grid accumulator; up to this many points (h >= 2 cm on
+#: 20 m) it stays in cache and that kernel is used, above it the tiled one.
 SPARSE_MAX_POINTS = 1_000_000
 
 
-def _sparse_windows(counts: np.ndarray, grid: EvaluationGrid) -> bool:
-    """Whether the window-by-window kernel over active devices beats the tiled one (measured: 15x at
-    t_ev = 10 ms, f_max = 1e-3; equal when every device senses in every window)."""
-    return grid.n_points <= SPARSE_MAX_POINTS and float((counts > 0).mean()) <= SPARSE_ACTIVE_FRACTION
+def window_baseline(counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray | None:
+    """Baseline counts ``b_j`` (each device's modal window count) for the window-by-window kernel
+    (:func:`aiotlib.model.jit.window_miss_sums`), or None where the tiled kernel is used (grids of
+    more than ``SPARSE_MAX_POINTS`` points).
+
+    That kernel's work per window is proportional to the devices whose count differs from ``b_j``:
+    few where few devices sense (short t_ev or small f_max; the mode is then 0) or few requests are
+    refused (a static period that divides the window: the mode is the number of requests).
+    Measured at h = 5 cm, N = 400 (``BENCHMARKS.md``): 26x faster than the tiled kernel at
+    t_ev = 10 ms, f_max = 0.1 (5 % of the pairs deviate), 1.1-2x where two thirds deviate (t_ev = 1 s).
+    """
+    if grid.n_points > SPARSE_MAX_POINTS:
+        return None
+    return row_modes(np.ascontiguousarray(counts, dtype=np.int64))
 
 
-def pack_footprints(fps: list[Footprint]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Footprints as ``(boxes (N, 4) = iy0, iy1, ix0, ix1; offsets (N + 1,); flat log-miss values)``."""
+@dataclass(frozen=True)
+class PackedFootprints:
+    """Footprints of N devices in one flat array, with what the window kernel multiplies by.
+
+    Attributes:
+        boxes: int64 (N, 4), each device's box ``iy0, iy1, ix0, ix1``.
+        offsets: int64 (N + 1,); device j's row-major box is ``log_miss[offsets[j]:offsets[j + 1]]``.
+        log_miss: ``log(1 - p_j(i))`` (0 outside the sector); ``miss`` = ``1 - p_j(i)`` and
+            ``inverse`` = ``1 / (1 - p_j(i))`` (inf where ``p = 1``), same shape.
+        deepest: ``-min_i log(1 - p_j(i))`` per device, (N,).
+    """
+
+    boxes: np.ndarray
+    offsets: np.ndarray
+    log_miss: np.ndarray
+    miss: np.ndarray
+    inverse: np.ndarray
+    deepest: np.ndarray
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The first six arguments of :func:`aiotlib.model.jit.window_miss_sums`."""
+        return self.boxes, self.offsets, self.log_miss, self.miss, self.inverse, self.deepest
+
+
+def pack_footprints(fps: list[Footprint]) -> PackedFootprints:
+    """:class:`PackedFootprints` of a list of footprints (compute once per layout, reuse across runs)."""
     boxes = np.array([(fp.iy0, fp.iy1, fp.ix0, fp.ix1) for fp in fps], dtype=np.int64).reshape(-1, 4)
-    offsets = np.concatenate(([0], np.cumsum([fp.log_miss.size for fp in fps]))).astype(np.int64)
+    sizes = np.array([fp.log_miss.size for fp in fps], dtype=np.int64)
+    offsets = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
     flat = np.concatenate([fp.log_miss.ravel() for fp in fps]) if fps else np.zeros(0)
-    return boxes, offsets, flat
+    with np.errstate(over="ignore"):
+        miss, inverse = np.exp(flat), np.exp(-flat)
+    deepest = np.zeros(len(fps))
+    nonempty = sizes > 0
+    if nonempty.any():
+        deepest[nonempty] = -np.minimum.reduceat(flat, offsets[:-1][nonempty])
+    return PackedFootprints(boxes, offsets, flat, miss, inverse, np.maximum(deepest, 0.0))
 
 
 def evaluate_counts(
@@ -376,6 +416,7 @@ def evaluate_counts(
     with_map: bool = False,
     fps: list[Footprint] | None = None,
     memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET,
+    packed: PackedFootprints | None = None,
 ) -> CoverageResult:
     """Effective coverage of each window from the per-window activity counts (MODEL.md, eq. 9).
 
@@ -385,12 +426,13 @@ def evaluate_counts(
         grid: evaluation grid.
         with_map: also return the time-coverage map (mean over windows per point).
         fps: precomputed :func:`footprints` of ``layout`` on ``grid`` (reused across calls).
+        packed: :func:`pack_footprints` of ``fps`` (reused across calls; the window kernel's input).
         memory_budget_bytes: bound on the tile accumulator; windows are processed in chunks.
 
     Two kernels give the same numbers (tested): the tiled one (every window, tile by tile) and,
-    when few devices sense per window on a grid of at most ``SPARSE_MAX_POINTS`` points, the
-    compiled window-by-window one over the active devices only
-    (:func:`aiotlib.model.jit.window_miss_sums`).
+    on a grid of at most ``SPARSE_MAX_POINTS`` points, the compiled window-by-window one, which
+    visits per window only the devices whose count differs from their modal count
+    (:func:`window_baseline`, :func:`aiotlib.model.jit.window_miss_sums`).
 
     Returns:
         A :class:`CoverageResult`.
@@ -405,10 +447,15 @@ def evaluate_counts(
     check_grid_memory(grid)
     if fps is not None and len(fps) != layout.n_devices:
         raise ConfigError(f"fps has {len(fps)} footprints for N={layout.n_devices} devices")
-    if _sparse_windows(counts, grid) and (fps is not None or footprint_bytes(layout, grid) <= memory_budget_bytes):
-        boxes, offsets, flat = pack_footprints(footprints(layout, grid) if fps is None else fps)
-        miss_sum, flat_map = window_miss_sums(boxes, offsets, flat, np.ascontiguousarray(counts, dtype=np.int64),
-                                              grid.n_side, with_map)
+    base = window_baseline(counts, grid)
+    if packed is not None and packed.boxes.shape[0] != layout.n_devices:
+        raise ConfigError(f"packed has {packed.boxes.shape[0]} footprints for N={layout.n_devices} devices")
+    if base is not None and (packed is not None or fps is not None
+                             or footprint_bytes(layout, grid) <= memory_budget_bytes):
+        if packed is None:
+            packed = pack_footprints(footprints(layout, grid) if fps is None else fps)
+        miss_sum, flat_map = window_miss_sums(*packed.arrays(), np.ascontiguousarray(counts, dtype=np.int64),
+                                              base, grid.n_side, with_map)
         map_sum = flat_map.reshape(grid.n_side, grid.n_side) if with_map else None
     else:
         miss_sum, map_sum = _tiled_miss_sums(layout, counts, grid, fps, with_map, memory_budget_bytes)

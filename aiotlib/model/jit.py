@@ -17,6 +17,10 @@ from numba import njit
 
 #: Below this log-probability ``exp`` underflows; the binomial inversion then works in logs.
 _LOG_UNDERFLOW = -700.0
+#: ``window_miss_sums`` multiplies miss probabilities in a window only while the deviating devices'
+#: factors together cannot move a point's miss probability by more than exp(+-this): no product
+#: then under- or overflows (a base miss that underflowed to 0 is off by at most exp(-745 + 600)).
+_PRODUCT_REACH = 600.0
 
 
 @njit(cache=True)
@@ -155,29 +159,100 @@ def batched_sparse_coverage(
     Loop form of :func:`aiotlib.model.coverage.effective_coverage_sparse` (eq. 7 with eq. 6):
     ``S_b,w(i) = sum_j n_bj(w) log(1 - p_{s_bj}(i))``, ``EffCov = 1 - mean_i exp(S(i))``; device j
     of configuration b uses footprint ``s_bj = slots[b, j]``, whose entries are
-    ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``. One configuration per
-    configuration at a time; devices are added in device order, as in the numpy version.
+    ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``.
+
+    As in :func:`window_miss_sums`, each configuration starts from its devices' modal counts
+    ``c_j`` (:func:`row_modes`): ``S_c`` and ``sum_i exp(S_c(i))`` once, then per window only the
+    devices with ``n_bj(w) != c_j``, by multiplying miss probabilities where every deviation is
+    ``+-1`` (and the factors stay within ``exp(+-_PRODUCT_REACH)``), else by adding logs and
+    exponentiating the touched points.
 
     Args:
         slots: int64 (B, N). counts: int (B, N, K). Returns float64 (B, K).
     """
     n_batch, n_dev, n_win = counts.shape
     out = np.empty((n_batch, n_win))
+    n_slots = ptr.shape[0] - 1
+    miss = np.empty(log_miss.shape[0])  # m and 1 / m of the slots this batch uses, filled once
+    inverse = np.empty(log_miss.shape[0])
+    deepest = np.zeros(n_slots)
+    ready = np.zeros(n_slots, dtype=np.bool_)
     for e in range(n_batch):
-        acc = np.empty(n_points)
+        for j in range(n_dev):
+            sl = slots[e, j]
+            if ready[sl]:
+                continue
+            for q in range(ptr[sl], ptr[sl + 1]):
+                miss[q] = math.exp(log_miss[q])
+                inverse[q] = math.exp(-log_miss[q])
+                deepest[sl] = max(deepest[sl], -log_miss[q])
+            ready[sl] = True
+    s_base = np.empty(n_points)
+    miss_base = np.empty(n_points)
+    s = np.empty(n_points)
+    factor = np.ones(n_points)
+    touched = np.zeros(n_points, dtype=np.bool_)
+    stack = np.empty(n_points, dtype=np.int64)
+    for e in range(n_batch):
+        base = row_modes(np.ascontiguousarray(counts[e]))
+        s_base[:] = 0.0
+        for j in range(n_dev):
+            if base[j] == 0:
+                continue
+            cf = float(base[j])
+            sl = slots[e, j]
+            for q in range(ptr[sl], ptr[sl + 1]):
+                s_base[index[q]] += cf * log_miss[q]
+        base_total = 0.0
+        for i in range(n_points):
+            miss_base[i] = math.exp(s_base[i])
+            base_total += miss_base[i]
+        s[:] = s_base
         for w in range(n_win):
-            acc[:] = 0.0
+            reach = 0.0
             for j in range(n_dev):
-                c = counts[e, j, w]
-                if c == 0:
-                    continue
-                s = slots[e, j]
-                for q in range(ptr[s], ptr[s + 1]):
-                    acc[index[q]] += c * log_miss[q]
-            total = 0.0
-            for i in range(n_points):
-                total += math.exp(acc[i])
-            out[e, w] = 1.0 - total / n_points
+                d = counts[e, j, w] - base[j]
+                if d != 0:
+                    reach += deepest[slots[e, j]] if (d == 1 or d == -1) else np.inf
+            change = 0.0
+            if reach <= _PRODUCT_REACH:
+                for j in range(n_dev):
+                    d = counts[e, j, w] - base[j]
+                    if d == 0:
+                        continue
+                    src = miss if d == 1 else inverse
+                    sl = slots[e, j]
+                    for q in range(ptr[sl], ptr[sl + 1]):
+                        factor[index[q]] *= src[q]
+                for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
+                    if counts[e, j, w] == base[j]:
+                        continue
+                    sl = slots[e, j]
+                    for q in range(ptr[sl], ptr[sl + 1]):
+                        i = index[q]
+                        change += miss_base[i] * (factor[i] - 1.0)
+                        factor[i] = 1.0
+            else:
+                top = 0
+                for j in range(n_dev):
+                    d = counts[e, j, w] - base[j]
+                    if d == 0:
+                        continue
+                    cf = float(d)
+                    sl = slots[e, j]
+                    for q in range(ptr[sl], ptr[sl + 1]):
+                        i = index[q]
+                        if not touched[i]:
+                            touched[i] = True
+                            stack[top] = i
+                            top += 1
+                        s[i] += cf * log_miss[q]
+                for t in range(top):
+                    i = stack[t]
+                    change += math.exp(s[i]) - miss_base[i]
+                    s[i] = s_base[i]
+                    touched[i] = False
+            out[e, w] = 1.0 - (base_total + change) / n_points
     return out
 
 
@@ -229,35 +304,126 @@ def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harv
 
 
 @njit(cache=True)
-def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, counts: np.ndarray, n_side: int,
+def row_modes(counts: np.ndarray) -> np.ndarray:
+    """The most frequent value of each row of a non-negative integer array (the smallest on a tie).
+
+    Args:
+        counts: int64 (N, K). Returns int64 (N,).
+    """
+    n_dev, n_win = counts.shape
+    out = np.zeros(n_dev, dtype=np.int64)
+    for j in range(n_dev):
+        row = np.sort(counts[j])
+        best, best_run, run = row[0] if n_win else 0, 0, 0
+        for k in range(n_win):
+            run = run + 1 if k > 0 and row[k] == row[k - 1] else 1
+            if run > best_run:
+                best_run, best = run, row[k]
+        out[j] = best
+    return out
+
+
+@njit(cache=True)
+def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, miss: np.ndarray,
+                     inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, base: np.ndarray, n_side: int,
                      with_map: bool) -> tuple[np.ndarray, np.ndarray]:
     """``sum_i exp(S_k(i))`` per window and, optionally, ``sum_k (1 - exp(S_k(i)))`` per point, window by
-    window over the *active* devices only.
+    window over the devices whose count *differs from a baseline* only.
 
     Same quantity as the tiled numpy kernel of :func:`aiotlib.model.coverage.evaluate_counts`
-    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``), for windows where few devices
-    sense (short t_ev or small f_max): a point no active device covers misses with probability 1,
-    so only the points in the boxes of the window's active devices are touched and exponentiated.
-    Device j's footprint is the row-major box ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at
-    ``flat[offsets[j]:offsets[j + 1]]``; within a point the devices are added in device order.
+    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``). With a baseline count ``b_j``
+    per device (``base``; :func:`row_modes` of the counts in practice),
+
+        S_k(i) = S_b(i) + sum_j (n_j(k) - b_j) log(1 - p_j(i)),   S_b(i) = sum_j b_j log(1 - p_j(i)),
+
+    so ``S_b`` and ``sum_i exp(S_b(i))`` are computed once, and window k only touches (and
+    exponentiates) the points in the boxes of the devices with ``n_j(k) != b_j``: with ``b = 0``,
+    the devices that sense (short t_ev or small f_max); with ``b_j`` the mode, the few devices
+    whose battery refused a request (a static schedule whose period divides the window). Device j's
+    footprint is the row-major box ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at
+    ``flat[offsets[j]:offsets[j + 1]]``, with ``miss = exp(flat)``, ``inverse = exp(-flat)`` and
+    ``deepest[j] = -min flat[...]`` beside it (:class:`aiotlib.model.coverage.PackedFootprints`).
+
+    Two paths, the same quantity (tests compare both with the tiled kernel):
+
+    * a window whose deviations are all ``+-1`` multiplies instead of exponentiating:
+      ``exp(S_k(i)) = exp(S_b(i)) prod_j m_j(i)^(n_j(k) - b_j)`` with ``m_j = 1 - p_j`` (and
+      ``1 / m_j``, both computed once per device), so a point costs two multiplications and no
+      ``exp``; used while the deviating factors together stay within ``exp(+-_PRODUCT_REACH)``
+      (no under- or overflow), which excludes a device sitting on a point (``p = 1``);
+    * any other window adds ``(n_j(k) - b_j) log m_j(i)`` to ``S_b(i)`` (devices in device order)
+      and exponentiates each touched point once, then resets it to ``S_b(i)`` exactly.
 
     Returns:
         ``(miss_sum (K,), map_sum (n_side * n_side,) or (0,))``.
     """
     n_dev, n_win = counts.shape
     n_pts = n_side * n_side
-    s = np.zeros(n_pts)
+    s_base = np.zeros(n_pts)
+    for j in range(n_dev):
+        if base[j] == 0:
+            continue
+        cf = float(base[j])
+        q = offsets[j]
+        for y in range(boxes[j, 0], boxes[j, 1]):
+            row = y * n_side
+            for x in range(boxes[j, 2], boxes[j, 3]):
+                s_base[row + x] += cf * flat[q]
+                q += 1
+    miss_base = np.empty(n_pts)
+    base_total = 0.0
+    for i in range(n_pts):
+        miss_base[i] = math.exp(s_base[i])
+        base_total += miss_base[i]
+    s = s_base.copy()
     touched = np.zeros(n_pts, dtype=np.bool_)
     stack = np.empty(n_pts, dtype=np.int64)
+    # the product path: exp(S_k(i)) = exp(S_b(i)) * prod_j m_j(i)^(n_j(k) - b_j), m_j = 1 - p_j, for
+    # windows whose deviations are all +-1 (deepest[j]: how far one factor moves a product, log scale)
+    factor = np.ones(n_pts)
     miss_sum = np.zeros(n_win)
     map_sum = np.zeros(n_pts if with_map else 0)
     for k in range(n_win):
+        reach = 0.0
+        for j in range(n_dev):
+            d = counts[j, k] - base[j]
+            if d != 0:
+                reach += deepest[j] if (d == 1 or d == -1) else np.inf
+        change = 0.0
+        if reach <= _PRODUCT_REACH:
+            for j in range(n_dev):
+                d = counts[j, k] - base[j]
+                if d == 0:
+                    continue
+                src = miss if d == 1 else inverse
+                q = offsets[j]
+                width = boxes[j, 3] - boxes[j, 2]
+                for y in range(boxes[j, 0], boxes[j, 1]):
+                    row = y * n_side + boxes[j, 2]
+                    for x in range(width):
+                        factor[row + x] *= src[q + x]
+                    q += width
+            for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
+                if counts[j, k] == base[j]:
+                    continue
+                width = boxes[j, 3] - boxes[j, 2]
+                for y in range(boxes[j, 0], boxes[j, 1]):
+                    row = y * n_side + boxes[j, 2]
+                    for x in range(width):
+                        i = row + x
+                        delta = miss_base[i] * (factor[i] - 1.0)
+                        change += delta
+                        if with_map:
+                            map_sum[i] -= delta
+                        factor[i] = 1.0
+            miss_sum[k] = base_total + change
+            continue
         top = 0
         for j in range(n_dev):
-            c = counts[j, k]
-            if c == 0:
+            d = counts[j, k] - base[j]
+            if d == 0:
                 continue
-            cf = float(c)
+            cf = float(d)
             q = offsets[j]
             for y in range(boxes[j, 0], boxes[j, 1]):
                 row = y * n_side
@@ -272,14 +438,16 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, c
                         stack[top] = i
                         top += 1
                     s[i] += cf * v
-        covered = 0.0
         for t in range(top):
             i = stack[t]
-            hit = 1.0 - math.exp(s[i])
-            covered += hit
+            e = math.exp(s[i])
+            change += e - miss_base[i]
             if with_map:
-                map_sum[i] += hit
-            s[i] = 0.0
+                map_sum[i] += miss_base[i] - e
+            s[i] = s_base[i]
             touched[i] = False
-        miss_sum[k] = n_pts - covered
+        miss_sum[k] = base_total + change
+    if with_map:
+        for i in range(n_pts):
+            map_sum[i] += n_win * (1.0 - miss_base[i])
     return miss_sum, map_sum
