@@ -8,7 +8,7 @@ import pytest
 from aiotlib.config import compose
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density as exp
-from aiotlib.experiments.common import results_store
+from aiotlib.experiments.common import results_source, results_store
 from aiotlib.experiments.run_figures import run
 from aiotlib.experiments.store import commit_results, find_committed, stale_reasons
 
@@ -42,6 +42,9 @@ def test_committed_results_replot_without_computing(tmp_path, monkeypatch):
     table = exp.load_or_compute(compose("figures", [*SMALL, *paths(clone)]), progress=False)
     pd.testing.assert_frame_equal(table, original)
     assert not (clone / "data").exists()  # read in place, nothing recomputed or copied
+    # the provenance names the committed table it plotted
+    source = results_source(exp, compose("figures", [*SMALL, *paths(clone)]))
+    assert source == {"results_source": "committed", "results_key": committed.name, "results": "results.csv.gz"}
 
 
 def test_stale_committed_results_are_named_and_recomputed_or_plotted(tmp_path, monkeypatch, capsys):
@@ -76,6 +79,9 @@ def test_stale_committed_results_are_named_and_recomputed_or_plotted(tmp_path, m
     plotted = exp.load_or_compute(compose("figures", [*SMALL, *paths(root), "stale_results=plot"]), progress=False)
     assert "plotting them as they are" in capsys.readouterr().err
     pd.testing.assert_frame_equal(plotted, table)
+    source = results_source(exp, compose("figures", [*SMALL, *paths(root), "stale_results=plot"]))
+    assert source["results_source"] == "committed-stale" and source["results_key"] == stale_folder.name
+    assert source["results"] == "results.csv.gz" and source["stale"] == ["code_version", "profile.mc_runs"]
 
 
 def test_bad_stale_option_names_the_parameter(tmp_path):

@@ -27,7 +27,7 @@ from omegaconf import DictConfig
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.experiments.store import STALE_OPTIONS, ResultStore, compute_parts, find_committed, stale_reasons, store_for
+from aiotlib.experiments.store import COMMITTED_TABLE, STALE_OPTIONS, ResultStore, compute_parts, find_committed, stale_reasons, store_for
 
 
 def figure_config(profile: str = "quick", overrides: Sequence[str] | None = None) -> DictConfig:
@@ -134,18 +134,20 @@ def _committed(module: ModuleType, cfg: DictConfig):
 
 
 def results_source(module: ModuleType, cfg: DictConfig) -> dict[str, Any]:
-    """Where the figure's table comes from, for the provenance: ``data`` (computed here),
-    ``committed`` (the matching committed folder) or ``committed-stale`` (with that folder's key)."""
+    """Where the figure's table comes from, for the provenance: ``data`` (computed here, ``results.csv``),
+    ``committed`` (the matching committed folder's ``results.csv.gz``) or ``committed-stale`` (with
+    that folder's key and what differs)."""
     store = results_store(module, cfg)
+    computed = {"results_source": "data", "results_key": store.folder.name, "results": store.results_path.name}
     if store.has_results():
-        return {"results_source": "data", "results_key": store.folder.name}
+        return computed
     exact, closest = _committed(module, cfg)
     if exact is not None:
-        return {"results_source": "committed", "results_key": exact.folder.name}
+        return {"results_source": "committed", "results_key": exact.folder.name, "results": COMMITTED_TABLE}
     if closest is not None and cfg.stale_results == "plot":
-        return {"results_source": "committed-stale", "results_key": closest.folder.name,
+        return {"results_source": "committed-stale", "results_key": closest.folder.name, "results": COMMITTED_TABLE,
                 "stale": stale_reasons(closest.meta, store.key_material)}
-    return {"results_source": "data", "results_key": store.folder.name}
+    return computed
 
 
 def save(module: ModuleType, fig, cfg: DictConfig, extra: dict[str, Any] | None = None) -> list:
@@ -154,8 +156,7 @@ def save(module: ModuleType, fig, cfg: DictConfig, extra: dict[str, Any] | None 
 
     store = results_store(module, cfg)
     prov = provenance(store.key, str(cfg.profile.name),
-                      {"figure": module.FIGURE, "results": str(store.results_path.name),
-                       **results_source(module, cfg), **(extra or {})})
+                      {"figure": module.FIGURE, **results_source(module, cfg), **(extra or {})})
     return save_figure(fig, resolve_path(cfg.paths.figures_dir) / module.FIGURE, prov)
 
 

@@ -62,9 +62,13 @@ class ResultStore:
     def load(self) -> pd.DataFrame:
         return pd.read_csv(self.results_path)
 
-    def write_meta(self) -> None:
+    def meta_text(self) -> str:
+        """``meta.json``: the figure, the key and what it hashes (resolved config, code version)."""
         meta = {"figure": self.figure, "key": self.key, **self.key_material}
-        atomic_write_text(self.folder / "meta.json", json.dumps(meta, indent=1, sort_keys=True, default=str) + "\n")
+        return json.dumps(meta, indent=1, sort_keys=True, default=str) + "\n"
+
+    def write_meta(self) -> None:
+        atomic_write_text(self.folder / "meta.json", self.meta_text())
 
 
 def store_for(data_dir: Path, figure: str, resolved: dict[str, Any]) -> ResultStore:
@@ -142,8 +146,7 @@ def commit_results(store: ResultStore, committed_dir: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     data = gzip.compress(store.results_path.read_bytes(), compresslevel=9, mtime=0)
     atomic_write_bytes(folder / COMMITTED_TABLE, data)
-    meta = {"figure": store.figure, "key": store.key, **store.key_material}
-    atomic_write_text(folder / "meta.json", json.dumps(meta, indent=1, sort_keys=True, default=str) + "\n")
+    atomic_write_text(folder / "meta.json", store.meta_text())
     return folder
 
 
