@@ -89,11 +89,23 @@ def test_bad_stale_option_names_the_parameter(tmp_path):
         exp.load_or_compute(compose("figures", [*SMALL, *paths(tmp_path), "stale_results=maybe"]), progress=False)
 
 
-def test_profile_estimate_scales_a_timed_fraction():
+def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     from aiotlib.experiments.bench import estimate_markdown, estimate_profile
 
-    est = estimate_profile("tiny", ["coverage_vs_density"], stride=2, progress=False, overrides=SMALL[1:])
+    overrides = [*SMALL[1:], *paths(tmp_path)]
+    est = estimate_profile("tiny", ["coverage_vs_density"], stride=2, progress=False, overrides=overrides)
     (row,) = est["figures"]
     assert row["parts"] == 2 and row["sampled"] == ["fov60_fmax0.1_rho0.02"]  # parts 0, 2, ...: the first
-    assert row["estimate_s"] == pytest.approx(2 * row["sampled_s"][0])
+    assert row["estimate_s"] == pytest.approx(2 * row["sampled_s"][0]) and row["skipped"] == []
     assert "| coverage_vs_density | 2 | 1 |" in "\n".join(estimate_markdown(est))
+    # the sampled part went into the figure's store: the sweep skips it, a second estimate too
+    cfg = compose("figures", ["profile=tiny", *overrides])
+    store = results_store(exp, cfg)
+    assert store.part_path("fov60_fmax0.1_rho0.02").exists()
+    monkeypatch.setattr(exp, "compute_part", must_not_compute)
+    again = estimate_profile("tiny", ["coverage_vs_density"], stride=2, progress=False, overrides=overrides)
+    assert again["figures"][0]["skipped"] == ["fov60_fmax0.1_rho0.02"] and again["figures"][0]["sampled"] == []
+    original = pd.read_csv(store.part_path("fov60_fmax0.1_rho0.02"))
+    monkeypatch.undo()
+    full = exp.load_or_compute(cfg, progress=False)  # computes only the other part
+    pd.testing.assert_frame_equal(full[full.density == 0.02].reset_index(drop=True), original)

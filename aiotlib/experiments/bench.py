@@ -212,10 +212,18 @@ def write_markdown(data: dict[str, Any]) -> str:
 
 def estimate_profile(profile: str, figures: list[str], stride: int, progress: bool = True,
                      overrides: list[str] | None = None) -> dict[str, Any]:
-    """Time every ``stride``-th part of each figure under ``profile``; scale to all parts."""
+    """Time every ``stride``-th part of each figure under ``profile``; scale to all parts.
+
+    Each sampled part is computed into the figure's results store (as a sweep shard would write
+    it), so the work counts towards the real sweep: ``make sweep`` / ``make figures`` later skip
+    those parts. A sampled part that is already in the store is not recomputed and not timed
+    (``skipped``); the estimate scales the timed parts by ``parts / timed``.
+    """
     from tqdm.auto import tqdm
 
+    from aiotlib.experiments.common import results_store
     from aiotlib.experiments.run_figures import FIGURES
+    from aiotlib.experiments.store import compute_parts
 
     cfg = compose("figures", [f"profile={profile}", *(overrides or [])])
     rows = []
@@ -224,14 +232,20 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
         module.validate(cfg)
         params = module.part_params(cfg)
         ids = list(params)
-        sample = ids[::stride]
-        times = []
+        store = results_store(module, cfg)
+        sample, timed_ids, times, skipped = ids[::stride], [], [], []
         for pid in tqdm(sample, desc=f"estimate {name} [{profile}]", unit="part", disable=not progress):
+            if store.part_path(pid).exists():
+                skipped.append(pid)
+                continue
             t0 = time.perf_counter()
-            module.compute_part(cfg, *params[pid])
+            compute_parts(store, ids, lambda p: module.compute_part(cfg, *params[p]), progress=False,
+                          only=[pid], assemble=False)
             times.append(time.perf_counter() - t0)
-        rows.append({"figure": name, "parts": len(ids), "sampled": sample, "sampled_s": times,
-                     "estimate_s": sum(times) * len(ids) / len(sample)})
+            timed_ids.append(pid)
+        rows.append({"figure": name, "parts": len(ids), "sampled": timed_ids, "sampled_s": times,
+                     "skipped": skipped, "store": str(store.folder),
+                     "estimate_s": sum(times) * len(ids) / len(times) if times else float("nan")})
     return {"profile": profile, "stride": stride, "figures": rows,
             "total_estimate_s": sum(r["estimate_s"] for r in rows)}
 
@@ -243,7 +257,8 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
         "",
         f"`make bench-paper` computed every {est['stride']}-th part (scenario) of each figure below in one "
         "process, timed each, and scaled the sum by parts / sampled parts. One process on one core; "
-        "`make sweep JOBS=k` divides the wall time by about k.",
+        "`make sweep JOBS=k` divides the wall time by about k. The sampled parts are kept in the "
+        "figure's results store, so a later sweep of the same code and config skips them.",
         "",
         "| figure | parts | sampled | sampled time (s) | estimate, all parts (h) |",
         "|---|---|---|---|---|",
