@@ -178,8 +178,48 @@ def provenance(config_hash: str, profile: str, extra: dict[str, Any] | None = No
     }
 
 
+def declutter_tick_labels(fig, pad_px: float = 1.0) -> int:
+    """Blank the major tick labels that would overlap a neighbour (e.g. a log axis with ticks at
+    many swept densities), keeping the first and the last; the ticks themselves stay. Axes that
+    share a ticker are decided once. Returns the number of labels blanked (0: figure unchanged)."""
+    from matplotlib.ticker import FuncFormatter
+
+    fig.canvas.draw()
+    blanked, seen = 0, set()
+    for ax in fig.axes:
+        for axis, along in ((ax.xaxis, 0), (ax.yaxis, 1)):
+            if id(axis.major) in seen:
+                continue
+            seen.add(id(axis.major))
+            shown = [(loc, t) for loc, t in zip(axis.get_majorticklocs(), axis.get_ticklabels())
+                     if t.get_visible() and t.get_text()]
+            if len(shown) < 3:
+                continue
+            boxes = {loc: t.get_window_extent() for loc, t in shown}
+            spans = {loc: (b.y0, b.y1) if along else (b.x0, b.x1) for loc, b in boxes.items()}
+            order = sorted(spans, key=lambda loc: spans[loc][0])
+            keep = [order[0]]
+            for loc in order[1:]:
+                if spans[loc][0] >= spans[keep[-1]][1] + pad_px:
+                    keep.append(loc)
+            if order[-1] not in keep:  # the last one is shown; drop kept ones it would overlap
+                while len(keep) > 1 and spans[order[-1]][0] < spans[keep[-1]][1] + pad_px:
+                    keep.pop()
+                keep.append(order[-1])
+            if len(keep) == len(order):
+                continue
+            text = {loc: t.get_text() for loc, t in shown}
+            kept = set(keep)
+            blanked += len(order) - len(keep)
+            axis.set_major_formatter(FuncFormatter(
+                lambda x, pos, text=text, kept=kept: text.get(x, "") if x in kept else ""))
+    return blanked
+
+
 def save_figure(fig, stem: str | Path, prov: dict[str, Any]) -> list[Path]:
-    """Write ``stem``.pdf/.png (deterministic, provenance in metadata) and ``stem``.json."""
+    """Write ``stem``.pdf/.png (deterministic, provenance in metadata) and ``stem``.json; overlapping
+    tick labels are thinned first (:func:`declutter_tick_labels`)."""
+    declutter_tick_labels(fig)
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     summary = json.dumps(prov, sort_keys=True)

@@ -109,3 +109,38 @@ def test_code_version_ignores_presentation_modules(tmp_path):
     assert code_version(pkg) == before
     (pkg / "model" / "energy.py").write_text("x = 2\n")
     assert code_version(pkg) != before
+
+
+def test_overlapping_tick_labels_are_thinned():
+    """A log axis with ticks at 16 swept densities (the paper profile's): after thinning no two
+    shown labels overlap, the first and last stay, the ticks stay; a second pass changes nothing,
+    and a figure without overlaps is left alone."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FixedLocator, NullLocator, StrMethodFormatter
+
+    from aiotlib.plotting import declutter_tick_labels
+
+    sweep = [0.01, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+    fig, axes = plt.subplots(2, 2, sharey=True, figsize=(6, 4))
+    for ax in axes.flat:
+        ax.plot([0, 1], [0.01, 1])
+        ax.set_yscale("log")
+        ax.yaxis.set_major_locator(FixedLocator(sweep))
+        ax.yaxis.set_major_formatter(StrMethodFormatter("{x:g}"))
+        ax.yaxis.set_minor_locator(NullLocator())
+    assert declutter_tick_labels(fig) > 0
+    fig.canvas.draw()
+    labels = [t for t in axes[0][0].get_yticklabels() if t.get_text()]
+    texts = [t.get_text() for t in labels]
+    assert texts[0] == "0.01" and texts[-1] == "1" and len(axes[0][0].get_yticks()) == len(sweep)
+    spans = sorted((t.get_window_extent().y0, t.get_window_extent().y1) for t in labels)
+    assert all(b[0] >= a[1] for a, b in zip(spans, spans[1:]))
+    assert declutter_tick_labels(fig) == 0
+    plt.close(fig)
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    assert declutter_tick_labels(fig) == 0
+    plt.close(fig)
