@@ -190,12 +190,12 @@ def declutter_tick_labels(fig, pad_px: float = 1.0) -> int:
         for axis, along in ((ax.xaxis, 0), (ax.yaxis, 1)):
             if id(axis.major) in seen:
                 continue
-            seen.add(id(axis.major))
-            shown = [(loc, t) for loc, t in zip(axis.get_majorticklocs(), axis.get_ticklabels())
-                     if t.get_visible() and t.get_text()]
-            if len(shown) < 3:
+            shown = {loc: t for loc, t in zip(axis.get_majorticklocs(), axis.get_ticklabels())
+                     if t.get_visible() and t.get_text()}
+            if len(shown) < 3:  # e.g. a shared axis whose labels another axes draws: decide there
                 continue
-            boxes = {loc: t.get_window_extent() for loc, t in shown}
+            seen.add(id(axis.major))
+            boxes = {loc: t.get_window_extent() for loc, t in shown.items()}
             spans = {loc: (b.y0, b.y1) if along else (b.x0, b.x1) for loc, b in boxes.items()}
             order = sorted(spans, key=lambda loc: spans[loc][0])
             keep = [order[0]]
@@ -208,11 +208,9 @@ def declutter_tick_labels(fig, pad_px: float = 1.0) -> int:
                 keep.append(order[-1])
             if len(keep) == len(order):
                 continue
-            text = {loc: t.get_text() for loc, t in shown}
-            kept = set(keep)
             blanked += len(order) - len(keep)
-            axis.set_major_formatter(FuncFormatter(
-                lambda x, pos, text=text, kept=kept: text.get(x, "") if x in kept else ""))
+            text = {loc: shown[loc].get_text() for loc in keep}
+            axis.set_major_formatter(FuncFormatter(lambda x, pos, text=text: text.get(x, "")))
     return blanked
 
 
