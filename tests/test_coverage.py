@@ -132,8 +132,7 @@ def test_coverage_in_unit_interval_and_monotone_in_devices(n, fov, seed):
 
 
 def test_chunking_and_footprint_reuse_are_bit_identical():
-    """Within a kernel, chunking windows and reusing footprints change no bit; the two kernels
-    (window-by-window below SPARSE_MAX_POINTS, tiled when the footprints exceed the budget) agree."""
+    """Within a kernel, chunking windows and reusing footprints (as a list or packed) change no bit."""
     from aiotlib.model.coverage import _tiled_miss_sums, pack_footprints
 
     g = np.random.default_rng(3)
@@ -158,6 +157,38 @@ def test_chunking_and_footprint_reuse_are_bit_identical():
     np.testing.assert_allclose(a.time_coverage_map, b.time_coverage_map, rtol=1e-12, atol=1e-12)
     # the map's spatial mean is the mean effective coverage
     assert a.time_coverage_map.mean() == pytest.approx(a.mean_effective_coverage, rel=1e-12)
+
+
+@pytest.mark.parametrize("deviating", ["few", "most"])
+def test_kernel_choice_follows_the_deviating_fraction(deviating):
+    """The window kernel runs where at most WINDOW_MAX_DEVIATING of the (device, window) pairs differ
+    from the device's modal count, the tiled one elsewhere; both give the same numbers, whichever
+    footprints (none, a list, packed) are passed."""
+    from aiotlib.model import coverage as cov
+
+    g = np.random.default_rng(11)
+    grid = EvaluationGrid(4.0, 0.1)
+    layout = random_layout(g, 8, 180.0)
+    counts = np.tile(g.integers(0, 5, size=(8, 1)), (1, 10))
+    if deviating == "few":
+        counts[0, 3] += 2  # 1 of 80 pairs
+    else:
+        counts = counts + g.integers(1, 4, size=counts.shape) * (g.random(counts.shape) < 0.8)
+    frac = float((counts != cov.row_modes(np.ascontiguousarray(counts, dtype=np.int64))[:, None]).mean())
+    base = cov.window_baseline(counts, grid)
+    assert (base is not None) == (frac <= cov.WINDOW_MAX_DEVIATING) == (deviating == "few")
+    fps = footprints(layout, grid)
+    packed = cov.pack_footprints(fps)
+    assert all(np.array_equal(p.log_miss, f.log_miss) and (p.iy0, p.iy1, p.ix0, p.ix1) == (f.iy0, f.iy1, f.ix0, f.ix1)
+               for p, f in zip(packed.footprints(), fps))
+    miss, cmap = cov._tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
+    for kwargs in ({}, {"fps": fps}, {"packed": packed}):
+        res = evaluate_counts(layout, counts, grid, with_map=True, **kwargs)
+        if deviating == "most":  # the tiled kernel itself: bit for bit
+            np.testing.assert_array_equal(res.window_effective_coverage, 1 - miss / grid.n_points)
+        else:
+            np.testing.assert_allclose(res.window_effective_coverage, 1 - miss / grid.n_points, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(res.time_coverage_map, cmap / counts.shape[1], rtol=1e-12, atol=1e-12)
 
 
 def test_instantaneous_coverage_is_eq9():

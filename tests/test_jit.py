@@ -119,7 +119,10 @@ def test_batched_sparse_coverage_equals_the_tiled_kernel(counts_kind):
         counts = np.full((3, 6, 8), 2, dtype=np.int64)
         counts += (g.random((3, 6, 8)) < 0.2).astype(np.int64) - (g.random((3, 6, 8)) < 0.2).astype(np.int64)
         counts[1, 2, 5] = 0
-    out = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, counts, grid.n_points)
+    from aiotlib.model.coverage import product_factors
+
+    out = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, *product_factors(bank.log_miss, bank.ptr),
+                                  counts, grid.n_points)
     for b, lay in enumerate(layouts):
         ref = evaluate_counts(lay, counts[b], grid).window_effective_coverage
         np.testing.assert_allclose(out[b], ref, rtol=1e-12, atol=1e-14)

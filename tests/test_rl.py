@@ -113,3 +113,26 @@ def test_reward_curve_can_be_plotted(tmp_path):
     assert (tmp_path / "curve.png").stat().st_size > 1000
     ax = fig.axes[0]
     assert len(ax.lines) >= 2 and len(ax.lines[0].get_xdata()) == res.episode_returns.size
+
+
+def test_footprint_bank_grows_with_its_product_factors():
+    """Slots added over two batches: the bank's factors equal those of the whole bank at once."""
+    from aiotlib.methods.rl import FootprintBank, starting_deployment
+    from aiotlib.model.coverage import product_factors
+
+    scenario, method = tiny()
+    start, _ = starting_deployment(scenario, method, derive_rng(0, "bank"))
+    space = action_space(scenario, method)
+    bank = FootprintBank(start, space, scenario, EvaluationGrid(scenario.region_m, method.training_resolution_m))
+    g = np.random.default_rng(2)
+    n = start.n_devices
+    for _ in range(2):
+        moves = g.integers(0, len(space.offsets_m), size=(3, n))
+        orients = g.integers(0, len(space.orientations_deg), size=(3, n))
+        slots = bank.slots(moves, orients)
+        assert slots.min() >= 0 and slots.max() < bank.ptr.size - 1
+    miss, inverse, deepest = product_factors(bank.log_miss, bank.ptr)
+    np.testing.assert_array_equal(bank.miss, miss)
+    np.testing.assert_array_equal(bank.inverse, inverse)
+    np.testing.assert_array_equal(bank.deepest, deepest)
+    assert bank.miss.shape == bank.log_miss.shape == bank.index.shape and bank.deepest.shape == (bank.ptr.size - 1,)

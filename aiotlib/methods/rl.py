@@ -34,7 +34,7 @@ import numpy as np
 import torch
 
 from aiotlib.config import RLMethodConfig, ScenarioConfig, method_from
-from aiotlib.model.coverage import sparse_footprints
+from aiotlib.model.coverage import product_factors, sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.energy import simulate_periodic_counts
 from aiotlib.model.geometry import EvaluationGrid, orientation_set
@@ -132,7 +132,8 @@ class FootprintBank:
 
     Slot ``slot[j, m, o]`` (-1 until needed) indexes a CSR bank
     (:class:`~aiotlib.model.coverage.SparseFootprints`); the footprints a batch needs that are not
-    there yet are computed together, vectorised (:func:`~aiotlib.model.coverage.sparse_footprints`).
+    there yet are computed together, vectorised (:func:`~aiotlib.model.coverage.sparse_footprints`),
+    with the kernel's product factors (:func:`~aiotlib.model.coverage.product_factors`).
     """
 
     def __init__(self, start: Deployment, space: ActionSpace, scenario: ScenarioConfig, grid: EvaluationGrid):
@@ -141,6 +142,9 @@ class FootprintBank:
         self.ptr = np.zeros(1, dtype=np.int64)
         self.index = np.zeros(0, dtype=np.int64)
         self.log_miss = np.zeros(0)
+        self.miss = np.zeros(0)  # exp(log_miss), exp(-log_miss) and -min log_miss per slot: the kernel's
+        self.inverse = np.zeros(0)  # product path, computed once per footprint
+        self.deepest = np.zeros(0)
 
     def positions(self, device: np.ndarray, move: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions after a move, clipped to the region."""
@@ -161,6 +165,10 @@ class FootprintBank:
             self.ptr = np.concatenate([self.ptr, self.ptr[-1] + new.ptr[1:]])
             self.index = np.concatenate([self.index, new.index])
             self.log_miss = np.concatenate([self.log_miss, new.log_miss])
+            miss, inverse, deepest = product_factors(new.log_miss, new.ptr)
+            self.miss = np.concatenate([self.miss, miss])
+            self.inverse = np.concatenate([self.inverse, inverse])
+            self.deepest = np.concatenate([self.deepest, deepest])
             slots = self.slot[device, moves, orients]
         return slots
 
@@ -185,7 +193,8 @@ def run_episodes(
     counts = simulate_periodic_counts(f.ravel(), phases, horizon, w, scenario.energy, rng, method.t_on_tti)
     counts = counts.reshape(b, n, -1)  # (B, N, K)
     slots = bank.slots(moves, orients)
-    eff = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, counts, bank.grid.n_points)  # (B, K)
+    eff = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, bank.miss, bank.inverse, bank.deepest,
+                                  counts, bank.grid.n_points)  # (B, K)
     energy_term = 1.0 - counts.mean(axis=1) / w  # eq. (10), first term, per window: (B, K)
     discount = method.gamma ** np.arange(counts.shape[2])
     returns = ((energy_term + method.mu * eff) * discount).sum(axis=1)

@@ -349,24 +349,37 @@ class CoverageResult:
 
 
 #: The window-by-window kernel needs a whole-grid accumulator; up to this many points (h >= 2 cm on
-#: 20 m) it stays in cache and that kernel is used, above it the tiled one.
+#: 20 m) it stays in cache and that kernel may be used, above it the tiled one always is.
 SPARSE_MAX_POINTS = 1_000_000
+
+#: The window-by-window kernel is used only while at most this fraction of the (device, window)
+#: pairs deviate from the device's modal count; above it the tiled kernel is faster (BENCHMARKS.md,
+#: README "Coverage kernel": at 67 % deviating, t_ev = 1 s, f_max = 0.1, the tiled kernel takes
+#: 0.6x the window kernel's time with cached footprints; at 32 % and below the window kernel 0.5x
+#: the tiled one's).
+WINDOW_MAX_DEVIATING = 0.5
 
 
 def window_baseline(counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray | None:
     """Baseline counts ``b_j`` (each device's modal window count) for the window-by-window kernel
-    (:func:`aiotlib.model.jit.window_miss_sums`), or None where the tiled kernel is used (grids of
-    more than ``SPARSE_MAX_POINTS`` points).
+    (:func:`aiotlib.model.jit.window_miss_sums`), or None where the tiled kernel is used: grids of
+    more than ``SPARSE_MAX_POINTS`` points, or counts of which more than ``WINDOW_MAX_DEVIATING``
+    of the (device, window) pairs differ from the device's mode.
 
     That kernel's work per window is proportional to the devices whose count differs from ``b_j``:
     few where few devices sense (short t_ev or small f_max; the mode is then 0) or few requests are
     refused (a static period that divides the window: the mode is the number of requests).
     Measured at h = 5 cm, N = 400 (``BENCHMARKS.md``): 26x faster than the tiled kernel at
-    t_ev = 10 ms, f_max = 0.1 (5 % of the pairs deviate), 1.1-2x where two thirds deviate (t_ev = 1 s).
+    t_ev = 10 ms, f_max = 0.1 (5 % of the pairs deviate); slower than it where two thirds deviate
+    (t_ev = 1 s, f_max = 0.1), hence the threshold.
     """
     if grid.n_points > SPARSE_MAX_POINTS:
         return None
-    return row_modes(np.ascontiguousarray(counts, dtype=np.int64))
+    counts = np.ascontiguousarray(counts, dtype=np.int64)
+    base = row_modes(counts)
+    if np.count_nonzero(counts != base[:, None]) > WINDOW_MAX_DEVIATING * counts.size:
+        return None
+    return base
 
 
 @dataclass(frozen=True)
@@ -392,6 +405,35 @@ class PackedFootprints:
         """The first six arguments of :func:`aiotlib.model.jit.window_miss_sums`."""
         return self.boxes, self.offsets, self.log_miss, self.miss, self.inverse, self.deepest
 
+    def footprints(self) -> list[Footprint]:
+        """The :class:`Footprint` list (views of ``log_miss``, no copy): the tiled kernel's input."""
+        out = []
+        for j, (iy0, iy1, ix0, ix1) in enumerate(self.boxes.tolist()):
+            lm = self.log_miss[self.offsets[j]:self.offsets[j + 1]].reshape(iy1 - iy0, ix1 - ix0)
+            out.append(Footprint(iy0, iy1, ix0, ix1, lm))
+        return out
+
+
+def product_factors(log_miss: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What the window kernels' product path multiplies by, from footprints stored back to back.
+
+    Args:
+        log_miss: ``log(1 - p)`` of S footprints, device s at ``log_miss[offsets[s]:offsets[s + 1]]``.
+        offsets: int64 (S + 1,).
+
+    Returns:
+        ``miss = exp(log_miss)``, ``inverse = exp(-log_miss)`` (inf where ``p = 1``), both shaped
+        like ``log_miss``, and ``deepest`` (S,), ``-min log_miss`` of each footprint (0 if empty).
+    """
+    with np.errstate(over="ignore"):
+        miss, inverse = np.exp(log_miss), np.exp(-log_miss)
+    sizes = np.diff(offsets)
+    deepest = np.zeros(sizes.shape[0])
+    nonempty = sizes > 0
+    if nonempty.any():
+        deepest[nonempty] = -np.minimum.reduceat(log_miss, offsets[:-1][nonempty])
+    return miss, inverse, np.maximum(deepest, 0.0)
+
 
 def pack_footprints(fps: list[Footprint]) -> PackedFootprints:
     """:class:`PackedFootprints` of a list of footprints (compute once per layout, reuse across runs)."""
@@ -399,13 +441,7 @@ def pack_footprints(fps: list[Footprint]) -> PackedFootprints:
     sizes = np.array([fp.log_miss.size for fp in fps], dtype=np.int64)
     offsets = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
     flat = np.concatenate([fp.log_miss.ravel() for fp in fps]) if fps else np.zeros(0)
-    with np.errstate(over="ignore"):
-        miss, inverse = np.exp(flat), np.exp(-flat)
-    deepest = np.zeros(len(fps))
-    nonempty = sizes > 0
-    if nonempty.any():
-        deepest[nonempty] = -np.minimum.reduceat(flat, offsets[:-1][nonempty])
-    return PackedFootprints(boxes, offsets, flat, miss, inverse, np.maximum(deepest, 0.0))
+    return PackedFootprints(boxes, offsets, flat, *product_factors(flat, offsets))
 
 
 def evaluate_counts(
@@ -430,9 +466,9 @@ def evaluate_counts(
         memory_budget_bytes: bound on the tile accumulator; windows are processed in chunks.
 
     Two kernels give the same numbers (tested): the tiled one (every window, tile by tile) and,
-    on a grid of at most ``SPARSE_MAX_POINTS`` points, the compiled window-by-window one, which
-    visits per window only the devices whose count differs from their modal count
-    (:func:`window_baseline`, :func:`aiotlib.model.jit.window_miss_sums`).
+    on a grid of at most ``SPARSE_MAX_POINTS`` points where few counts deviate from their device's
+    modal count, the compiled window-by-window one, which visits per window only the devices
+    whose count differs (:func:`window_baseline`, :func:`aiotlib.model.jit.window_miss_sums`).
 
     Returns:
         A :class:`CoverageResult`.
@@ -458,6 +494,8 @@ def evaluate_counts(
                                               base, grid.n_side, with_map)
         map_sum = flat_map.reshape(grid.n_side, grid.n_side) if with_map else None
     else:
+        if fps is None and packed is not None:
+            fps = packed.footprints()
         miss_sum, map_sum = _tiled_miss_sums(layout, counts, grid, fps, with_map, memory_budget_bytes)
     eff = 1.0 - miss_sum / grid.n_points
     cmap = None if map_sum is None else map_sum / counts.shape[1]

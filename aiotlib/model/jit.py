@@ -151,15 +151,17 @@ def periodic_window_counts(
 
 @njit(cache=True)
 def batched_sparse_coverage(
-    slots: np.ndarray, ptr: np.ndarray, index: np.ndarray, log_miss: np.ndarray, counts: np.ndarray,
-    n_points: int,
+    slots: np.ndarray, ptr: np.ndarray, index: np.ndarray, log_miss: np.ndarray, miss: np.ndarray,
+    inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, n_points: int,
 ) -> np.ndarray:
     """``EffCov_b(w)`` of B configurations at once from a bank of sparse footprints.
 
     Loop form of :func:`aiotlib.model.coverage.effective_coverage_sparse` (eq. 7 with eq. 6):
     ``S_b,w(i) = sum_j n_bj(w) log(1 - p_{s_bj}(i))``, ``EffCov = 1 - mean_i exp(S(i))``; device j
     of configuration b uses footprint ``s_bj = slots[b, j]``, whose entries are
-    ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``.
+    ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``, with ``miss = exp(log_miss)``,
+    ``inverse = exp(-log_miss)`` and ``deepest[s] = -min log_miss[...]`` beside them (computed once
+    per footprint by the bank, :class:`aiotlib.methods.rl.FootprintBank`).
 
     As in :func:`window_miss_sums`, each configuration starts from its devices' modal counts
     ``c_j`` (:func:`row_modes`): ``S_c`` and ``sum_i exp(S_c(i))`` once, then per window only the
@@ -172,21 +174,6 @@ def batched_sparse_coverage(
     """
     n_batch, n_dev, n_win = counts.shape
     out = np.empty((n_batch, n_win))
-    n_slots = ptr.shape[0] - 1
-    miss = np.empty(log_miss.shape[0])  # m and 1 / m of the slots this batch uses, filled once
-    inverse = np.empty(log_miss.shape[0])
-    deepest = np.zeros(n_slots)
-    ready = np.zeros(n_slots, dtype=np.bool_)
-    for e in range(n_batch):
-        for j in range(n_dev):
-            sl = slots[e, j]
-            if ready[sl]:
-                continue
-            for q in range(ptr[sl], ptr[sl + 1]):
-                miss[q] = math.exp(log_miss[q])
-                inverse[q] = math.exp(-log_miss[q])
-                deepest[sl] = max(deepest[sl], -log_miss[q])
-            ready[sl] = True
     s_base = np.empty(n_points)
     miss_base = np.empty(n_points)
     s = np.empty(n_points)
