@@ -174,3 +174,50 @@ def test_deferred_requests_are_served_late_never_early():
     later[2, 0] = later[5, 0] = True
     np.testing.assert_array_equal(simulate_energy(later, e, harvests=rich).sensed,
                                   simulate_energy(later, e, harvests=rich, defer=True).sensed)
+
+
+def test_harvest_times_are_bernoulli_harvests():
+    """Geometric gaps give Bernoulli(lambda) harvests: rate lambda per TTI, independent TTIs (the
+    number of harvests of a device in T TTIs is Binomial(T, lambda): mean and variance), the
+    matrix and the times agree, and a small block (top-up draws) changes nothing but the stream."""
+    from aiotlib.model.energy import draw_harvest_times, draw_harvests
+
+    e = EnergyModel(0.1, 0.1, 10)
+    n_tti, n_dev = 2000, 3000
+    times = draw_harvest_times(e, n_tti, n_dev, np.random.default_rng(1))
+    assert times.min() >= 0 and times.max() <= n_tti and np.all(np.diff(times, axis=1) >= 0)
+    real = times < n_tti
+    assert np.all(np.diff(np.where(real, times, -1), axis=1)[real[:, 1:]] > 0)  # one harvest per TTI at most
+    per_device = real.sum(axis=1)
+    mean, var = n_tti * 0.1, n_tti * 0.1 * 0.9
+    assert abs(per_device.mean() - mean) < 5 * np.sqrt(var / n_dev)
+    assert abs(per_device.var() / var - 1) < 0.15
+    matrix = draw_harvests(e, n_tti, n_dev, np.random.default_rng(1))
+    assert matrix.shape == (n_tti, n_dev) and np.array_equal(matrix.sum(axis=0), per_device)
+    assert np.array_equal(np.sort(np.nonzero(matrix.T)[1]), np.sort(times[real]))
+    by_tti = matrix.mean(axis=1)  # every TTI has rate lambda (first and last included)
+    assert abs(by_tti[:100].mean() - 0.1) < 0.01 and abs(by_tti[-100:].mean() - 0.1) < 0.01
+    small = draw_harvest_times(e, n_tti, 50, np.random.default_rng(2), block=7)
+    assert np.all(np.diff(small, axis=1) >= 0) and abs((small < n_tti).sum(axis=1).mean() - mean) < 15
+
+
+@given(
+    n_dev=st.integers(1, 6), n_tti=st.integers(1, 700), window=st.integers(1, 80), t_on=st.integers(1, 3),
+    lam=st.sampled_from([0.05, 0.1, 0.5, 1.0]), f_max=st.sampled_from([0.001, 0.01, 0.1, 0.3]),
+    capacity=st.sampled_from([1.0, 3.0, 10.0]), seed=st.integers(0, 2**32 - 1),
+)
+def test_event_counts_equal_the_tti_loop(n_dev, n_tti, window, t_on, lam, f_max, capacity, seed):
+    """static_window_counts == window_counts(simulate_energy(periodic_requests)) from the same
+    generator state, bit for bit (duty cycles from 0 to f_max, any horizon and window)."""
+    from aiotlib.model.energy import static_window_counts
+
+    if window > n_tti:
+        window = n_tti
+    e = EnergyModel(lam, f_max, capacity)
+    g = np.random.default_rng(seed)
+    f = g.choice([0.0, f_max / 2, f_max], size=n_dev)
+    ph = g.random(n_dev)
+    fast = static_window_counts(f, ph, n_tti, window, e, np.random.default_rng(seed + 1), t_on_tti=t_on)
+    req = periodic_requests(f, ph, n_tti, t_on)
+    slow = window_counts(simulate_energy(req, e, rng=np.random.default_rng(seed + 1)).sensed, window)
+    np.testing.assert_array_equal(fast, slow)

@@ -24,7 +24,7 @@ from fractions import Fraction
 import numpy as np
 
 from aiotlib.errors import ConfigError
-from aiotlib.model.jit import battery_trace, binomial_cdf_table, periodic_window_counts
+from aiotlib.model.jit import battery_trace, binomial_cdf_table, event_window_counts, periodic_window_counts
 
 #: Largest denominator used to read a float such as 0.001 as the rational 1/1000.
 _MAX_DENOMINATOR = 10**6
@@ -102,9 +102,53 @@ class EnergyTrace:
     max_battery_quanta: np.ndarray
 
 
+def _geometric(lam: float, shape: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
+    """``Geometric(lam)`` on {1, 2, ...} by inversion, ``1 + floor(log(U) / log(1 - lam))`` with U in
+    (0, 1] (``P(G > m) = (1 - lam)^m``); one uniform per draw, several times faster than
+    ``Generator.geometric``. ``lam = 1`` gives 1."""
+    u = 1.0 - rng.random(shape)  # (0, 1]
+    if lam >= 1.0:
+        return np.ones(shape, dtype=np.int64)
+    return 1 + np.floor(np.log(u) / math.log1p(-lam)).astype(np.int64)
+
+
+def draw_harvest_times(energy: EnergyModel, n_tti: int, n_devices: int, rng: np.random.Generator,
+                       block: int | None = None) -> np.ndarray:
+    """The TTIs in which each device harvests, ascending per device, padded with the sentinel ``T``.
+
+    Independent Bernoulli(lambda) harvests in every TTI (eq. 5) are drawn as their inter-arrival
+    times, ``Geometric(lambda)`` (the same law, about ``lambda T`` draws per device instead of
+    ``T``): device j's k-th harvest is in TTI ``g_1 + ... + g_k - 1``. The draws fill an
+    ``(N, M)`` block (``M = block``, by default the mean count plus 8 standard deviations), then
+    further blocks until every device has passed ``T`` (deterministic for a given generator state
+    and ``block``).
+
+    Returns:
+        int64 array of shape ``(N, H)``, ``H`` the largest number of harvests of a device in ``[0, T)``.
+    """
+    lam = float(energy.harvest_probability)
+    if n_tti <= 0 or n_devices == 0:
+        return np.full((n_devices, 0), n_tti, dtype=np.int64)
+    mean = lam * n_tti
+    if block is None:
+        block = int(math.ceil(mean + 8.0 * math.sqrt(mean * (1.0 - lam)) + 16))
+    times = np.cumsum(_geometric(lam, (n_devices, block), rng), axis=1) - 1
+    while times[:, -1].min() < n_tti:  # some device has not reached T yet: one more block for all
+        times = np.concatenate([times, times[:, -1:] + np.cumsum(_geometric(lam, (n_devices, block), rng), axis=1)],
+                               axis=1)
+    times = np.where(times < n_tti, times, n_tti)
+    width = int((times < n_tti).sum(axis=1).max())
+    return times[:, :width]
+
+
 def draw_harvests(energy: EnergyModel, n_tti: int, n_devices: int, rng: np.random.Generator) -> np.ndarray:
-    """Bernoulli harvest indicators ``E_H(t) > 0``, bool array of shape ``(T, N)``."""
-    return rng.random((n_tti, n_devices)) < energy.harvest_probability
+    """Bernoulli harvest indicators ``E_H(t) > 0``, bool array of shape ``(T, N)``
+    (from :func:`draw_harvest_times`: the same draws give the same harvests)."""
+    times = draw_harvest_times(energy, n_tti, n_devices, rng)
+    out = np.zeros((n_tti, n_devices), dtype=bool)
+    rows, cols = np.nonzero(times < n_tti)
+    out[times[rows, cols], rows] = True
+    return out
 
 
 def simulate_energy(
@@ -253,6 +297,31 @@ def simulate_periodic_counts(
     table = binomial_cdf_table(longest_gap, lam)
     return periodic_window_counts(period, ph, int(n_tti), int(t_on_tti), int(window_tti), int(n_win), int(q_act),
                                   int(q_h), int(energy.capacity_quanta), lam, uniforms, table)
+
+
+def static_window_counts(
+    duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
+    rng: np.random.Generator, t_on_tti: int = 1,
+) -> np.ndarray:
+    """``n_j(w)`` of :func:`periodic_requests` through :func:`simulate_energy`, without a T x N matrix.
+
+    Draws exactly what :func:`simulate_energy` draws (:func:`draw_harvest_times`), so the same
+    generator state gives the same counts as ``window_counts(simulate_energy(periodic_requests(...),
+    energy, rng).sensed, W)``, bit for bit (tested); the battery recursion runs over the requests
+    and harvests only (:func:`aiotlib.model.jit.event_window_counts`).
+
+    Returns:
+        int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
+    """
+    f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
+    if window_tti < 1:
+        raise ConfigError(f"window_tti={window_tti!r} must be >= 1")
+    harvests = draw_harvest_times(energy, n_tti, f.shape[0], rng)
+    active = f > 0
+    period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
+    q_act, q_h = energy.quanta
+    return event_window_counts(period, ph, int(n_tti), int(t_on_tti), int(window_tti), int(n_tti // window_tti),
+                               int(q_act), int(q_h), int(energy.capacity_quanta), np.ascontiguousarray(harvests))
 
 
 def window_counts(sensed: np.ndarray, window_tti: int) -> np.ndarray:

@@ -244,6 +244,58 @@ def batched_sparse_coverage(
 
 
 @njit(cache=True)
+def event_window_counts(period: np.ndarray, phase: np.ndarray, n_tti: int, t_on_tti: int, window_tti: int,
+                        n_windows: int, q_act: int, q_harvest: int, capacity: int,
+                        harvest_times: np.ndarray) -> np.ndarray:
+    """``n_j(w)`` of static periodic schedules through eq. (4), from each device's harvest TTIs.
+
+    Event-driven form of :func:`battery_trace` (no deferral) from an empty battery. Device ``j``
+    asks for the TTIs ``t = ceil(k P_j - phase_j P_j) + b``, ``b < t_on``, ``0 <= t < T`` (the same
+    float expression as :func:`~aiotlib.model.energy.periodic_request_times`), visited in order;
+    before the request at TTI t the battery gains ``q_harvest`` (capped at ``capacity``) for each
+    harvest of a TTI ``< t`` not yet counted (a harvest in TTI t itself arrives after that TTI's
+    consumption, as in the TTI loop); the device senses when the battery holds ``q_act``. Work is
+    proportional to the requests and harvests, not to ``T N``; the counts equal the TTI loop's
+    (tested).
+
+    Args:
+        period: ``P_j = t_on / f_j`` in TTIs, ``inf`` for a device that never asks, shape (N,).
+        phase: ``phase_j`` in [0, 1), shape (N,).
+        harvest_times: int64 (N, H), ascending, padded with the sentinel ``n_tti``.
+
+    Returns:
+        int64 (N, n_windows).
+    """
+    n_dev = period.shape[0]
+    n_harv = harvest_times.shape[1]
+    out = np.zeros((n_dev, n_windows), dtype=np.int64)
+    for j in range(n_dev):
+        p_j = period[j]
+        if not p_j < np.inf:
+            continue
+        offset = phase[j] * p_j
+        battery = 0
+        h = 0
+        k = 0
+        while True:
+            start = int(math.ceil(k * p_j - offset))
+            if start >= n_tti:
+                break
+            k += 1
+            stop = min(start + t_on_tti, n_tti)
+            for t in range(max(start, 0), stop):
+                while h < n_harv and harvest_times[j, h] < t:
+                    battery = min(capacity, battery + q_harvest)
+                    h += 1
+                if battery >= q_act:
+                    battery -= q_act
+                    w = t // window_tti
+                    if w < n_windows:
+                        out[j, w] += 1
+    return out
+
+
+@njit(cache=True)
 def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harvest: int, capacity: int,
                   defer: bool = False):
     """Eq. (4) TTI by TTI for N devices: who senses, and the battery's final, lowest and highest level.

@@ -7,7 +7,14 @@ import numpy as np
 from typing import TYPE_CHECKING
 
 from aiotlib.model.coverage import CoverageResult, evaluate_counts
-from aiotlib.model.energy import EnergyModel, EnergyTrace, periodic_requests, simulate_energy, window_counts
+from aiotlib.model.energy import (
+    EnergyModel,
+    EnergyTrace,
+    periodic_requests,
+    simulate_energy,
+    static_window_counts,
+    window_counts,
+)
 from aiotlib.model.geometry import EvaluationGrid
 
 if TYPE_CHECKING:
@@ -77,9 +84,17 @@ def simulate_trace(dep: "Deployment", rng: np.random.Generator, phase_mode: str 
 def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random") -> np.ndarray:
     """``n_j(w)`` of a deployment operated with its static duty cycles from empty batteries.
 
-    Needs ``dep.energy``; the horizon is ``dep.horizon_tti`` (default: 10 windows).
+    Exactly :func:`simulate_trace` summed per window (the same generator state gives the same
+    counts, bit for bit); for the ``static`` policy without building the ``T x N`` trace
+    (:func:`~aiotlib.model.energy.static_window_counts`). Needs ``dep.energy``; the horizon is
+    ``dep.horizon_tti`` (default: 10 windows).
     """
-    return window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
+    if dep.schedule_policy != "static" or dep.energy is None:
+        return window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
+    horizon = dep.horizon_tti if dep.horizon_tti is not None else 10 * dep.window_tti
+    duty = np.asarray(dep.duty_cycle, dtype=np.float64)
+    phases = draw_phases(duty.shape[0], phase_mode, rng)  # the draws of operate_static_schedule, in its order
+    return static_window_counts(duty, phases, horizon, dep.window_tti, dep.energy, rng, dep.t_on_tti)
 
 
 def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None) -> CoverageResult:
