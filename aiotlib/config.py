@@ -304,6 +304,7 @@ class RLMethodConfig:
     t_on_tti: int = MISSING
     phase: str = MISSING
     device: str = MISSING
+    torch_threads: int = MISSING
 
     def __post_init__(self) -> None:
         _require(self.name in ("rl", "lp_rl"), f"method.name={self.name!r} must be rl or lp_rl for this schema")
@@ -331,6 +332,7 @@ class RLMethodConfig:
         _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
         _require(self.device in DEVICES, f"method.device={self.device!r} must be one of {list(DEVICES)}")
+        _require(self.torch_threads >= 0, f"method.torch_threads={self.torch_threads} must be >= 0 (0: torch's default)")
         init = self.init.get("name") if isinstance(self.init, dict) else None
         _require(init == ("grid" if self.name == "rl" else "lp"),
                  f"method.init.name={init!r}: rl starts from grid, lp_rl from lp")

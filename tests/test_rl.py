@@ -136,3 +136,20 @@ def test_footprint_bank_grows_with_its_product_factors():
     np.testing.assert_array_equal(bank.inverse, inverse)
     np.testing.assert_array_equal(bank.deepest, deepest)
     assert bank.miss.shape == bank.log_miss.shape == bank.index.shape and bank.deepest.shape == (bank.ptr.size - 1,)
+
+
+def test_torch_threads_apply_during_training_only(monkeypatch):
+    import torch
+
+    from aiotlib.errors import ConfigError
+    from aiotlib.methods import rl
+
+    seen = []
+    real = rl.run_episodes
+    monkeypatch.setattr(rl, "run_episodes", lambda *a, **k: (seen.append(torch.get_num_threads()), real(*a, **k))[1])
+    before = torch.get_num_threads()
+    scenario, method = tiny("rl", "method.episodes=32", "method.torch_threads=1")
+    optimize_rl(scenario, method, derive_rng(0, "threads"))
+    assert seen and set(seen) == {1} and torch.get_num_threads() == before
+    with pytest.raises(ConfigError, match="torch_threads"):
+        tiny("rl", "method.torch_threads=-1")

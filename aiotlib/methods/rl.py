@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -239,8 +240,26 @@ def starting_deployment(scenario: ScenarioConfig, method: RLMethodConfig, rng: n
     return result.deployment, result.runtime_s
 
 
+@contextmanager
+def torch_threads(n: int):
+    """Run the block with ``n`` torch intra-op threads (0: leave torch's setting), then restore it."""
+    before = torch.get_num_threads()
+    if n > 0:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
 def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator) -> RLResult:
-    """Train the policy from its starting deployment and return the fixed final deployment."""
+    """Train the policy from its starting deployment and return the fixed final deployment
+    (with ``method.torch_threads`` torch threads)."""
+    with torch_threads(method.torch_threads):
+        return _train(scenario, method, rng)
+
+
+def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator) -> RLResult:
     t0 = time.perf_counter()
     start, init_runtime = starting_deployment(scenario, method, rng)
     space = action_space(scenario, method)

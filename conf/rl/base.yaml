@@ -20,3 +20,5 @@ tolerance: 0.01              # eq. (14): 1 %
 t_on_tti: 1                  # static pattern of the deployed devices, as for grid and LP
 phase: random
 device: cpu                  # cpu | auto (CUDA for the policy when present; the environment is numpy)
+torch_threads: 1             # torch intra-op threads while training (0: torch's default). The tensors are N x 25; with
+                             # torch's 2 threads next to a 2-job sweep the learning step took 15x longer (README)
