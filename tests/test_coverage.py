@@ -132,7 +132,8 @@ def test_coverage_in_unit_interval_and_monotone_in_devices(n, fov, seed):
 
 
 def test_chunking_and_footprint_reuse_are_bit_identical():
-    """Within a kernel, chunking windows and reusing footprints (as a list or packed) change no bit."""
+    """Within a kernel, chunking windows and reusing footprints (as a list or packed) change no bit;
+    the two kernels agree."""
     from aiotlib.model.coverage import _tiled_miss_sums, pack_footprints
 
     g = np.random.default_rng(3)
@@ -142,10 +143,13 @@ def test_chunking_and_footprint_reuse_are_bit_identical():
     fps = footprints(layout, grid)
     a = evaluate_counts(layout, counts, grid, with_map=True)
     c = evaluate_counts(layout, counts, grid, with_map=True, fps=fps)
-    d = evaluate_counts(layout, counts, grid, with_map=True, packed=pack_footprints(fps))
-    for other in (c, d):
-        np.testing.assert_array_equal(a.window_effective_coverage, other.window_effective_coverage)
-        np.testing.assert_array_equal(a.time_coverage_map, other.time_coverage_map)
+    d = evaluate_counts(layout, counts, grid, with_map=True, packed=pack_footprints(fps))  # window kernel
+    e = evaluate_counts(layout, counts, grid, with_map=True, packed=pack_footprints(footprints(layout, grid)))
+    for one, other in ((a, c), (d, e)):
+        np.testing.assert_array_equal(one.window_effective_coverage, other.window_effective_coverage)
+        np.testing.assert_array_equal(one.time_coverage_map, other.time_coverage_map)
+    np.testing.assert_allclose(a.window_effective_coverage, d.window_effective_coverage, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a.time_coverage_map, d.time_coverage_map, rtol=1e-12, atol=1e-12)
     tiled = [_tiled_miss_sums(layout, counts, grid, f, True, budget)
              for f in (None, fps) for budget in (2**26, 8 * 128 * 128 * 2)]
     for miss, cmap in tiled[1:]:
@@ -160,10 +164,10 @@ def test_chunking_and_footprint_reuse_are_bit_identical():
 
 
 @pytest.mark.parametrize("deviating", ["few", "most"])
-def test_kernel_choice_follows_the_deviating_fraction(deviating):
-    """The window kernel runs where at most WINDOW_MAX_DEVIATING of the (device, window) pairs differ
-    from the device's modal count, the tiled one elsewhere; both give the same numbers, whichever
-    footprints (none, a list, packed) are passed."""
+def test_kernel_choice_follows_the_deviating_fraction(deviating, monkeypatch):
+    """Without packed footprints the window kernel runs where at most WINDOW_MAX_DEVIATING of the
+    (device, window) pairs differ from the device's modal count, the tiled one elsewhere; with
+    packed footprints always the window kernel. Same numbers whichever runs."""
     from aiotlib.model import coverage as cov
 
     g = np.random.default_rng(11)
@@ -174,20 +178,19 @@ def test_kernel_choice_follows_the_deviating_fraction(deviating):
         counts[0, 3] += 2  # 1 of 80 pairs
     else:
         counts = counts + g.integers(1, 4, size=counts.shape) * (g.random(counts.shape) < 0.8)
-    frac = float((counts != cov.row_modes(np.ascontiguousarray(counts, dtype=np.int64))[:, None]).mean())
     base = cov.window_baseline(counts, grid)
-    assert (base is not None) == (frac <= cov.WINDOW_MAX_DEVIATING) == (deviating == "few")
+    assert (cov.deviating_fraction(counts, base) <= cov.WINDOW_MAX_DEVIATING) == (deviating == "few")
     fps = footprints(layout, grid)
     packed = cov.pack_footprints(fps)
-    assert all(np.array_equal(p.log_miss, f.log_miss) and (p.iy0, p.iy1, p.ix0, p.ix1) == (f.iy0, f.iy1, f.ix0, f.ix1)
-               for p, f in zip(packed.footprints(), fps))
     miss, cmap = cov._tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
+    calls = []
+    real = cov.window_miss_sums
+    monkeypatch.setattr(cov, "window_miss_sums", lambda *a: (calls.append(1), real(*a))[1])
     for kwargs in ({}, {"fps": fps}, {"packed": packed}):
+        calls.clear()
         res = evaluate_counts(layout, counts, grid, with_map=True, **kwargs)
-        if deviating == "most":  # the tiled kernel itself: bit for bit
-            np.testing.assert_array_equal(res.window_effective_coverage, 1 - miss / grid.n_points)
-        else:
-            np.testing.assert_allclose(res.window_effective_coverage, 1 - miss / grid.n_points, rtol=1e-12, atol=1e-15)
+        assert bool(calls) == (deviating == "few" or "packed" in kwargs), kwargs
+        np.testing.assert_allclose(res.window_effective_coverage, 1 - miss / grid.n_points, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(res.time_coverage_map, cmap / counts.shape[1], rtol=1e-12, atol=1e-12)
 
 

@@ -186,7 +186,9 @@ def test_evaluate_counts_uses_the_mode_when_few_requests_are_refused():
 @pytest.mark.parametrize("on_a_point", [False, True])
 def test_window_kernel_product_and_exact_paths(on_a_point):
     """+-1 deviations take the product path, other windows (and a device on a grid point, p = 1, whose
-    factor would underflow) the exact one; both equal the tiled kernel, windows mixed in one call."""
+    factor would underflow) the exact one, sparse (touched points) or dense (a pass over the grid
+    where the deviating boxes hold at least as many entries as the grid has points); all equal the
+    tiled kernel, windows mixed in one call."""
     from aiotlib.model.coverage import _tiled_miss_sums, footprints, pack_footprints
     from aiotlib.model.jit import window_miss_sums
 
@@ -201,8 +203,10 @@ def test_window_kernel_product_and_exact_paths(on_a_point):
     counts[[0, 3, 5], 1] += 1           # +1: product path
     counts[[0, 1, 2], 2] -= 1           # -1: product path
     counts[0, 3], counts[4, 3] = 1, 3   # mixed +-1 in one window
-    counts[0, 4] = 0                    # -2: exact path
+    counts[0, 4] = 0                    # -2: exact path (sparse: one box, fewer entries than points)
+    counts[:, 5] = g.integers(4, 7, size=12)  # +2..+4 for all: exact path, dense (boxes >= points)
     fps = footprints(layout, grid)
+    assert sum(fp.log_miss.size for fp in fps) >= grid.n_points  # the dense branch is reached
     if on_a_point:
         assert fps[0].log_miss.min() <= -700
     miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts, base, grid.n_side, True)

@@ -352,34 +352,33 @@ class CoverageResult:
 #: 20 m) it stays in cache and that kernel may be used, above it the tiled one always is.
 SPARSE_MAX_POINTS = 1_000_000
 
-#: The window-by-window kernel is used only while at most this fraction of the (device, window)
-#: pairs deviate from the device's modal count; above it the tiled kernel is faster (BENCHMARKS.md,
-#: README "Coverage kernel": at 67 % deviating, t_ev = 1 s, f_max = 0.1, the tiled kernel takes
-#: 0.6x the window kernel's time with cached footprints; at 32 % and below the window kernel 0.5x
-#: the tiled one's).
+#: Without precomputed packed footprints, the window-by-window kernel is used only while at most
+#: this fraction of the (device, window) pairs deviate from the device's modal count: above it,
+#: packing the footprints (two exp per footprint point) costs more than the tiled kernel's whole
+#: evaluation (README "Coverage kernel"). With packed footprints given (Monte Carlo runs of one
+#: layout) the window kernel is always used below ``SPARSE_MAX_POINTS``.
 WINDOW_MAX_DEVIATING = 0.5
 
 
 def window_baseline(counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray | None:
     """Baseline counts ``b_j`` (each device's modal window count) for the window-by-window kernel
-    (:func:`aiotlib.model.jit.window_miss_sums`), or None where the tiled kernel is used: grids of
-    more than ``SPARSE_MAX_POINTS`` points, or counts of which more than ``WINDOW_MAX_DEVIATING``
-    of the (device, window) pairs differ from the device's mode.
+    (:func:`aiotlib.model.jit.window_miss_sums`), or None where the tiled kernel is used (grids of
+    more than ``SPARSE_MAX_POINTS`` points).
 
     That kernel's work per window is proportional to the devices whose count differs from ``b_j``:
     few where few devices sense (short t_ev or small f_max; the mode is then 0) or few requests are
-    refused (a static period that divides the window: the mode is the number of requests).
-    Measured at h = 5 cm, N = 400 (``BENCHMARKS.md``): 26x faster than the tiled kernel at
-    t_ev = 10 ms, f_max = 0.1 (5 % of the pairs deviate); slower than it where two thirds deviate
-    (t_ev = 1 s, f_max = 0.1), hence the threshold.
+    refused (a static period that divides the window: the mode is the number of requests); where
+    most deviate (t_ev = 1 s, f_max = 0.1) it adds their boxes and makes one pass over the grid.
     """
     if grid.n_points > SPARSE_MAX_POINTS:
         return None
-    counts = np.ascontiguousarray(counts, dtype=np.int64)
-    base = row_modes(counts)
-    if np.count_nonzero(counts != base[:, None]) > WINDOW_MAX_DEVIATING * counts.size:
-        return None
-    return base
+    return row_modes(np.ascontiguousarray(counts, dtype=np.int64))
+
+
+def deviating_fraction(counts: np.ndarray, base: np.ndarray) -> float:
+    """Fraction of the (device, window) pairs with ``n_j(w) != b_j``."""
+    counts = np.asarray(counts)
+    return float(np.count_nonzero(counts != np.asarray(base)[:, None])) / max(1, counts.size)
 
 
 @dataclass(frozen=True)
@@ -466,9 +465,10 @@ def evaluate_counts(
         memory_budget_bytes: bound on the tile accumulator; windows are processed in chunks.
 
     Two kernels give the same numbers (tested): the tiled one (every window, tile by tile) and,
-    on a grid of at most ``SPARSE_MAX_POINTS`` points where few counts deviate from their device's
-    modal count, the compiled window-by-window one, which visits per window only the devices
-    whose count differs (:func:`window_baseline`, :func:`aiotlib.model.jit.window_miss_sums`).
+    on a grid of at most ``SPARSE_MAX_POINTS`` points, the compiled window-by-window one, which
+    visits per window only the devices whose count differs from their modal count
+    (:func:`window_baseline`, :func:`aiotlib.model.jit.window_miss_sums`): always with ``packed``,
+    else where at most ``WINDOW_MAX_DEVIATING`` of the pairs deviate.
 
     Returns:
         A :class:`CoverageResult`.
@@ -486,16 +486,15 @@ def evaluate_counts(
     base = window_baseline(counts, grid)
     if packed is not None and packed.boxes.shape[0] != layout.n_devices:
         raise ConfigError(f"packed has {packed.boxes.shape[0]} footprints for N={layout.n_devices} devices")
-    if base is not None and (packed is not None or fps is not None
-                             or footprint_bytes(layout, grid) <= memory_budget_bytes):
+    if base is not None and (packed is not None or (
+            deviating_fraction(counts, base) <= WINDOW_MAX_DEVIATING
+            and (fps is not None or footprint_bytes(layout, grid) <= memory_budget_bytes))):
         if packed is None:
             packed = pack_footprints(footprints(layout, grid) if fps is None else fps)
         miss_sum, flat_map = window_miss_sums(*packed.arrays(), np.ascontiguousarray(counts, dtype=np.int64),
                                               base, grid.n_side, with_map)
         map_sum = flat_map.reshape(grid.n_side, grid.n_side) if with_map else None
     else:
-        if fps is None and packed is not None:
-            fps = packed.footprints()
         miss_sum, map_sum = _tiled_miss_sums(layout, counts, grid, fps, with_map, memory_budget_bytes)
     eff = 1.0 - miss_sum / grid.n_points
     cmap = None if map_sum is None else map_sum / counts.shape[1]

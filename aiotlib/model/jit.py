@@ -457,6 +457,31 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                         factor[i] = 1.0
             miss_sum[k] = base_total + change
             continue
+        work = 0
+        for j in range(n_dev):
+            if counts[j, k] != base[j]:
+                work += offsets[j + 1] - offsets[j]
+        if work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
+            for j in range(n_dev):
+                d = counts[j, k] - base[j]
+                if d == 0:
+                    continue
+                cf = float(d)
+                q = offsets[j]
+                width = boxes[j, 3] - boxes[j, 2]
+                for y in range(boxes[j, 0], boxes[j, 1]):
+                    row = y * n_side + boxes[j, 2]
+                    for x in range(width):
+                        s[row + x] += cf * flat[q + x]
+                    q += width
+            for i in range(n_pts):
+                e = math.exp(s[i])
+                change += e - miss_base[i]
+                if with_map:
+                    map_sum[i] += miss_base[i] - e
+                s[i] = s_base[i]
+            miss_sum[k] = base_total + change
+            continue
         top = 0
         for j in range(n_dev):
             d = counts[j, k] - base[j]
