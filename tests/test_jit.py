@@ -131,7 +131,7 @@ def test_batched_sparse_coverage_equals_the_tiled_kernel(counts_kind):
     assert math.isfinite(out.sum()) and np.all((out >= 0) & (out <= 1))
 
 
-@pytest.mark.parametrize("baseline", ["zero", "mode", "arbitrary"])
+@pytest.mark.parametrize("baseline", ["zero", "mode", "arbitrary", "grouped"])
 @pytest.mark.parametrize("fov,f_max,window", [(60.0, 0.001, 10), (180.0, 0.01, 100), (360.0, 0.1, 10)])
 def test_window_kernel_equals_the_tiled_kernel(fov, f_max, window, baseline):
     """The window-by-window kernel (only devices whose count differs from a baseline are visited)
@@ -146,10 +146,15 @@ def test_window_kernel_equals_the_tiled_kernel(fov, f_max, window, baseline):
     layout = random_layout(g, 25, fov, region=8.0)
     counts = window_counts(operate_static_schedule(np.full(25, f_max), EnergyModel(0.1, f_max, 10), 3000, g).sensed,
                            window)
-    base = {"zero": np.zeros(25, np.int64), "mode": row_modes(counts),
-            "arbitrary": g.integers(0, 4, size=25)}[baseline]
+    group = np.zeros(counts.shape[1], dtype=np.int64)
+    if baseline == "grouped":  # three arbitrary baselines, windows assigned at random
+        base = g.integers(0, 4, size=(3, 25))
+        group = g.integers(0, 3, size=counts.shape[1])
+    else:
+        base = {"zero": np.zeros(25, np.int64), "mode": row_modes(counts),
+                "arbitrary": g.integers(0, 4, size=25)}[baseline][None, :]
     fps = footprints(layout, grid)
-    miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts, base, grid.n_side, True)
+    miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts, base, group, grid.n_side, True)
     ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
     np.testing.assert_allclose(miss, ref_miss, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(flat_map.reshape(grid.n_side, -1), ref_map, rtol=1e-12, atol=1e-9)
@@ -175,8 +180,8 @@ def test_evaluate_counts_uses_the_mode_when_few_requests_are_refused():
     grid = EvaluationGrid(8.0, 0.1)
     layout = random_layout(g, 25, 180.0, region=8.0)
     counts = window_counts(operate_static_schedule(np.full(25, 0.1), EnergyModel(0.1, 0.1, 10), 3000, g).sensed, 10)
-    base = window_baseline(counts, grid)
-    assert base is not None and np.all(base == 1) and (counts > 0).mean() > 0.5
+    base, group = window_baseline(counts, grid)
+    assert base.shape == (1, 25) and np.all(base == 1) and np.all(group == 0) and (counts > 0).mean() > 0.5
     res = evaluate_counts(layout, counts, grid, with_map=True)
     ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, footprints(layout, grid), True, 2**26)
     np.testing.assert_allclose(res.window_effective_coverage, 1 - ref_miss / grid.n_points, rtol=1e-12, atol=1e-14)
@@ -209,7 +214,40 @@ def test_window_kernel_product_and_exact_paths(on_a_point):
     assert sum(fp.log_miss.size for fp in fps) >= grid.n_points  # the dense branch is reached
     if on_a_point:
         assert fps[0].log_miss.min() <= -700
-    miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts, base, grid.n_side, True)
+    miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts, base[None, :], np.zeros(counts.shape[1], dtype=np.int64),
+                                      grid.n_side, True)
     ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
     np.testing.assert_allclose(miss, ref_miss, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(flat_map.reshape(grid.n_side, -1), ref_map, rtol=1e-12, atol=1e-9)
+
+
+def test_request_baselines_where_the_sensing_devices_change():
+    """t_ev = 10 TTIs, f = 0.01: a device asks once every 10 windows, so the mode is 0 and a tenth of
+    the devices deviate in every window; the request patterns repeat every 10 windows, and with
+    them only the refused requests deviate. window_baseline picks the request baselines, and the
+    kernel (coverage and map) equals the tiled one. requested_counts are the request matrix's
+    window sums, and a static schedule never senses more than it asked."""
+    from aiotlib.model.coverage import _tiled_miss_sums, deviating_fraction, footprints, pack_footprints, window_baseline
+    from aiotlib.model.deployment import Deployment
+    from aiotlib.model.energy import periodic_requests
+    from aiotlib.model.operation import draw_phases, requested_counts, simulate_counts
+
+    g = np.random.default_rng(21)
+    n = 40
+    dep = Deployment(region_m=8.0, sensor=Sensor(180.0, 3.0, 1.0), window_tti=10, x_m=g.uniform(0, 8, n),
+                     y_m=g.uniform(0, 8, n), orientation_deg=g.uniform(0, 360, n), duty_cycle=np.full(n, 0.01),
+                     energy=EnergyModel(0.1, 0.01, 10.0), horizon_tti=3000)
+    counts, requests = simulate_counts(dep, np.random.default_rng(4), with_requests=True)
+    assert np.array_equal(counts, simulate_counts(dep, np.random.default_rng(4)))
+    phases = draw_phases(n, "random", np.random.default_rng(4))
+    req = periodic_requests(dep.duty_cycle, phases, 3000, 1)
+    assert np.array_equal(requests, window_counts(req, 10)) and np.all(counts <= requests)
+    grid = EvaluationGrid(8.0, 0.1)
+    packed = pack_footprints(footprints(dep.layout, grid))
+    base, group = window_baseline(counts, grid, requests, np.diff(packed.offsets))
+    assert base.shape[0] == 10 and np.array_equal(base[group].T, requests)
+    assert deviating_fraction(counts, (base, group)) < 0.5 * deviating_fraction(counts, window_baseline(counts, grid))
+    res = evaluate_counts(dep.layout, counts, grid, with_map=True, packed=packed, requests=requests)
+    ref_miss, ref_map = _tiled_miss_sums(dep.layout, counts, grid, footprints(dep.layout, grid), True, 2**26)
+    np.testing.assert_allclose(res.window_effective_coverage, 1 - ref_miss / grid.n_points, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(res.time_coverage_map, ref_map / counts.shape[1], rtol=1e-12, atol=1e-12)

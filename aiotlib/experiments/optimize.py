@@ -57,7 +57,8 @@ def optimize_and_evaluate(
             result_cache[cache_key] = result
     dep = copy.copy(result.deployment)
     phase_mode = getattr(method, "phase", "random")
-    counts = simulate_counts(dep, derive_rng(seed, *keys, "operation"), phase_mode=phase_mode)
+    counts, requests = simulate_counts(dep, derive_rng(seed, *keys, "operation"), phase_mode=phase_mode,
+                                       with_requests=True)
     grid = evaluation_grid(scenario.region_m, resolution_m, "profile.resolution_m")
     fps = packed = None
     layout = dep.layout
@@ -69,7 +70,7 @@ def optimize_and_evaluate(
             # (below SPARSE_MAX_POINTS either kernel may run: the packed form serves both, as views)
             footprint_cache[key] = (None, pack_footprints(fps)) if grid.n_points <= SPARSE_MAX_POINTS else (fps, None)
         fps, packed = footprint_cache[key]
-    coverage = evaluate_counts(layout, counts, grid, fps=fps, packed=packed)
+    coverage = evaluate_counts(layout, counts, grid, fps=fps, packed=packed, requests=requests)
     dep.activity_counts = counts
     return OptimizeOutcome(deployment=dep, coverage=coverage, runtime_s=result.runtime_s,
                            runtime_breakdown_s=dict(getattr(result, "runtime_breakdown_s", {})),

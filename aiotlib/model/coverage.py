@@ -360,25 +360,54 @@ SPARSE_MAX_POINTS = 1_000_000
 WINDOW_MAX_DEVIATING = 0.5
 
 
-def window_baseline(counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray | None:
-    """Baseline counts ``b_j`` (each device's modal window count) for the window-by-window kernel
-    (:func:`aiotlib.model.jit.window_miss_sums`), or None where the tiled kernel is used (grids of
-    more than ``SPARSE_MAX_POINTS`` points).
+def window_baseline(
+    counts: np.ndarray, grid: EvaluationGrid, requests: np.ndarray | None = None,
+    box_sizes: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Baselines for the window-by-window kernel (:func:`aiotlib.model.jit.window_miss_sums`), or
+    None where the tiled kernel is used (grids of more than ``SPARSE_MAX_POINTS`` points).
 
-    That kernel's work per window is proportional to the devices whose count differs from ``b_j``:
-    few where few devices sense (short t_ev or small f_max; the mode is then 0) or few requests are
-    refused (a static period that divides the window: the mode is the number of requests); where
-    most deviate (t_ev = 1 s, f_max = 0.1) it adds their boxes and makes one pass over the grid.
+    Returns ``(base (G, N), group (K,))``: window k is computed from the baseline counts
+    ``base[group[k]]``, visiting only the devices whose count differs. Two candidates, the one with
+    the smaller estimated work is returned:
+
+    * each device's modal window count (G = 1): few deviate where few devices sense (short t_ev or
+      small f_max; the mode is then 0) or few requests are refused (a static period that divides
+      the window: the mode is the number of requests);
+    * with ``requests`` (the counts the schedule asked for, ``(N, K)``), one baseline per distinct
+      request pattern: only the refused requests deviate. Periodic schedules repeat their pattern
+      (t_ev = 10 ms, f = 0.01: every 10 windows), so G is small where the mode is 0 and the
+      sensing devices change from window to window.
+
+    The work of a candidate is estimated as ``sum over deviating (device, window) pairs of the
+    device's box size`` plus, per baseline, its devices' boxes and the grid (``box_sizes`` (N,),
+    entries per device; all 1 if not given).
     """
     if grid.n_points > SPARSE_MAX_POINTS:
         return None
-    return row_modes(np.ascontiguousarray(counts, dtype=np.int64))
+    counts = np.ascontiguousarray(counts, dtype=np.int64)
+    n_dev, n_win = counts.shape
+    size = np.ones(n_dev) if box_sizes is None else np.asarray(box_sizes, dtype=np.float64)
+    mode = row_modes(counts)
+    best = (mode[None, :], np.zeros(n_win, dtype=np.int64))
+    work = float(size @ (counts != mode[:, None]).sum(axis=1)) + float(size @ (mode > 0)) + grid.n_points
+    if requests is not None:
+        requests = np.asarray(requests, dtype=np.int64)
+        if requests.shape != counts.shape:
+            raise ConfigError(f"requests has shape {requests.shape}, counts {counts.shape}")
+        patterns, group = np.unique(requests.T, axis=0, return_inverse=True)
+        work_r = float(size @ (counts != requests).sum(axis=1)) + float(((patterns > 0) @ size).sum()) \
+            + patterns.shape[0] * grid.n_points
+        if work_r < work:
+            best = (np.ascontiguousarray(patterns, dtype=np.int64), group.reshape(-1).astype(np.int64))
+    return best
 
 
-def deviating_fraction(counts: np.ndarray, base: np.ndarray) -> float:
-    """Fraction of the (device, window) pairs with ``n_j(w) != b_j``."""
+def deviating_fraction(counts: np.ndarray, baseline: tuple[np.ndarray, np.ndarray]) -> float:
+    """Fraction of the (device, window) pairs whose count differs from its window's baseline."""
     counts = np.asarray(counts)
-    return float(np.count_nonzero(counts != np.asarray(base)[:, None])) / max(1, counts.size)
+    base, group = baseline
+    return float(np.count_nonzero(counts != base[group].T)) / max(1, counts.size)
 
 
 @dataclass(frozen=True)
@@ -452,6 +481,7 @@ def evaluate_counts(
     fps: list[Footprint] | None = None,
     memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET,
     packed: PackedFootprints | None = None,
+    requests: np.ndarray | None = None,
 ) -> CoverageResult:
     """Effective coverage of each window from the per-window activity counts (MODEL.md, eq. 9).
 
@@ -462,6 +492,8 @@ def evaluate_counts(
         with_map: also return the time-coverage map (mean over windows per point).
         fps: precomputed :func:`footprints` of ``layout`` on ``grid`` (reused across calls).
         packed: :func:`pack_footprints` of ``fps`` (reused across calls; the window kernel's input).
+        requests: optional ``(N, K)`` counts the schedule asked for (the window kernel may then
+            share one baseline between windows with the same request pattern; no effect on the result).
         memory_budget_bytes: bound on the tile accumulator; windows are processed in chunks.
 
     Two kernels give the same numbers (tested): the tiled one (every window, tile by tile) and,
@@ -483,16 +515,22 @@ def evaluate_counts(
     check_grid_memory(grid)
     if fps is not None and len(fps) != layout.n_devices:
         raise ConfigError(f"fps has {len(fps)} footprints for N={layout.n_devices} devices")
-    base = window_baseline(counts, grid)
+    if packed is not None:
+        sizes = np.diff(packed.offsets)
+    else:
+        bx = device_boxes(np.asarray(layout.x_m, dtype=np.float64), np.asarray(layout.y_m, dtype=np.float64),
+                          np.asarray(layout.orientation_deg, dtype=np.float64), layout.sensor, grid)
+        sizes = (bx[:, 1] - bx[:, 0]) * (bx[:, 3] - bx[:, 2])
+    baseline = window_baseline(counts, grid, requests, sizes)
     if packed is not None and packed.boxes.shape[0] != layout.n_devices:
         raise ConfigError(f"packed has {packed.boxes.shape[0]} footprints for N={layout.n_devices} devices")
-    if base is not None and (packed is not None or (
-            deviating_fraction(counts, base) <= WINDOW_MAX_DEVIATING
+    if baseline is not None and (packed is not None or (
+            deviating_fraction(counts, baseline) <= WINDOW_MAX_DEVIATING
             and (fps is not None or footprint_bytes(layout, grid) <= memory_budget_bytes))):
         if packed is None:
             packed = pack_footprints(footprints(layout, grid) if fps is None else fps)
         miss_sum, flat_map = window_miss_sums(*packed.arrays(), np.ascontiguousarray(counts, dtype=np.int64),
-                                              base, grid.n_side, with_map)
+                                              *baseline, grid.n_side, with_map)
         map_sum = flat_map.reshape(grid.n_side, grid.n_side) if with_map else None
     else:
         miss_sum, map_sum = _tiled_miss_sums(layout, counts, grid, fps, with_map, memory_budget_bytes)

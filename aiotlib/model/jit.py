@@ -364,26 +364,28 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, miss: np.ndarray,
-                     inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, base: np.ndarray, n_side: int,
-                     with_map: bool) -> tuple[np.ndarray, np.ndarray]:
+                     inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, base: np.ndarray,
+                     group: np.ndarray, n_side: int, with_map: bool) -> tuple[np.ndarray, np.ndarray]:
     """``sum_i exp(S_k(i))`` per window and, optionally, ``sum_k (1 - exp(S_k(i)))`` per point, window by
     window over the devices whose count *differs from a baseline* only.
 
     Same quantity as the tiled numpy kernel of :func:`aiotlib.model.coverage.evaluate_counts`
-    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``). With a baseline count ``b_j``
-    per device (``base``; :func:`row_modes` of the counts in practice),
+    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``). Window k has the baseline counts
+    ``b_j = base[group[k], j]`` (G baselines; see :func:`aiotlib.model.coverage.window_baseline`:
+    each device's modal count, G = 1, or the counts the schedule requested, one baseline per
+    distinct request pattern), and
 
         S_k(i) = S_b(i) + sum_j (n_j(k) - b_j) log(1 - p_j(i)),   S_b(i) = sum_j b_j log(1 - p_j(i)),
 
-    so ``S_b`` and ``sum_i exp(S_b(i))`` are computed once, and window k only touches (and
-    exponentiates) the points in the boxes of the devices with ``n_j(k) != b_j``: with ``b = 0``,
-    the devices that sense (short t_ev or small f_max); with ``b_j`` the mode, the few devices
-    whose battery refused a request (a static schedule whose period divides the window). Device j's
-    footprint is the row-major box ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at
-    ``flat[offsets[j]:offsets[j + 1]]``, with ``miss = exp(flat)``, ``inverse = exp(-flat)`` and
-    ``deepest[j] = -min flat[...]`` beside it (:class:`aiotlib.model.coverage.PackedFootprints`).
+    so ``S_b`` and ``sum_i exp(S_b(i))`` are computed once per baseline, and window k only touches
+    the points in the boxes of the devices with ``n_j(k) != b_j``: with the mode, the devices that
+    sense where most do not (short t_ev, small f_max) or the few whose battery refused a request; with
+    the requests, exactly the refused ones. Device j's footprint is the row-major box
+    ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at ``flat[offsets[j]:offsets[j + 1]]``, with
+    ``miss = exp(flat)``, ``inverse = exp(-flat)`` and ``deepest[j] = -min flat[...]`` beside it
+    (:class:`aiotlib.model.coverage.PackedFootprints`).
 
-    Two paths, the same quantity (tests compare both with the tiled kernel):
+    Three paths, the same quantity (tests compare each with the tiled kernel):
 
     * a window whose deviations are all ``+-1`` multiplies instead of exponentiating:
       ``exp(S_k(i)) = exp(S_b(i)) prod_j m_j(i)^(n_j(k) - b_j)`` with ``m_j = 1 - p_j`` (and
@@ -391,7 +393,12 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
       ``exp``; used while the deviating factors together stay within ``exp(+-_PRODUCT_REACH)``
       (no under- or overflow), which excludes a device sitting on a point (``p = 1``);
     * any other window adds ``(n_j(k) - b_j) log m_j(i)`` to ``S_b(i)`` (devices in device order)
-      and exponentiates each touched point once, then resets it to ``S_b(i)`` exactly.
+      and exponentiates each touched point once, then resets it to ``S_b(i)`` exactly;
+    * where the deviating boxes together hold at least as many entries as the grid has points, the
+      latter adds them densely and makes one pass over the whole grid.
+
+    Args:
+        counts: int64 (N, K). base: int64 (G, N). group: int64 (K,), values in [0, G).
 
     Returns:
         ``(miss_sum (K,), map_sum (n_side * n_side,) or (0,))``.
@@ -399,22 +406,8 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     n_dev, n_win = counts.shape
     n_pts = n_side * n_side
     s_base = np.zeros(n_pts)
-    for j in range(n_dev):
-        if base[j] == 0:
-            continue
-        cf = float(base[j])
-        q = offsets[j]
-        for y in range(boxes[j, 0], boxes[j, 1]):
-            row = y * n_side
-            for x in range(boxes[j, 2], boxes[j, 3]):
-                s_base[row + x] += cf * flat[q]
-                q += 1
     miss_base = np.empty(n_pts)
-    base_total = 0.0
-    for i in range(n_pts):
-        miss_base[i] = math.exp(s_base[i])
-        base_total += miss_base[i]
-    s = s_base.copy()
+    s = np.empty(n_pts)
     touched = np.zeros(n_pts, dtype=np.bool_)
     stack = np.empty(n_pts, dtype=np.int64)
     # the product path: exp(S_k(i)) = exp(S_b(i)) * prod_j m_j(i)^(n_j(k) - b_j), m_j = 1 - p_j, for
@@ -422,96 +415,116 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     factor = np.ones(n_pts)
     miss_sum = np.zeros(n_win)
     map_sum = np.zeros(n_pts if with_map else 0)
-    for k in range(n_win):
-        reach = 0.0
+    order = np.argsort(group, kind="mergesort")
+    start = 0
+    while start < n_win:
+        g = group[order[start]]
+        stop = start
+        while stop < n_win and group[order[stop]] == g:
+            stop += 1
+        s_base[:] = 0.0
         for j in range(n_dev):
-            d = counts[j, k] - base[j]
-            if d != 0:
-                reach += deepest[j] if (d == 1 or d == -1) else np.inf
-        change = 0.0
-        if reach <= _PRODUCT_REACH:
-            for j in range(n_dev):
-                d = counts[j, k] - base[j]
-                if d == 0:
-                    continue
-                src = miss if d == 1 else inverse
-                q = offsets[j]
-                width = boxes[j, 3] - boxes[j, 2]
-                for y in range(boxes[j, 0], boxes[j, 1]):
-                    row = y * n_side + boxes[j, 2]
-                    for x in range(width):
-                        factor[row + x] *= src[q + x]
-                    q += width
-            for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
-                if counts[j, k] == base[j]:
-                    continue
-                width = boxes[j, 3] - boxes[j, 2]
-                for y in range(boxes[j, 0], boxes[j, 1]):
-                    row = y * n_side + boxes[j, 2]
-                    for x in range(width):
-                        i = row + x
-                        delta = miss_base[i] * (factor[i] - 1.0)
-                        change += delta
-                        if with_map:
-                            map_sum[i] -= delta
-                        factor[i] = 1.0
-            miss_sum[k] = base_total + change
-            continue
-        work = 0
-        for j in range(n_dev):
-            if counts[j, k] != base[j]:
-                work += offsets[j + 1] - offsets[j]
-        if work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
-            for j in range(n_dev):
-                d = counts[j, k] - base[j]
-                if d == 0:
-                    continue
-                cf = float(d)
-                q = offsets[j]
-                width = boxes[j, 3] - boxes[j, 2]
-                for y in range(boxes[j, 0], boxes[j, 1]):
-                    row = y * n_side + boxes[j, 2]
-                    for x in range(width):
-                        s[row + x] += cf * flat[q + x]
-                    q += width
-            for i in range(n_pts):
-                e = math.exp(s[i])
-                change += e - miss_base[i]
-                if with_map:
-                    map_sum[i] += miss_base[i] - e
-                s[i] = s_base[i]
-            miss_sum[k] = base_total + change
-            continue
-        top = 0
-        for j in range(n_dev):
-            d = counts[j, k] - base[j]
-            if d == 0:
+            if base[g, j] == 0:
                 continue
-            cf = float(d)
+            cf = float(base[g, j])
             q = offsets[j]
             for y in range(boxes[j, 0], boxes[j, 1]):
                 row = y * n_side
                 for x in range(boxes[j, 2], boxes[j, 3]):
-                    v = flat[q]
+                    s_base[row + x] += cf * flat[q]
                     q += 1
-                    if v == 0.0:
-                        continue
-                    i = row + x
-                    if not touched[i]:
-                        touched[i] = True
-                        stack[top] = i
-                        top += 1
-                    s[i] += cf * v
-        for t in range(top):
-            i = stack[t]
-            e = math.exp(s[i])
-            change += e - miss_base[i]
-            if with_map:
-                map_sum[i] += miss_base[i] - e
-            s[i] = s_base[i]
-            touched[i] = False
-        miss_sum[k] = base_total + change
-    if with_map:
+        base_total = 0.0
         for i in range(n_pts):
-            map_sum[i] += n_win * (1.0 - miss_base[i])
+            miss_base[i] = math.exp(s_base[i])
+            base_total += miss_base[i]
+        s[:] = s_base
+        if with_map:
+            for i in range(n_pts):
+                map_sum[i] += (stop - start) * (1.0 - miss_base[i])
+        for o in range(start, stop):
+            k = order[o]
+            reach = 0.0
+            work = 0
+            for j in range(n_dev):
+                d = counts[j, k] - base[g, j]
+                if d != 0:
+                    reach += deepest[j] if (d == 1 or d == -1) else np.inf
+                    work += offsets[j + 1] - offsets[j]
+            change = 0.0
+            if reach <= _PRODUCT_REACH:
+                for j in range(n_dev):
+                    d = counts[j, k] - base[g, j]
+                    if d == 0:
+                        continue
+                    src = miss if d == 1 else inverse
+                    q = offsets[j]
+                    width = boxes[j, 3] - boxes[j, 2]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        row = y * n_side + boxes[j, 2]
+                        for x in range(width):
+                            factor[row + x] *= src[q + x]
+                        q += width
+                for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
+                    if counts[j, k] == base[g, j]:
+                        continue
+                    width = boxes[j, 3] - boxes[j, 2]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        row = y * n_side + boxes[j, 2]
+                        for x in range(width):
+                            i = row + x
+                            delta = miss_base[i] * (factor[i] - 1.0)
+                            change += delta
+                            if with_map:
+                                map_sum[i] -= delta
+                            factor[i] = 1.0
+            elif work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
+                for j in range(n_dev):
+                    d = counts[j, k] - base[g, j]
+                    if d == 0:
+                        continue
+                    cf = float(d)
+                    q = offsets[j]
+                    width = boxes[j, 3] - boxes[j, 2]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        row = y * n_side + boxes[j, 2]
+                        for x in range(width):
+                            s[row + x] += cf * flat[q + x]
+                        q += width
+                for i in range(n_pts):
+                    e = math.exp(s[i])
+                    change += e - miss_base[i]
+                    if with_map:
+                        map_sum[i] += miss_base[i] - e
+                    s[i] = s_base[i]
+            else:
+                top = 0
+                for j in range(n_dev):
+                    d = counts[j, k] - base[g, j]
+                    if d == 0:
+                        continue
+                    cf = float(d)
+                    q = offsets[j]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        row = y * n_side
+                        for x in range(boxes[j, 2], boxes[j, 3]):
+                            v = flat[q]
+                            q += 1
+                            if v == 0.0:
+                                continue
+                            i = row + x
+                            if not touched[i]:
+                                touched[i] = True
+                                stack[top] = i
+                                top += 1
+                            s[i] += cf * v
+                for t in range(top):
+                    i = stack[t]
+                    e = math.exp(s[i])
+                    change += e - miss_base[i]
+                    if with_map:
+                        map_sum[i] += miss_base[i] - e
+                    s[i] = s_base[i]
+                    touched[i] = False
+            miss_sum[k] = base_total + change
+        start = stop
     return miss_sum, map_sum

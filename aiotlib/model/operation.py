@@ -10,6 +10,7 @@ from aiotlib.model.coverage import CoverageResult, evaluate_counts
 from aiotlib.model.energy import (
     EnergyModel,
     EnergyTrace,
+    periodic_request_times,
     periodic_requests,
     simulate_energy,
     static_window_counts,
@@ -81,20 +82,38 @@ def simulate_trace(dep: "Deployment", rng: np.random.Generator, phase_mode: str 
                                    policy=dep.schedule_policy)
 
 
-def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random") -> np.ndarray:
+def requested_counts(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, window_tti: int, t_on_tti: int = 1) -> np.ndarray:
+    """The requests of :func:`~aiotlib.model.energy.periodic_requests` per aligned window, int64 (N, K)."""
+    times = periodic_request_times(duty_cycle, phase, n_tti, t_on_tti)
+    n_win = n_tti // window_tti
+    n_dev = times.shape[0]
+    out = np.zeros((n_dev, n_win + 1), dtype=np.int64)  # column n_win collects the tail and the padding
+    win = np.minimum(times // window_tti, n_win)
+    np.add.at(out, (np.repeat(np.arange(n_dev), times.shape[1]), win.ravel()), 1)
+    return out[:, :n_win]
+
+
+def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random",
+                    with_requests: bool = False):
     """``n_j(w)`` of a deployment operated with its static duty cycles from empty batteries.
 
     Exactly :func:`simulate_trace` summed per window (the same generator state gives the same
     counts, bit for bit); for the ``static`` policy without building the ``T x N`` trace
     (:func:`~aiotlib.model.energy.static_window_counts`). Needs ``dep.energy``; the horizon is
-    ``dep.horizon_tti`` (default: 10 windows).
+    ``dep.horizon_tti`` (default: 10 windows). With ``with_requests``, returns ``(counts, requests)``,
+    ``requests`` the counts the static pattern asked for per window (:func:`requested_counts`; None
+    for another policy), which lets the coverage kernel share baselines between windows.
     """
     if dep.schedule_policy != "static" or dep.energy is None:
-        return window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
+        counts = window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
+        return (counts, None) if with_requests else counts
     horizon = dep.horizon_tti if dep.horizon_tti is not None else 10 * dep.window_tti
     duty = np.asarray(dep.duty_cycle, dtype=np.float64)
     phases = draw_phases(duty.shape[0], phase_mode, rng)  # the draws of operate_static_schedule, in its order
-    return static_window_counts(duty, phases, horizon, dep.window_tti, dep.energy, rng, dep.t_on_tti)
+    counts = static_window_counts(duty, phases, horizon, dep.window_tti, dep.energy, rng, dep.t_on_tti)
+    if not with_requests:
+        return counts
+    return counts, requested_counts(duty, phases, horizon, dep.window_tti, dep.t_on_tti)
 
 
 def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None) -> CoverageResult:
