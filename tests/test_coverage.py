@@ -291,3 +291,17 @@ def test_tiled_kernel_equals_the_dense_benchmark_baseline():
         counts = g.integers(0, 50, size=(9, 5))
         np.testing.assert_allclose(evaluate_counts(layout, counts, grid).window_effective_coverage,
                                    dense_reference(layout, counts, grid), rtol=1e-12, atol=1e-14)
+
+
+def test_distinct_columns_by_hand_and_on_a_collision(monkeypatch):
+    from aiotlib.model import coverage as cov
+
+    a = np.array([[1, 0, 1, 2, 0], [3, 3, 3, 3, 3]])
+    rows, index = cov.distinct_columns(a)
+    assert rows.tolist() == [[1, 3], [0, 3], [2, 3]] and index.tolist() == [0, 1, 0, 2, 1]
+    # a hash that maps everything to one key: the exact check falls back to the columns themselves
+    real = np.random.default_rng
+    monkeypatch.setattr(cov.np.random, "default_rng", lambda seed=None: type("G", (), {
+        "integers": lambda self, lo, hi, size, dtype: np.zeros(size, dtype=dtype)})() if seed == 0x5EED else real(seed))
+    rows2, index2 = cov.distinct_columns(a)
+    assert rows2.tolist() == rows.tolist() and index2.tolist() == index.tolist()

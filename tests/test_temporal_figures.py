@@ -92,18 +92,25 @@ def test_trace_rows_cover_exactly_the_stretch(built):
     assert (table.peak_cov >= table.mean_cov).all() and (table.mean_cov > 0).all()
 
 
-def test_simulate_trace_is_the_evaluated_operation():
+@pytest.mark.parametrize("policy", ["static", "deferred", "energy_greedy"])
+def test_simulate_trace_is_the_evaluated_operation(policy):
     rng = np.random.default_rng(7)
     n = 12
     dep = Deployment(
         region_m=20.0, sensor=Sensor(60.0, 3.0, 1.0), window_tti=50,
         x_m=rng.uniform(0, 20, n), y_m=rng.uniform(0, 20, n), orientation_deg=rng.uniform(0, 360, n),
         duty_cycle=rng.choice([0.0, 0.05, 0.1], n), energy=EnergyModel(0.1, 0.1, 10.0), horizon_tti=520,
+        schedule_policy=policy,
     )
     trace = simulate_trace(dep, np.random.default_rng(3), "random")
     assert trace.sensed.shape == (520, n)
     counts = simulate_counts(dep, np.random.default_rng(3), "random")
     assert np.array_equal(trace.sensed[:500].reshape(10, 50, n).sum(axis=1).T, counts)
+    again, requests = simulate_counts(dep, np.random.default_rng(3), "random", with_requests=True)
+    assert np.array_equal(again, counts)
+    assert (requests is None) == (policy == "energy_greedy")
+    if policy == "static":
+        assert np.all(counts <= requests)
 
 
 @pytest.mark.parametrize("module, override, match", [

@@ -395,12 +395,33 @@ def window_baseline(
         requests = np.asarray(requests, dtype=np.int64)
         if requests.shape != counts.shape:
             raise ConfigError(f"requests has shape {requests.shape}, counts {counts.shape}")
-        patterns, group = np.unique(requests.T, axis=0, return_inverse=True)
+        patterns, group = distinct_columns(requests)
         work_r = float(size @ (counts != requests).sum(axis=1)) + float(((patterns > 0) @ size).sum()) \
             + patterns.shape[0] * grid.n_points
         if work_r < work:
-            best = (np.ascontiguousarray(patterns, dtype=np.int64), group.reshape(-1).astype(np.int64))
+            best = (patterns, group)
     return best
+
+
+def distinct_columns(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct columns of an int64 ``(N, K)`` array, as rows ``(G, N)``, and each column's index
+    ``(K,)`` among them (``rows[index].T == a``), in order of first appearance.
+
+    Columns are grouped by two independent 64-bit hashes and the grouping is verified exactly; on
+    a collision (never seen) :func:`numpy.unique` on the columns themselves decides."""
+    a = np.ascontiguousarray(a, dtype=np.int64)
+    weights = np.random.default_rng(0x5EED).integers(1, 2**62, size=(2, a.shape[0]), dtype=np.int64)
+    with np.errstate(over="ignore"):
+        keys = (weights @ a).T  # (K, 2); int64 arithmetic wraps: a hash, not a number
+    for by in (keys, a.T):
+        _, first, index = np.unique(by, axis=0, return_index=True, return_inverse=True)
+        rank = np.empty(first.size, dtype=np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(first.size)  # groups by first appearance
+        index = rank[index.reshape(-1)]
+        rows = np.ascontiguousarray(a[:, np.sort(first)].T)
+        if np.array_equal(rows[index].T, a):
+            break
+    return rows, index
 
 
 def deviating_fraction(counts: np.ndarray, baseline: tuple[np.ndarray, np.ndarray]) -> float:

@@ -101,19 +101,24 @@ def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str
     counts, bit for bit); for the ``static`` policy without building the ``T x N`` trace
     (:func:`~aiotlib.model.energy.static_window_counts`). Needs ``dep.energy``; the horizon is
     ``dep.horizon_tti`` (default: 10 windows). With ``with_requests``, returns ``(counts, requests)``,
-    ``requests`` the counts the static pattern asked for per window (:func:`requested_counts`; None
-    for another policy), which lets the coverage kernel share baselines between windows.
+    ``requests`` the counts the periodic pattern asked for per window (:func:`requested_counts`;
+    ``static`` and ``deferred`` policies, None for another), which lets the coverage kernel share
+    baselines between windows.
     """
-    if dep.schedule_policy != "static" or dep.energy is None:
+    if dep.schedule_policy not in ("static", "deferred") or dep.energy is None:
         counts = window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
         return (counts, None) if with_requests else counts
     horizon = dep.horizon_tti if dep.horizon_tti is not None else 10 * dep.window_tti
     duty = np.asarray(dep.duty_cycle, dtype=np.float64)
     phases = draw_phases(duty.shape[0], phase_mode, rng)  # the draws of operate_static_schedule, in its order
-    counts = static_window_counts(duty, phases, horizon, dep.window_tti, dep.energy, rng, dep.t_on_tti)
-    if not with_requests:
-        return counts
-    return counts, requested_counts(duty, phases, horizon, dep.window_tti, dep.t_on_tti)
+    if dep.schedule_policy == "static":
+        counts = static_window_counts(duty, phases, horizon, dep.window_tti, dep.energy, rng, dep.t_on_tti)
+        requests = requested_counts(duty, phases, horizon, dep.window_tti, dep.t_on_tti) if with_requests else None
+    else:  # deferred: the TTI loop (a refused request waits for energy), as operate_static_schedule runs it
+        asked = periodic_requests(duty, phases, horizon, dep.t_on_tti)
+        counts = window_counts(simulate_energy(asked, dep.energy, rng=rng, defer=True).sensed, dep.window_tti)
+        requests = window_counts(asked, dep.window_tti) if with_requests else None
+    return (counts, requests) if with_requests else counts
 
 
 def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None) -> CoverageResult:
