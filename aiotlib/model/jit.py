@@ -362,6 +362,44 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
     return out
 
 
+@njit(cache=True, inline="always")
+def _collect_row(miss_base: np.ndarray, factor: np.ndarray, map_sum: np.ndarray, start: int, width: int,
+                 with_map: bool) -> float:
+    """``sum_x miss_base[i] (factor[i] - 1)`` over ``i = start .. start + width - 1`` (four partial sums,
+    so that the additions do not wait for one another), subtracted from the map if asked; resets
+    ``factor`` to 1 there."""
+    c0 = c1 = c2 = c3 = 0.0
+    i = start
+    stop = start + width
+    while i + 4 <= stop:
+        d0 = miss_base[i] * (factor[i] - 1.0)
+        d1 = miss_base[i + 1] * (factor[i + 1] - 1.0)
+        d2 = miss_base[i + 2] * (factor[i + 2] - 1.0)
+        d3 = miss_base[i + 3] * (factor[i + 3] - 1.0)
+        c0 += d0
+        c1 += d1
+        c2 += d2
+        c3 += d3
+        if with_map:
+            map_sum[i] -= d0
+            map_sum[i + 1] -= d1
+            map_sum[i + 2] -= d2
+            map_sum[i + 3] -= d3
+        factor[i] = 1.0
+        factor[i + 1] = 1.0
+        factor[i + 2] = 1.0
+        factor[i + 3] = 1.0
+        i += 4
+    while i < stop:
+        d0 = miss_base[i] * (factor[i] - 1.0)
+        c0 += d0
+        if with_map:
+            map_sum[i] -= d0
+        factor[i] = 1.0
+        i += 1
+    return (c0 + c1) + (c2 + c3)
+
+
 @njit(cache=True)
 def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, miss: np.ndarray,
                      inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, base: np.ndarray,
@@ -469,14 +507,7 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                         continue
                     width = boxes[j, 3] - boxes[j, 2]
                     for y in range(boxes[j, 0], boxes[j, 1]):
-                        row = y * n_side + boxes[j, 2]
-                        for x in range(width):
-                            i = row + x
-                            delta = miss_base[i] * (factor[i] - 1.0)
-                            change += delta
-                            if with_map:
-                                map_sum[i] -= delta
-                            factor[i] = 1.0
+                        change += _collect_row(miss_base, factor, map_sum, y * n_side + boxes[j, 2], width, with_map)
             elif work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
                 for j in range(n_dev):
                     d = counts[j, k] - base[g, j]
