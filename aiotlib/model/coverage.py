@@ -385,19 +385,25 @@ def window_baseline(
     """
     if grid.n_points > SPARSE_MAX_POINTS:
         return None
+    return choose_baseline(counts, requests, box_sizes, grid.n_points)
+
+
+def choose_baseline(counts: np.ndarray, requests: np.ndarray | None, box_sizes: np.ndarray | None,
+                    n_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`window_baseline`'s choice for counts ``(N, K)`` on a grid of ``n_points`` points."""
     counts = np.ascontiguousarray(counts, dtype=np.int64)
     n_dev, n_win = counts.shape
     size = np.ones(n_dev) if box_sizes is None else np.asarray(box_sizes, dtype=np.float64)
     mode = row_modes(counts)
     best = (mode[None, :], np.zeros(n_win, dtype=np.int64))
-    work = float(size @ (counts != mode[:, None]).sum(axis=1)) + float(size @ (mode > 0)) + grid.n_points
+    work = float(size @ (counts != mode[:, None]).sum(axis=1)) + float(size @ (mode > 0)) + n_points
     if requests is not None:
         requests = np.asarray(requests, dtype=np.int64)
         if requests.shape != counts.shape:
             raise ConfigError(f"requests has shape {requests.shape}, counts {counts.shape}")
         patterns, group = distinct_columns(requests)
         work_r = float(size @ (counts != requests).sum(axis=1)) + float(((patterns > 0) @ size).sum()) \
-            + patterns.shape[0] * grid.n_points
+            + patterns.shape[0] * n_points
         if work_r < work:
             best = (patterns, group)
     return best
