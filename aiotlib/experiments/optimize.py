@@ -67,7 +67,6 @@ def optimize_and_evaluate(
         if key not in footprint_cache:
             footprint_cache.clear()
             fps = footprints(layout, grid)  # the window kernel reads the packed form, the tiled one the list
-            # (below SPARSE_MAX_POINTS either kernel may run: the packed form serves both, as views)
             footprint_cache[key] = (None, pack_footprints(fps)) if grid.n_points <= SPARSE_MAX_POINTS else (fps, None)
         fps, packed = footprint_cache[key]
     coverage = evaluate_counts(layout, counts, grid, fps=fps, packed=packed, requests=requests)

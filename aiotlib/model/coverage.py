@@ -355,7 +355,7 @@ SPARSE_MAX_POINTS = 1_000_000
 #: Without precomputed packed footprints, the window-by-window kernel is used only while at most
 #: this fraction of the (device, window) pairs deviate from the device's modal count: above it,
 #: packing the footprints (two exp per footprint point) costs more than the tiled kernel's whole
-#: evaluation (README "Coverage kernel"). With packed footprints given (Monte Carlo runs of one
+#: evaluation (README, "The model", Coverage). With packed footprints given (Monte Carlo runs of one
 #: layout) the window kernel is always used below ``SPARSE_MAX_POINTS``.
 WINDOW_MAX_DEVIATING = 0.5
 
@@ -459,14 +459,6 @@ class PackedFootprints:
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The first six arguments of :func:`aiotlib.model.jit.window_miss_sums`."""
         return self.boxes, self.offsets, self.log_miss, self.miss, self.inverse, self.deepest
-
-    def footprints(self) -> list[Footprint]:
-        """The :class:`Footprint` list (views of ``log_miss``, no copy): the tiled kernel's input."""
-        out = []
-        for j, (iy0, iy1, ix0, ix1) in enumerate(self.boxes.tolist()):
-            lm = self.log_miss[self.offsets[j]:self.offsets[j + 1]].reshape(iy1 - iy0, ix1 - ix0)
-            out.append(Footprint(iy0, iy1, ix0, ix1, lm))
-        return out
 
 
 def product_factors(log_miss: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
