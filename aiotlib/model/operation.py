@@ -87,10 +87,10 @@ def requested_counts(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, wind
     times = periodic_request_times(duty_cycle, phase, n_tti, t_on_tti)
     n_win = n_tti // window_tti
     n_dev = times.shape[0]
-    out = np.zeros((n_dev, n_win + 1), dtype=np.int64)  # column n_win collects the tail and the padding
-    win = np.minimum(times // window_tti, n_win)
-    np.add.at(out, (np.repeat(np.arange(n_dev), times.shape[1]), win.ravel()), 1)
-    return out[:, :n_win]
+    win = np.minimum(times // window_tti, n_win)  # column n_win collects the tail and the padding
+    flat = (np.arange(n_dev)[:, None] * (n_win + 1) + win).ravel()
+    out = np.bincount(flat, minlength=n_dev * (n_win + 1)).reshape(n_dev, n_win + 1)
+    return out[:, :n_win].astype(np.int64)
 
 
 def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random",
