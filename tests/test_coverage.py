@@ -132,8 +132,8 @@ def test_coverage_in_unit_interval_and_monotone_in_devices(n, fov, seed):
 
 
 def test_chunking_and_footprint_reuse_are_bit_identical():
-    """Within a kernel, chunking windows and reusing footprints change no bit; the two kernels
-    (window-by-window below SPARSE_MAX_POINTS, tiled when the footprints exceed the budget) agree."""
+    """Within a kernel, chunking windows and reusing footprints (as a list or packed) change no bit;
+    the two kernels agree."""
     from aiotlib.model.coverage import _tiled_miss_sums, pack_footprints
 
     g = np.random.default_rng(3)
@@ -143,10 +143,13 @@ def test_chunking_and_footprint_reuse_are_bit_identical():
     fps = footprints(layout, grid)
     a = evaluate_counts(layout, counts, grid, with_map=True)
     c = evaluate_counts(layout, counts, grid, with_map=True, fps=fps)
-    d = evaluate_counts(layout, counts, grid, with_map=True, packed=pack_footprints(fps))
-    for other in (c, d):
-        np.testing.assert_array_equal(a.window_effective_coverage, other.window_effective_coverage)
-        np.testing.assert_array_equal(a.time_coverage_map, other.time_coverage_map)
+    d = evaluate_counts(layout, counts, grid, with_map=True, packed=pack_footprints(fps))  # window kernel
+    e = evaluate_counts(layout, counts, grid, with_map=True, packed=pack_footprints(footprints(layout, grid)))
+    for one, other in ((a, c), (d, e)):
+        np.testing.assert_array_equal(one.window_effective_coverage, other.window_effective_coverage)
+        np.testing.assert_array_equal(one.time_coverage_map, other.time_coverage_map)
+    np.testing.assert_allclose(a.window_effective_coverage, d.window_effective_coverage, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a.time_coverage_map, d.time_coverage_map, rtol=1e-12, atol=1e-12)
     tiled = [_tiled_miss_sums(layout, counts, grid, f, True, budget)
              for f in (None, fps) for budget in (2**26, 8 * 128 * 128 * 2)]
     for miss, cmap in tiled[1:]:
@@ -158,6 +161,37 @@ def test_chunking_and_footprint_reuse_are_bit_identical():
     np.testing.assert_allclose(a.time_coverage_map, b.time_coverage_map, rtol=1e-12, atol=1e-12)
     # the map's spatial mean is the mean effective coverage
     assert a.time_coverage_map.mean() == pytest.approx(a.mean_effective_coverage, rel=1e-12)
+
+
+@pytest.mark.parametrize("deviating", ["few", "most"])
+def test_kernel_choice_follows_the_deviating_fraction(deviating, monkeypatch):
+    """Without packed footprints the window kernel runs where at most WINDOW_MAX_DEVIATING of the
+    (device, window) pairs differ from the device's modal count, the tiled one elsewhere; with
+    packed footprints always the window kernel. Same numbers whichever runs."""
+    from aiotlib.model import coverage as cov
+
+    g = np.random.default_rng(11)
+    grid = EvaluationGrid(4.0, 0.1)
+    layout = random_layout(g, 8, 180.0)
+    counts = np.tile(g.integers(0, 5, size=(8, 1)), (1, 10))
+    if deviating == "few":
+        counts[0, 3] += 2  # 1 of 80 pairs
+    else:
+        counts = counts + g.integers(1, 4, size=counts.shape) * (g.random(counts.shape) < 0.8)
+    base = cov.window_baseline(counts, grid)
+    assert (cov.deviating_fraction(counts, base) <= cov.WINDOW_MAX_DEVIATING) == (deviating == "few")
+    fps = footprints(layout, grid)
+    packed = cov.pack_footprints(fps)
+    miss, cmap = cov._tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
+    calls = []
+    real = cov.window_miss_sums
+    monkeypatch.setattr(cov, "window_miss_sums", lambda *a: (calls.append(1), real(*a))[1])
+    for kwargs in ({}, {"fps": fps}, {"packed": packed}):
+        calls.clear()
+        res = evaluate_counts(layout, counts, grid, with_map=True, **kwargs)
+        assert bool(calls) == (deviating == "few" or "packed" in kwargs), kwargs
+        np.testing.assert_allclose(res.window_effective_coverage, 1 - miss / grid.n_points, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(res.time_coverage_map, cmap / counts.shape[1], rtol=1e-12, atol=1e-12)
 
 
 def test_instantaneous_coverage_is_eq9():
@@ -257,3 +291,17 @@ def test_tiled_kernel_equals_the_dense_benchmark_baseline():
         counts = g.integers(0, 50, size=(9, 5))
         np.testing.assert_allclose(evaluate_counts(layout, counts, grid).window_effective_coverage,
                                    dense_reference(layout, counts, grid), rtol=1e-12, atol=1e-14)
+
+
+def test_distinct_columns_by_hand_and_on_a_collision(monkeypatch):
+    from aiotlib.model import coverage as cov
+
+    a = np.array([[1, 0, 1, 2, 0], [3, 3, 3, 3, 3]])
+    rows, index = cov.distinct_columns(a)
+    assert rows.tolist() == [[1, 3], [0, 3], [2, 3]] and index.tolist() == [0, 1, 0, 2, 1]
+    # a hash that maps everything to one key: the exact check falls back to the columns themselves
+    real = np.random.default_rng
+    monkeypatch.setattr(cov.np.random, "default_rng", lambda seed=None: type("G", (), {
+        "integers": lambda self, lo, hi, size, dtype: np.zeros(size, dtype=dtype)})() if seed == 0x5EED else real(seed))
+    rows2, index2 = cov.distinct_columns(a)
+    assert rows2.tolist() == rows.tolist() and index2.tolist() == index.tolist()

@@ -349,24 +349,92 @@ class CoverageResult:
 
 
 #: The window-by-window kernel needs a whole-grid accumulator; up to this many points (h >= 2 cm on
-#: 20 m) it stays in cache and that kernel is used, above it the tiled one.
+#: 20 m) it stays in cache and that kernel may be used, above it the tiled one always is.
 SPARSE_MAX_POINTS = 1_000_000
 
+#: Without precomputed packed footprints, the window-by-window kernel is used only while at most
+#: this fraction of the (device, window) pairs deviate from the device's modal count: above it,
+#: packing the footprints (two exp per footprint point) costs more than the tiled kernel's whole
+#: evaluation (README, "The model", Coverage). With packed footprints given (Monte Carlo runs of one
+#: layout) the window kernel is always used below ``SPARSE_MAX_POINTS``.
+WINDOW_MAX_DEVIATING = 0.5
 
-def window_baseline(counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray | None:
-    """Baseline counts ``b_j`` (each device's modal window count) for the window-by-window kernel
-    (:func:`aiotlib.model.jit.window_miss_sums`), or None where the tiled kernel is used (grids of
-    more than ``SPARSE_MAX_POINTS`` points).
 
-    That kernel's work per window is proportional to the devices whose count differs from ``b_j``:
-    few where few devices sense (short t_ev or small f_max; the mode is then 0) or few requests are
-    refused (a static period that divides the window: the mode is the number of requests).
-    Measured at h = 5 cm, N = 400 (``BENCHMARKS.md``): 26x faster than the tiled kernel at
-    t_ev = 10 ms, f_max = 0.1 (5 % of the pairs deviate), 1.1-2x where two thirds deviate (t_ev = 1 s).
+def window_baseline(
+    counts: np.ndarray, grid: EvaluationGrid, requests: np.ndarray | None = None,
+    box_sizes: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Baselines for the window-by-window kernel (:func:`aiotlib.model.jit.window_miss_sums`), or
+    None where the tiled kernel is used (grids of more than ``SPARSE_MAX_POINTS`` points).
+
+    Returns ``(base (G, N), group (K,))``: window k is computed from the baseline counts
+    ``base[group[k]]``, visiting only the devices whose count differs. Two candidates, the one with
+    the smaller estimated work is returned:
+
+    * each device's modal window count (G = 1): few deviate where few devices sense (short t_ev or
+      small f_max; the mode is then 0) or few requests are refused (a static period that divides
+      the window: the mode is the number of requests);
+    * with ``requests`` (the counts the schedule asked for, ``(N, K)``), one baseline per distinct
+      request pattern: only the refused requests deviate. Periodic schedules repeat their pattern
+      (t_ev = 10 ms, f = 0.01: every 10 windows), so G is small where the mode is 0 and the
+      sensing devices change from window to window.
+
+    The work of a candidate is estimated as ``sum over deviating (device, window) pairs of the
+    device's box size`` plus, per baseline, its devices' boxes and the grid (``box_sizes`` (N,),
+    entries per device; all 1 if not given).
     """
     if grid.n_points > SPARSE_MAX_POINTS:
         return None
-    return row_modes(np.ascontiguousarray(counts, dtype=np.int64))
+    return choose_baseline(counts, requests, box_sizes, grid.n_points)
+
+
+def choose_baseline(counts: np.ndarray, requests: np.ndarray | None, box_sizes: np.ndarray | None,
+                    n_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`window_baseline`'s choice for counts ``(N, K)`` on a grid of ``n_points`` points."""
+    counts = np.ascontiguousarray(counts, dtype=np.int64)
+    n_dev, n_win = counts.shape
+    size = np.ones(n_dev) if box_sizes is None else np.asarray(box_sizes, dtype=np.float64)
+    mode = row_modes(counts)
+    best = (mode[None, :], np.zeros(n_win, dtype=np.int64))
+    work = float(size @ (counts != mode[:, None]).sum(axis=1)) + float(size @ (mode > 0)) + n_points
+    if requests is not None:
+        requests = np.asarray(requests, dtype=np.int64)
+        if requests.shape != counts.shape:
+            raise ConfigError(f"requests has shape {requests.shape}, counts {counts.shape}")
+        patterns, group = distinct_columns(requests)
+        work_r = float(size @ (counts != requests).sum(axis=1)) + float(((patterns > 0) @ size).sum()) \
+            + patterns.shape[0] * n_points
+        if work_r < work:
+            best = (patterns, group)
+    return best
+
+
+def distinct_columns(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct columns of an int64 ``(N, K)`` array, as rows ``(G, N)``, and each column's index
+    ``(K,)`` among them (``rows[index].T == a``), in order of first appearance.
+
+    Columns are grouped by two independent 64-bit hashes and the grouping is verified exactly; on
+    a collision (never seen) :func:`numpy.unique` on the columns themselves decides."""
+    a = np.ascontiguousarray(a, dtype=np.int64)
+    weights = np.random.default_rng(0x5EED).integers(1, 2**62, size=(2, a.shape[0]), dtype=np.int64)
+    with np.errstate(over="ignore"):
+        keys = (weights @ a).T  # (K, 2); int64 arithmetic wraps: a hash, not a number
+    for by in (keys, a.T):
+        _, first, index = np.unique(by, axis=0, return_index=True, return_inverse=True)
+        rank = np.empty(first.size, dtype=np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(first.size)  # groups by first appearance
+        index = rank[index.reshape(-1)]
+        rows = np.ascontiguousarray(a[:, np.sort(first)].T)
+        if np.array_equal(rows[index].T, a):
+            break
+    return rows, index
+
+
+def deviating_fraction(counts: np.ndarray, baseline: tuple[np.ndarray, np.ndarray]) -> float:
+    """Fraction of the (device, window) pairs whose count differs from its window's baseline."""
+    counts = np.asarray(counts)
+    base, group = baseline
+    return float(np.count_nonzero(counts != base[group].T)) / max(1, counts.size)
 
 
 @dataclass(frozen=True)
@@ -393,19 +461,34 @@ class PackedFootprints:
         return self.boxes, self.offsets, self.log_miss, self.miss, self.inverse, self.deepest
 
 
+def product_factors(log_miss: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What the window kernels' product path multiplies by, from footprints stored back to back.
+
+    Args:
+        log_miss: ``log(1 - p)`` of S footprints, device s at ``log_miss[offsets[s]:offsets[s + 1]]``.
+        offsets: int64 (S + 1,).
+
+    Returns:
+        ``miss = exp(log_miss)``, ``inverse = exp(-log_miss)`` (inf where ``p = 1``), both shaped
+        like ``log_miss``, and ``deepest`` (S,), ``-min log_miss`` of each footprint (0 if empty).
+    """
+    with np.errstate(over="ignore"):
+        miss, inverse = np.exp(log_miss), np.exp(-log_miss)
+    sizes = np.diff(offsets)
+    deepest = np.zeros(sizes.shape[0])
+    nonempty = sizes > 0
+    if nonempty.any():
+        deepest[nonempty] = -np.minimum.reduceat(log_miss, offsets[:-1][nonempty])
+    return miss, inverse, np.maximum(deepest, 0.0)
+
+
 def pack_footprints(fps: list[Footprint]) -> PackedFootprints:
     """:class:`PackedFootprints` of a list of footprints (compute once per layout, reuse across runs)."""
     boxes = np.array([(fp.iy0, fp.iy1, fp.ix0, fp.ix1) for fp in fps], dtype=np.int64).reshape(-1, 4)
     sizes = np.array([fp.log_miss.size for fp in fps], dtype=np.int64)
     offsets = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
     flat = np.concatenate([fp.log_miss.ravel() for fp in fps]) if fps else np.zeros(0)
-    with np.errstate(over="ignore"):
-        miss, inverse = np.exp(flat), np.exp(-flat)
-    deepest = np.zeros(len(fps))
-    nonempty = sizes > 0
-    if nonempty.any():
-        deepest[nonempty] = -np.minimum.reduceat(flat, offsets[:-1][nonempty])
-    return PackedFootprints(boxes, offsets, flat, miss, inverse, np.maximum(deepest, 0.0))
+    return PackedFootprints(boxes, offsets, flat, *product_factors(flat, offsets))
 
 
 def evaluate_counts(
@@ -417,6 +500,7 @@ def evaluate_counts(
     fps: list[Footprint] | None = None,
     memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET,
     packed: PackedFootprints | None = None,
+    requests: np.ndarray | None = None,
 ) -> CoverageResult:
     """Effective coverage of each window from the per-window activity counts (MODEL.md, eq. 9).
 
@@ -427,12 +511,15 @@ def evaluate_counts(
         with_map: also return the time-coverage map (mean over windows per point).
         fps: precomputed :func:`footprints` of ``layout`` on ``grid`` (reused across calls).
         packed: :func:`pack_footprints` of ``fps`` (reused across calls; the window kernel's input).
+        requests: optional ``(N, K)`` counts the schedule asked for (the window kernel may then
+            share one baseline between windows with the same request pattern; no effect on the result).
         memory_budget_bytes: bound on the tile accumulator; windows are processed in chunks.
 
     Two kernels give the same numbers (tested): the tiled one (every window, tile by tile) and,
     on a grid of at most ``SPARSE_MAX_POINTS`` points, the compiled window-by-window one, which
     visits per window only the devices whose count differs from their modal count
-    (:func:`window_baseline`, :func:`aiotlib.model.jit.window_miss_sums`).
+    (:func:`window_baseline`, :func:`aiotlib.model.jit.window_miss_sums`): always with ``packed``,
+    else where at most ``WINDOW_MAX_DEVIATING`` of the pairs deviate.
 
     Returns:
         A :class:`CoverageResult`.
@@ -447,15 +534,22 @@ def evaluate_counts(
     check_grid_memory(grid)
     if fps is not None and len(fps) != layout.n_devices:
         raise ConfigError(f"fps has {len(fps)} footprints for N={layout.n_devices} devices")
-    base = window_baseline(counts, grid)
+    if packed is not None:
+        sizes = np.diff(packed.offsets)
+    else:
+        bx = device_boxes(np.asarray(layout.x_m, dtype=np.float64), np.asarray(layout.y_m, dtype=np.float64),
+                          np.asarray(layout.orientation_deg, dtype=np.float64), layout.sensor, grid)
+        sizes = (bx[:, 1] - bx[:, 0]) * (bx[:, 3] - bx[:, 2])
+    baseline = window_baseline(counts, grid, requests, sizes)
     if packed is not None and packed.boxes.shape[0] != layout.n_devices:
         raise ConfigError(f"packed has {packed.boxes.shape[0]} footprints for N={layout.n_devices} devices")
-    if base is not None and (packed is not None or fps is not None
-                             or footprint_bytes(layout, grid) <= memory_budget_bytes):
+    if baseline is not None and (packed is not None or (
+            deviating_fraction(counts, baseline) <= WINDOW_MAX_DEVIATING
+            and (fps is not None or footprint_bytes(layout, grid) <= memory_budget_bytes))):
         if packed is None:
             packed = pack_footprints(footprints(layout, grid) if fps is None else fps)
         miss_sum, flat_map = window_miss_sums(*packed.arrays(), np.ascontiguousarray(counts, dtype=np.int64),
-                                              base, grid.n_side, with_map)
+                                              *baseline, grid.n_side, with_map)
         map_sum = flat_map.reshape(grid.n_side, grid.n_side) if with_map else None
     else:
         miss_sum, map_sum = _tiled_miss_sums(layout, counts, grid, fps, with_map, memory_budget_bytes)

@@ -151,15 +151,17 @@ def periodic_window_counts(
 
 @njit(cache=True)
 def batched_sparse_coverage(
-    slots: np.ndarray, ptr: np.ndarray, index: np.ndarray, log_miss: np.ndarray, counts: np.ndarray,
-    n_points: int,
+    slots: np.ndarray, ptr: np.ndarray, index: np.ndarray, log_miss: np.ndarray, miss: np.ndarray,
+    inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, n_points: int,
 ) -> np.ndarray:
     """``EffCov_b(w)`` of B configurations at once from a bank of sparse footprints.
 
     Loop form of :func:`aiotlib.model.coverage.effective_coverage_sparse` (eq. 7 with eq. 6):
     ``S_b,w(i) = sum_j n_bj(w) log(1 - p_{s_bj}(i))``, ``EffCov = 1 - mean_i exp(S(i))``; device j
     of configuration b uses footprint ``s_bj = slots[b, j]``, whose entries are
-    ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``.
+    ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``, with ``miss = exp(log_miss)``,
+    ``inverse = exp(-log_miss)`` and ``deepest[s] = -min log_miss[...]`` beside them (computed once
+    per footprint by the bank, :class:`aiotlib.methods.rl.FootprintBank`).
 
     As in :func:`window_miss_sums`, each configuration starts from its devices' modal counts
     ``c_j`` (:func:`row_modes`): ``S_c`` and ``sum_i exp(S_c(i))`` once, then per window only the
@@ -172,21 +174,6 @@ def batched_sparse_coverage(
     """
     n_batch, n_dev, n_win = counts.shape
     out = np.empty((n_batch, n_win))
-    n_slots = ptr.shape[0] - 1
-    miss = np.empty(log_miss.shape[0])  # m and 1 / m of the slots this batch uses, filled once
-    inverse = np.empty(log_miss.shape[0])
-    deepest = np.zeros(n_slots)
-    ready = np.zeros(n_slots, dtype=np.bool_)
-    for e in range(n_batch):
-        for j in range(n_dev):
-            sl = slots[e, j]
-            if ready[sl]:
-                continue
-            for q in range(ptr[sl], ptr[sl + 1]):
-                miss[q] = math.exp(log_miss[q])
-                inverse[q] = math.exp(-log_miss[q])
-                deepest[sl] = max(deepest[sl], -log_miss[q])
-            ready[sl] = True
     s_base = np.empty(n_points)
     miss_base = np.empty(n_points)
     s = np.empty(n_points)
@@ -257,6 +244,58 @@ def batched_sparse_coverage(
 
 
 @njit(cache=True)
+def event_window_counts(period: np.ndarray, phase: np.ndarray, n_tti: int, t_on_tti: int, window_tti: int,
+                        n_windows: int, q_act: int, q_harvest: int, capacity: int,
+                        harvest_times: np.ndarray) -> np.ndarray:
+    """``n_j(w)`` of static periodic schedules through eq. (4), from each device's harvest TTIs.
+
+    Event-driven form of :func:`battery_trace` (no deferral) from an empty battery. Device ``j``
+    asks for the TTIs ``t = ceil(k P_j - phase_j P_j) + b``, ``b < t_on``, ``0 <= t < T`` (the same
+    float expression as :func:`~aiotlib.model.energy.periodic_request_times`), visited in order;
+    before the request at TTI t the battery gains ``q_harvest`` (capped at ``capacity``) for each
+    harvest of a TTI ``< t`` not yet counted (a harvest in TTI t itself arrives after that TTI's
+    consumption, as in the TTI loop); the device senses when the battery holds ``q_act``. Work is
+    proportional to the requests and harvests, not to ``T N``; the counts equal the TTI loop's
+    (tested).
+
+    Args:
+        period: ``P_j = t_on / f_j`` in TTIs, ``inf`` for a device that never asks, shape (N,).
+        phase: ``phase_j`` in [0, 1), shape (N,).
+        harvest_times: int64 (N, H), ascending, padded with the sentinel ``n_tti``.
+
+    Returns:
+        int64 (N, n_windows).
+    """
+    n_dev = period.shape[0]
+    n_harv = harvest_times.shape[1]
+    out = np.zeros((n_dev, n_windows), dtype=np.int64)
+    for j in range(n_dev):
+        p_j = period[j]
+        if not p_j < np.inf:
+            continue
+        offset = phase[j] * p_j
+        battery = 0
+        h = 0
+        k = 0
+        while True:
+            start = int(math.ceil(k * p_j - offset))
+            if start >= n_tti:
+                break
+            k += 1
+            stop = min(start + t_on_tti, n_tti)
+            for t in range(max(start, 0), stop):
+                while h < n_harv and harvest_times[j, h] < t:
+                    battery = min(capacity, battery + q_harvest)
+                    h += 1
+                if battery >= q_act:
+                    battery -= q_act
+                    w = t // window_tti
+                    if w < n_windows:
+                        out[j, w] += 1
+    return out
+
+
+@njit(cache=True)
 def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harvest: int, capacity: int,
                   defer: bool = False):
     """Eq. (4) TTI by TTI for N devices: who senses, and the battery's final, lowest and highest level.
@@ -323,28 +362,68 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
     return out
 
 
+@njit(cache=True, inline="always")
+def _collect_row(miss_base: np.ndarray, factor: np.ndarray, map_sum: np.ndarray, start: int, width: int,
+                 with_map: bool) -> float:
+    """``sum_x miss_base[i] (factor[i] - 1)`` over ``i = start .. start + width - 1`` (four partial sums,
+    so that the additions do not wait for one another), subtracted from the map if asked; resets
+    ``factor`` to 1 there."""
+    c0 = c1 = c2 = c3 = 0.0
+    i = start
+    stop = start + width
+    while i + 4 <= stop:
+        d0 = miss_base[i] * (factor[i] - 1.0)
+        d1 = miss_base[i + 1] * (factor[i + 1] - 1.0)
+        d2 = miss_base[i + 2] * (factor[i + 2] - 1.0)
+        d3 = miss_base[i + 3] * (factor[i + 3] - 1.0)
+        c0 += d0
+        c1 += d1
+        c2 += d2
+        c3 += d3
+        if with_map:
+            map_sum[i] -= d0
+            map_sum[i + 1] -= d1
+            map_sum[i + 2] -= d2
+            map_sum[i + 3] -= d3
+        factor[i] = 1.0
+        factor[i + 1] = 1.0
+        factor[i + 2] = 1.0
+        factor[i + 3] = 1.0
+        i += 4
+    while i < stop:
+        d0 = miss_base[i] * (factor[i] - 1.0)
+        c0 += d0
+        if with_map:
+            map_sum[i] -= d0
+        factor[i] = 1.0
+        i += 1
+    return (c0 + c1) + (c2 + c3)
+
+
 @njit(cache=True)
 def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, miss: np.ndarray,
-                     inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, base: np.ndarray, n_side: int,
-                     with_map: bool) -> tuple[np.ndarray, np.ndarray]:
+                     inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, base: np.ndarray,
+                     group: np.ndarray, n_side: int, with_map: bool) -> tuple[np.ndarray, np.ndarray]:
     """``sum_i exp(S_k(i))`` per window and, optionally, ``sum_k (1 - exp(S_k(i)))`` per point, window by
     window over the devices whose count *differs from a baseline* only.
 
     Same quantity as the tiled numpy kernel of :func:`aiotlib.model.coverage.evaluate_counts`
-    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``). With a baseline count ``b_j``
-    per device (``base``; :func:`row_modes` of the counts in practice),
+    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``). Window k has the baseline counts
+    ``b_j = base[group[k], j]`` (G baselines; see :func:`aiotlib.model.coverage.window_baseline`:
+    each device's modal count, G = 1, or the counts the schedule requested, one baseline per
+    distinct request pattern), and
 
         S_k(i) = S_b(i) + sum_j (n_j(k) - b_j) log(1 - p_j(i)),   S_b(i) = sum_j b_j log(1 - p_j(i)),
 
-    so ``S_b`` and ``sum_i exp(S_b(i))`` are computed once, and window k only touches (and
-    exponentiates) the points in the boxes of the devices with ``n_j(k) != b_j``: with ``b = 0``,
-    the devices that sense (short t_ev or small f_max); with ``b_j`` the mode, the few devices
-    whose battery refused a request (a static schedule whose period divides the window). Device j's
-    footprint is the row-major box ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at
-    ``flat[offsets[j]:offsets[j + 1]]``, with ``miss = exp(flat)``, ``inverse = exp(-flat)`` and
-    ``deepest[j] = -min flat[...]`` beside it (:class:`aiotlib.model.coverage.PackedFootprints`).
+    so ``S_b`` and ``sum_i exp(S_b(i))`` are computed once per baseline, and window k only touches
+    the points in the boxes of the devices with ``n_j(k) != b_j``: with the mode, the devices that
+    sense where most do not (short t_ev, small f_max) or the few whose battery refused a request; with
+    the requests, exactly the refused ones. Device j's footprint is the row-major box
+    ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at ``flat[offsets[j]:offsets[j + 1]]``, with
+    ``miss = exp(flat)``, ``inverse = exp(-flat)`` and ``deepest[j] = -min flat[...]`` beside it
+    (:class:`aiotlib.model.coverage.PackedFootprints`).
 
-    Two paths, the same quantity (tests compare both with the tiled kernel):
+    Three paths, the same quantity (tests compare each with the tiled kernel):
 
     * a window whose deviations are all ``+-1`` multiplies instead of exponentiating:
       ``exp(S_k(i)) = exp(S_b(i)) prod_j m_j(i)^(n_j(k) - b_j)`` with ``m_j = 1 - p_j`` (and
@@ -352,7 +431,12 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
       ``exp``; used while the deviating factors together stay within ``exp(+-_PRODUCT_REACH)``
       (no under- or overflow), which excludes a device sitting on a point (``p = 1``);
     * any other window adds ``(n_j(k) - b_j) log m_j(i)`` to ``S_b(i)`` (devices in device order)
-      and exponentiates each touched point once, then resets it to ``S_b(i)`` exactly.
+      and exponentiates each touched point once, then resets it to ``S_b(i)`` exactly;
+    * where the deviating boxes together hold at least as many entries as the grid has points, the
+      latter adds them densely and makes one pass over the whole grid.
+
+    Args:
+        counts: int64 (N, K). base: int64 (G, N). group: int64 (K,), values in [0, G).
 
     Returns:
         ``(miss_sum (K,), map_sum (n_side * n_side,) or (0,))``.
@@ -360,22 +444,8 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     n_dev, n_win = counts.shape
     n_pts = n_side * n_side
     s_base = np.zeros(n_pts)
-    for j in range(n_dev):
-        if base[j] == 0:
-            continue
-        cf = float(base[j])
-        q = offsets[j]
-        for y in range(boxes[j, 0], boxes[j, 1]):
-            row = y * n_side
-            for x in range(boxes[j, 2], boxes[j, 3]):
-                s_base[row + x] += cf * flat[q]
-                q += 1
     miss_base = np.empty(n_pts)
-    base_total = 0.0
-    for i in range(n_pts):
-        miss_base[i] = math.exp(s_base[i])
-        base_total += miss_base[i]
-    s = s_base.copy()
+    s = np.empty(n_pts)
     touched = np.zeros(n_pts, dtype=np.bool_)
     stack = np.empty(n_pts, dtype=np.int64)
     # the product path: exp(S_k(i)) = exp(S_b(i)) * prod_j m_j(i)^(n_j(k) - b_j), m_j = 1 - p_j, for
@@ -383,71 +453,109 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     factor = np.ones(n_pts)
     miss_sum = np.zeros(n_win)
     map_sum = np.zeros(n_pts if with_map else 0)
-    for k in range(n_win):
-        reach = 0.0
+    order = np.argsort(group, kind="mergesort")
+    start = 0
+    while start < n_win:
+        g = group[order[start]]
+        stop = start
+        while stop < n_win and group[order[stop]] == g:
+            stop += 1
+        s_base[:] = 0.0
         for j in range(n_dev):
-            d = counts[j, k] - base[j]
-            if d != 0:
-                reach += deepest[j] if (d == 1 or d == -1) else np.inf
-        change = 0.0
-        if reach <= _PRODUCT_REACH:
-            for j in range(n_dev):
-                d = counts[j, k] - base[j]
-                if d == 0:
-                    continue
-                src = miss if d == 1 else inverse
-                q = offsets[j]
-                width = boxes[j, 3] - boxes[j, 2]
-                for y in range(boxes[j, 0], boxes[j, 1]):
-                    row = y * n_side + boxes[j, 2]
-                    for x in range(width):
-                        factor[row + x] *= src[q + x]
-                    q += width
-            for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
-                if counts[j, k] == base[j]:
-                    continue
-                width = boxes[j, 3] - boxes[j, 2]
-                for y in range(boxes[j, 0], boxes[j, 1]):
-                    row = y * n_side + boxes[j, 2]
-                    for x in range(width):
-                        i = row + x
-                        delta = miss_base[i] * (factor[i] - 1.0)
-                        change += delta
-                        if with_map:
-                            map_sum[i] -= delta
-                        factor[i] = 1.0
-            miss_sum[k] = base_total + change
-            continue
-        top = 0
-        for j in range(n_dev):
-            d = counts[j, k] - base[j]
-            if d == 0:
+            if base[g, j] == 0:
                 continue
-            cf = float(d)
+            cf = float(base[g, j])
             q = offsets[j]
             for y in range(boxes[j, 0], boxes[j, 1]):
                 row = y * n_side
                 for x in range(boxes[j, 2], boxes[j, 3]):
-                    v = flat[q]
+                    s_base[row + x] += cf * flat[q]
                     q += 1
-                    if v == 0.0:
-                        continue
-                    i = row + x
-                    if not touched[i]:
-                        touched[i] = True
-                        stack[top] = i
-                        top += 1
-                    s[i] += cf * v
-        for t in range(top):
-            i = stack[t]
-            e = math.exp(s[i])
-            change += e - miss_base[i]
-            if with_map:
-                map_sum[i] += miss_base[i] - e
-            s[i] = s_base[i]
-            touched[i] = False
-        miss_sum[k] = base_total + change
-    if with_map:
+        base_total = 0.0
         for i in range(n_pts):
-            map_sum[i] += n_win * (1.0 - miss_base[i])
+            miss_base[i] = math.exp(s_base[i])
+            base_total += miss_base[i]
+        s[:] = s_base
+        if with_map:
+            for i in range(n_pts):
+                map_sum[i] += (stop - start) * (1.0 - miss_base[i])
+        for o in range(start, stop):
+            k = order[o]
+            reach = 0.0
+            work = 0
+            for j in range(n_dev):
+                d = counts[j, k] - base[g, j]
+                if d != 0:
+                    reach += deepest[j] if (d == 1 or d == -1) else np.inf
+                    work += offsets[j + 1] - offsets[j]
+            change = 0.0
+            if reach <= _PRODUCT_REACH:
+                for j in range(n_dev):
+                    d = counts[j, k] - base[g, j]
+                    if d == 0:
+                        continue
+                    src = miss if d == 1 else inverse
+                    q = offsets[j]
+                    width = boxes[j, 3] - boxes[j, 2]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        row = y * n_side + boxes[j, 2]
+                        for x in range(width):
+                            factor[row + x] *= src[q + x]
+                        q += width
+                for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
+                    if counts[j, k] == base[g, j]:
+                        continue
+                    width = boxes[j, 3] - boxes[j, 2]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        change += _collect_row(miss_base, factor, map_sum, y * n_side + boxes[j, 2], width, with_map)
+            elif work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
+                for j in range(n_dev):
+                    d = counts[j, k] - base[g, j]
+                    if d == 0:
+                        continue
+                    cf = float(d)
+                    q = offsets[j]
+                    width = boxes[j, 3] - boxes[j, 2]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        row = y * n_side + boxes[j, 2]
+                        for x in range(width):
+                            s[row + x] += cf * flat[q + x]
+                        q += width
+                for i in range(n_pts):
+                    e = math.exp(s[i])
+                    change += e - miss_base[i]
+                    if with_map:
+                        map_sum[i] += miss_base[i] - e
+                    s[i] = s_base[i]
+            else:
+                top = 0
+                for j in range(n_dev):
+                    d = counts[j, k] - base[g, j]
+                    if d == 0:
+                        continue
+                    cf = float(d)
+                    q = offsets[j]
+                    for y in range(boxes[j, 0], boxes[j, 1]):
+                        row = y * n_side
+                        for x in range(boxes[j, 2], boxes[j, 3]):
+                            v = flat[q]
+                            q += 1
+                            if v == 0.0:
+                                continue
+                            i = row + x
+                            if not touched[i]:
+                                touched[i] = True
+                                stack[top] = i
+                                top += 1
+                            s[i] += cf * v
+                for t in range(top):
+                    i = stack[t]
+                    e = math.exp(s[i])
+                    change += e - miss_base[i]
+                    if with_map:
+                        map_sum[i] += miss_base[i] - e
+                    s[i] = s_base[i]
+                    touched[i] = False
+            miss_sum[k] = base_total + change
+        start = stop
     return miss_sum, map_sum

@@ -7,7 +7,15 @@ import numpy as np
 from typing import TYPE_CHECKING
 
 from aiotlib.model.coverage import CoverageResult, evaluate_counts
-from aiotlib.model.energy import EnergyModel, EnergyTrace, periodic_requests, simulate_energy, window_counts
+from aiotlib.model.energy import (
+    EnergyModel,
+    EnergyTrace,
+    periodic_request_times,
+    periodic_requests,
+    simulate_energy,
+    static_window_counts,
+    window_counts,
+)
 from aiotlib.model.geometry import EvaluationGrid
 
 if TYPE_CHECKING:
@@ -74,12 +82,43 @@ def simulate_trace(dep: "Deployment", rng: np.random.Generator, phase_mode: str 
                                    policy=dep.schedule_policy)
 
 
-def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random") -> np.ndarray:
+def requested_counts(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, window_tti: int, t_on_tti: int = 1) -> np.ndarray:
+    """The requests of :func:`~aiotlib.model.energy.periodic_requests` per aligned window, int64 (N, K)."""
+    times = periodic_request_times(duty_cycle, phase, n_tti, t_on_tti)
+    n_win = n_tti // window_tti
+    n_dev = times.shape[0]
+    win = np.minimum(times // window_tti, n_win)  # column n_win collects the tail and the padding
+    flat = (np.arange(n_dev)[:, None] * (n_win + 1) + win).ravel()
+    out = np.bincount(flat, minlength=n_dev * (n_win + 1)).reshape(n_dev, n_win + 1)
+    return out[:, :n_win].astype(np.int64)
+
+
+def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str = "random",
+                    with_requests: bool = False):
     """``n_j(w)`` of a deployment operated with its static duty cycles from empty batteries.
 
-    Needs ``dep.energy``; the horizon is ``dep.horizon_tti`` (default: 10 windows).
+    Exactly :func:`simulate_trace` summed per window (the same generator state gives the same
+    counts, bit for bit); for the ``static`` policy without building the ``T x N`` trace
+    (:func:`~aiotlib.model.energy.static_window_counts`). Needs ``dep.energy``; the horizon is
+    ``dep.horizon_tti`` (default: 10 windows). With ``with_requests``, returns ``(counts, requests)``,
+    ``requests`` the counts the periodic pattern asked for per window (:func:`requested_counts`;
+    ``static`` and ``deferred`` policies, None for another), which lets the coverage kernel share
+    baselines between windows.
     """
-    return window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
+    if dep.schedule_policy not in ("static", "deferred") or dep.energy is None:
+        counts = window_counts(simulate_trace(dep, rng, phase_mode).sensed, dep.window_tti)
+        return (counts, None) if with_requests else counts
+    horizon = dep.horizon_tti if dep.horizon_tti is not None else 10 * dep.window_tti
+    duty = np.asarray(dep.duty_cycle, dtype=np.float64)
+    phases = draw_phases(duty.shape[0], phase_mode, rng)  # the draws of operate_static_schedule, in its order
+    if dep.schedule_policy == "static":
+        counts = static_window_counts(duty, phases, horizon, dep.window_tti, dep.energy, rng, dep.t_on_tti)
+        requests = requested_counts(duty, phases, horizon, dep.window_tti, dep.t_on_tti) if with_requests else None
+    else:  # deferred: the TTI loop (a refused request waits for energy), as operate_static_schedule runs it
+        asked = periodic_requests(duty, phases, horizon, dep.t_on_tti)
+        counts = window_counts(simulate_energy(asked, dep.energy, rng=rng, defer=True).sensed, dep.window_tti)
+        requests = window_counts(asked, dep.window_tti) if with_requests else None
+    return (counts, requests) if with_requests else counts
 
 
 def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None) -> CoverageResult:
