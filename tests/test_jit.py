@@ -77,6 +77,49 @@ def test_periodic_counts_equal_the_tti_simulator_when_harvests_are_certain(seed,
     np.testing.assert_array_equal(fast, slow)
 
 
+def periodic_counts_reference(period, phase, n_tti, t_on, w, n_win, q_act, q_h, cap, lam, uniforms, table):
+    """The recursion of periodic_window_counts in plain Python, one binomial_sample per request."""
+    out = np.zeros((period.size, n_win), dtype=np.int64)
+    for j, p_j in enumerate(period):
+        if not p_j < np.inf:
+            continue
+        battery = prev = r = k = 0
+        while (start := int(math.ceil(k * p_j - phase[j] * p_j))) < n_tti:
+            k += 1
+            for t in range(max(start, 0), min(start + t_on, n_tti)):
+                battery = min(cap, battery + binomial_sample(uniforms[j, r], t - prev, lam, table) * q_h)
+                r += 1
+                if battery >= q_act:
+                    battery -= q_act
+                    if t // w < n_win:
+                        out[j, t // w] += 1
+                prev = t
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31), t_on=st.integers(1, 3), f_max=st.sampled_from([0.01, 0.1, 0.5]),
+       lam=st.sampled_from([0.05, 0.1, 0.3, 1.0]), n_tti=st.integers(1, 700), w=st.integers(1, 90),
+       cap=st.integers(1, 4))
+def test_periodic_window_counts_equal_the_per_request_recursion(seed, t_on, f_max, lam, n_tti, w, cap):
+    """The branch-free kernel gives the plain recursion's counts bit for bit (same uniforms, same table),
+    including long gaps past the table, tails shorter than a window and devices that never ask."""
+    from aiotlib.model.jit import periodic_window_counts
+
+    e = EnergyModel(lam, min(f_max, lam), cap)
+    g = np.random.default_rng(seed)
+    f = e.f_max * g.choice([0.0, 0.01, 0.25, 0.5, 1.0], 9)
+    active = f > 0
+    period = np.where(active, t_on / np.where(active, f, 1.0), np.inf)
+    n_req = t_on * (int(np.ceil(n_tti / period.min())) + 2) if active.any() else 0
+    uniforms = g.random((9, n_req))
+    longest = min(n_tti, int(np.ceil(period[active].max())) + 1) if active.any() else 0
+    table = binomial_cdf_table(longest, lam, k_max=int(g.integers(2, 17)))
+    q_act, q_h = e.quanta
+    args = (period, g.random(9), n_tti, t_on, w, n_tti // w, q_act, q_h, e.capacity_quanta, lam, uniforms, table)
+    np.testing.assert_array_equal(periodic_window_counts(*args), periodic_counts_reference(*args))
+
+
 def test_periodic_counts_are_seeded_and_respect_energy():
     e = EnergyModel(0.1, 0.01, 10)
     f, ph = np.full(50, 0.01), np.random.default_rng(1).random(50)

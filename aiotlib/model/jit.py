@@ -119,6 +119,8 @@ def periodic_window_counts(
     """
     n_dev = period.shape[0]
     out = np.zeros((n_dev, n_windows), dtype=np.int64)
+    end = n_windows * window_tti  # a TTI at or after this lies in no full window
+    rows, cols = cdf_table.shape
     for j in range(n_dev):
         p_j = period[j]
         if not p_j < np.inf:
@@ -128,6 +130,9 @@ def periodic_window_counts(
         prev = 0
         r = 0
         k = 0
+        w = 0  # the window being counted, its first TTI after it, its count so far
+        w_end = window_tti
+        count = 0
         while True:
             start = int(math.ceil(k * p_j - offset))
             if start >= n_tti:
@@ -136,16 +141,33 @@ def periodic_window_counts(
             t = max(start, 0)
             stop = min(start + t_on_tti, n_tti)
             while t < stop:
-                harvests = binomial_sample(uniforms[j, r], t - prev, harvest_probability, cdf_table)
+                # Binomial(t - prev, lambda) harvests: binomial_sample's answer without its branches
+                # (the smallest k with u < F(k) is the number of table entries <= u, F being non-decreasing)
+                gap = t - prev
+                u = uniforms[j, r]
                 r += 1
+                if gap <= 0:
+                    harvests = 0
+                elif gap < rows and u < cdf_table[gap, min(gap + 1, cols) - 1]:
+                    harvests = 0
+                    for i in range(min(gap + 1, cols) - 1):
+                        harvests += u >= cdf_table[gap, i]
+                else:
+                    harvests = binomial_inverse(u, gap, harvest_probability)
                 battery = min(capacity, battery + harvests * q_harvest)
-                if battery >= q_act:
-                    battery -= q_act
-                    w = t // window_tti
-                    if w < n_windows:
-                        out[j, w] += 1
+                sensed = battery >= q_act  # branch-free: the outcome is a coin flip near an empty battery
+                battery -= sensed * q_act
+                if w_end <= t < end:  # into a later full window: store the finished ones
+                    while w_end <= t:
+                        out[j, w] = count
+                        count = 0
+                        w += 1
+                        w_end += window_tti
+                count += sensed * (t < end)
                 prev = t
                 t += 1
+        if w < n_windows:
+            out[j, w] = count
     return out
 
 
