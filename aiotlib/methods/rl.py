@@ -285,7 +285,8 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
     n_steps = max(1, math.ceil(method.episodes / method.batch_episodes))
     env_time = 0.0
     for _ in range(n_steps):
-        dists = [torch.distributions.Categorical(logits=h) for h in heads]
+        # (validate_args=False: the logits are ours and finite; the checks cost a tenth of the learning step)
+        dists = [torch.distributions.Categorical(logits=h, validate_args=False) for h in heads]
         actions = [torch.multinomial(d.probs.cpu(), method.batch_episodes, replacement=True, generator=gen).T
                    for d in dists]  # each (B, N)
         t_env = time.perf_counter()
