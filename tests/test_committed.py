@@ -82,6 +82,12 @@ def test_stale_committed_results_are_named_and_recomputed_or_plotted(tmp_path, m
     source = results_source(exp, compose("figures", [*SMALL, *paths(root), "stale_results=plot"]))
     assert source["results_source"] == "committed-stale" and source["results_key"] == stale_folder.name
     assert source["results"] == "results.csv.gz" and source["stale"] == ["code_version", "profile.mc_runs"]
+    # the claims page names such a source, with the code version that computed it
+    from aiotlib.experiments.claims import source_lines
+
+    (line,) = [x for x in source_lines(compose("figures", [*SMALL, *paths(root), "stale_results=plot"]))
+               if x.startswith("- `coverage_vs_density`")]
+    assert "other code or config" in line and "0123456789abcdef" in line and stale_folder.name in line
 
 
 def test_bad_stale_option_names_the_parameter(tmp_path):

@@ -100,6 +100,11 @@ def test_claims_table_end_to_end(tiny):
     md = (d / "figures" / "claims.md").read_text()
     assert "| claim | where | paper | ours | rule | verdict |" in md and "89%" in md
     assert len(frame) >= 10 and pd.read_csv(d / "figures" / "claims.csv").shape == frame.shape
+    # every source figure's results are named, here all computed by the current code
+    sources = md.split("Results used:")[1]
+    for name in ("coverage_vs_density", "min_density", "instantaneous_trace", "mu_sensitivity", "runtime_comparison"):
+        assert f"- `{name}`: computed in this checkout" in sources
+    assert "other code" not in sources
 
 
 def test_resolution_claim_flips_with_the_data():

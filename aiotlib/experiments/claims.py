@@ -406,8 +406,35 @@ def compute(cfg: DictConfig, progress: bool = True) -> list[Claim]:
     return claims
 
 
+def source_lines(cfg: DictConfig) -> list[str]:
+    """One Markdown line per source figure: where its results came from and which code computed them.
+
+    Sources are ``data/`` (computed in this checkout), the committed folder matching the current code
+    and config, or, with ``stale_results=plot``, a committed folder made by other code or config
+    (named with its code version and what differs), so that a page mixing code versions says so.
+    """
+    from aiotlib.config import code_version
+    from aiotlib.experiments.common import _committed, results_source
+    from aiotlib.experiments.run_figures import FIGURES
+
+    lines = []
+    for name in _sources():
+        src = results_source(FIGURES[name], cfg)
+        if src["results_source"] == "committed-stale":
+            _, closest = _committed(FIGURES[name], cfg)
+            lines.append(f"- `{name}`: committed `{closest.folder.parent.name}/{src['results_key']}`, computed by "
+                         f"**other code or config** (code version `{closest.meta.get('code_version', '?')}`; "
+                         f"differs: {', '.join(src.get('stale', [])) or 'the key'})")
+        else:
+            exact, _ = _committed(FIGURES[name], cfg)
+            committed = exact is not None and exact.folder.name == src["results_key"]
+            where = "committed" if committed else "computed in this checkout (not committed)"
+            lines.append(f"- `{name}`: {where}, `{src['results_key']}` (current code, version `{code_version()}`)")
+    return lines
+
+
 def load_or_compute(cfg: DictConfig, progress: bool = True) -> pd.DataFrame:
-    """Write ``figures/claims.md`` and ``figures/claims.csv``; return the table."""
+    """Write ``figures/claims.md`` (with the results' sources) and ``figures/claims.csv``; return the table."""
     validate(cfg)
     claims = compute(cfg, progress)
     frame = pd.DataFrame([asdict(c) for c in claims])
@@ -427,6 +454,7 @@ def load_or_compute(cfg: DictConfig, progress: bool = True) -> pd.DataFrame:
         "|---|---|---|---|---|---|",
     ]
     lines += [f"| {c.claim} | {c.where} | {c.paper} | {c.ours} | {c.rule} | **{c.verdict}** |" for c in claims]
+    lines += ["", "Results used:", "", *source_lines(cfg)]
     out = resolve_path(cfg.paths.figures_dir)
     atomic_write_text(out / f"{NAME}.md", "\n".join(lines) + "\n")
     buf = frame.to_csv(index=False)
