@@ -20,7 +20,7 @@ STRIDE      ?= 9
 PROFILE_ESTIMATE ?= paper
 COMMIT      ?= false
 
-.PHONY: help env test figures figure sweep table lab bench bench-paper lock clean-figures
+.PHONY: help env test figures figure sweep paper table lab bench bench-paper lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
@@ -55,6 +55,15 @@ sweep: $(STAMP) ## one figure in JOBS parallel jobs, then its notebook: make swe
 	$(PY) -m aiotlib.experiments.sweep -m figure=$(FIGURE) 'shard=range($(JOBS))' n_shards=$(JOBS) profile=$(PROFILE) \
 	  hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS)) $(OVERRIDES) $(SWEEP_ARGS)
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(FIGURE)] tables=[] $(OVERRIDES)
+
+# The whole paper profile, resumable: rerun after an interruption and only the missing parts are computed.
+paper: $(STAMP) ## the paper profile (hours): both sweeps in JOBS jobs of 8 shards, then all figures and tables -> figures/paper (COMMIT=true: to data/committed)
+	for fig in coverage_vs_density min_density; do \
+	  $(PY) -m aiotlib.experiments.sweep -m figure=$$fig 'shard=range(8)' n_shards=8 profile=paper \
+	    hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS)) $(SWEEP_ARGS); \
+	done
+	$(PY) -m aiotlib.experiments.run_figures profile=paper 'tables=[runtime,paper_tables,claims]' \
+	  commit_results=$(COMMIT) paths.figures_dir=figures/paper
 
 table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]

@@ -117,3 +117,31 @@ def test_hydra_files_follow_the_data_dir_not_the_cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # the resolver of conf/sweep.yaml, registered by importing the sweep module
     assert OmegaConf.create({"d": "${aiot.repo_path:data}"}).d == str(REPO_DIR / "data")
     assert OmegaConf.create({"d": f"${{aiot.repo_path:{tmp_path}}}"}).d == str(tmp_path)
+
+
+def test_a_job_computes_nothing_when_committed_results_match(tmp_path, monkeypatch, capsys):
+    """A sweep of a figure whose committed table matches the key leaves it to the driver."""
+    from aiotlib.experiments.store import commit_results
+    from aiotlib.experiments.sweep import run_job
+
+    roots = [*paths(tmp_path), f"paths.committed_dir={tmp_path / 'committed'}"]
+    cfg = compose("sweep", ["figure=coverage_vs_density", "shard=0", "n_shards=2", *SMALL, *roots, "progress=false"])
+    assert run_job(cfg)  # nothing committed: the shard computes its parts
+    store = results_store(exp, compose("figures", [*SMALL, *roots]))
+    exp.load_or_compute(compose("figures", [*SMALL, *roots]), progress=False)
+    commit_results(store, tmp_path / "committed")
+    for p in (tmp_path / "data").rglob("*"):
+        if p.is_file():
+            p.unlink()
+
+    def must_not_compute(*_):
+        raise AssertionError("a committed figure was recomputed by a sweep job")
+
+    monkeypatch.setattr(exp, "compute_part", must_not_compute)
+    assert run_job(cfg) == []
+    assert "nothing to compute" in capsys.readouterr().out
+    # a different config (another key) is not covered by that table: the job computes
+    other = compose("sweep", ["figure=coverage_vs_density", "shard=0", "n_shards=2", *SMALL, *roots,
+                              "progress=false", "seed=5"])
+    with pytest.raises(AssertionError, match="recomputed by a sweep job"):
+        run_job(other)

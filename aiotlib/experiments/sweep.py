@@ -5,7 +5,8 @@
     python -m aiotlib.experiments.run_figures profile=quick figures=[coverage_vs_density] [k=v ...]
 
 ``make sweep FIGURE=... PROFILE=... JOBS=... LAUNCHER=...`` runs both (``conf/sweep.yaml`` documents
-the launchers and their fields).
+the launchers and their fields); ``make paper`` runs both big sweeps of the paper profile and then
+every figure. A job whose figure has committed results matching its key computes nothing.
 
 Sharding: the parts of a figure (``part_params(cfg)``, in its order) are dealt round robin, so job
 ``shard`` of ``n_shards`` computes the parts whose index % n_shards == shard, in a plain Python
@@ -35,7 +36,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from aiotlib.config import compose, conf_dir, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.experiments.common import load_or_compute, results_store
+from aiotlib.experiments.common import _committed, load_or_compute, results_store
 from aiotlib.experiments.run_figures import FIGURES
 
 CONFIG_NAME = "sweep"
@@ -87,8 +88,18 @@ def check_sweep(argv: list[str]) -> None:
 
 
 def run_job(cfg: DictConfig) -> list[str]:
-    """One job of the sweep: compute this shard's missing parts (no assembly); their ids."""
+    """One job of the sweep: compute this shard's missing parts (no assembly); their ids.
+
+    Nothing is computed (and ``[]`` returned) when nothing was computed here yet and committed
+    results match the figure's key exactly: the driver then uses those (``make paper`` on a fresh
+    clone recomputes only the figures whose committed tables are stale or missing).
+    """
     module, parts = shard_parts(cfg)
+    exact, _ = _committed(module, cfg)
+    if exact is not None and not results_store(module, cfg).has_results():
+        print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: the committed results {exact.folder} match "
+              f"the current code and config; nothing to compute", flush=True)
+        return []
     load_or_compute(module, cfg, progress=bool(cfg.progress), only=parts, assemble=False)
     print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: {len(parts)} parts in "
           f"{results_store(module, cfg).folder}", flush=True)
