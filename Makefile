@@ -50,18 +50,19 @@ figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=q
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[] stale_results=$(STALE) commit_results=$(COMMIT)
 
+# $(call sweep_jobs,FIGURE,SHARDS,PROFILE): the multirun of one figure's parts in SHARDS jobs, JOBS at once
+# under joblib (the same command for `make sweep` and `make paper`).
+sweep_jobs = $(PY) -m aiotlib.experiments.sweep -m figure=$(1) 'shard=range($(2))' n_shards=$(2) profile=$(3) \
+  hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS))
+
 # The jobs compute the parts (resumable: rerun after a kill); the driver then only assembles them.
 sweep: $(STAMP) ## one figure in JOBS parallel jobs, then its notebook: make sweep FIGURE=min_density JOBS=4
-	$(PY) -m aiotlib.experiments.sweep -m figure=$(FIGURE) 'shard=range($(JOBS))' n_shards=$(JOBS) profile=$(PROFILE) \
-	  hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS)) $(OVERRIDES) $(SWEEP_ARGS)
+	$(call sweep_jobs,$(FIGURE),$(JOBS),$(PROFILE)) $(OVERRIDES) $(SWEEP_ARGS)
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(FIGURE)] tables=[] $(OVERRIDES)
 
 # The whole paper profile, resumable: rerun after an interruption and only the missing parts are computed.
 paper: $(STAMP) ## the paper profile (hours): both sweeps in JOBS jobs of 8 shards, then all figures and tables -> figures/paper (COMMIT=true: to data/committed)
-	for fig in coverage_vs_density min_density; do \
-	  $(PY) -m aiotlib.experiments.sweep -m figure=$$fig 'shard=range(8)' n_shards=8 profile=paper \
-	    hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS)) $(SWEEP_ARGS); \
-	done
+	for fig in coverage_vs_density min_density; do $(call sweep_jobs,$$fig,8,paper) $(SWEEP_ARGS); done
 	$(PY) -m aiotlib.experiments.run_figures profile=paper 'tables=[runtime,paper_tables,claims]' \
 	  commit_results=$(COMMIT) paths.figures_dir=figures/paper
 

@@ -426,9 +426,8 @@ def source_lines(cfg: DictConfig) -> list[str]:
                          f"**other code or config** (code version `{closest.meta.get('code_version', '?')}`; "
                          f"differs: {', '.join(src.get('stale', [])) or 'the key'})")
         else:
-            exact, _ = _committed(FIGURES[name], cfg)
-            committed = exact is not None and exact.folder.name == src["results_key"]
-            where = "committed" if committed else "computed in this checkout (not committed)"
+            exact, _ = _committed(FIGURES[name], cfg)  # an exact match has the same key as data/'s store
+            where = "committed" if exact is not None else "computed in this checkout (not committed)"
             lines.append(f"- `{name}`: {where}, `{src['results_key']}` (current code, version `{code_version()}`)")
     return lines
 

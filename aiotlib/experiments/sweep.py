@@ -95,14 +95,14 @@ def run_job(cfg: DictConfig) -> list[str]:
     clone recomputes only the figures whose committed tables are stale or missing).
     """
     module, parts = shard_parts(cfg)
-    exact, _ = _committed(module, cfg)
-    if exact is not None and not results_store(module, cfg).has_results():
+    store = results_store(module, cfg)
+    exact = None if store.has_results() else _committed(module, cfg)[0]
+    if exact is not None:
         print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: the committed results {exact.folder} match "
               f"the current code and config; nothing to compute", flush=True)
         return []
     load_or_compute(module, cfg, progress=bool(cfg.progress), only=parts, assemble=False)
-    print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: {len(parts)} parts in "
-          f"{results_store(module, cfg).folder}", flush=True)
+    print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: {len(parts)} parts in {store.folder}", flush=True)
     return parts
 
 
