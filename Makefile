@@ -12,6 +12,7 @@ PROFILE     ?= quick
 NAME        ?= coverage_vs_density
 FIGURE      ?= $(NAME)
 JOBS        ?= 2
+SHARDS      ?= $(shell expr 4 \* $(JOBS))
 LAUNCHER    ?= joblib
 OVERRIDES   ?=
 SWEEP_ARGS  ?=
@@ -26,7 +27,7 @@ help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
 	@echo "  variables: PROFILE=$(PROFILE) (quick|paper)  NAME=<figure or table> for 'make figure' / 'make table'"
 	@echo "             STALE=$(STALE) (compute|plot: committed results of other code/config)  COMMIT=$(COMMIT) (true: copy results to data/committed)"
-	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (shards, run at once) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
+	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (jobs at once) SHARDS=$(SHARDS) (default 4 x JOBS) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
 	@echo "             OVERRIDES='k=v ...' (config: sweep and driver)  SWEEP_ARGS='hydra.launcher.partition=cpu ...' (sweep only);"
 	@echo "             'make figures' (same PROFILE, no OVERRIDES) then reuses the swept results"
 
@@ -50,19 +51,30 @@ figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=q
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[] stale_results=$(STALE) commit_results=$(COMMIT)
 
-# $(call sweep_jobs,FIGURE,SHARDS,PROFILE): the multirun of one figure's parts in SHARDS jobs, JOBS at once
-# under joblib (the same command for `make sweep` and `make paper`).
-sweep_jobs = $(PY) -m aiotlib.experiments.sweep -m figure=$(1) 'shard=range($(2))' n_shards=$(2) profile=$(3) \
-  hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS))
+# $(call sweep_jobs,FIGURES,SHARDS,PROFILE): one multirun over the parts of FIGURES (comma-separated),
+# each figure's parts dealt into SHARDS shards, JOBS jobs at once under joblib (the same command for
+# `make sweep` and `make paper`). Jobs are queued figure by figure as listed and, within a figure,
+# from the last shard to the first: the figures list their parts by increasing density, so the last
+# shards hold the heaviest parts, and a pool that starts them first ends on light ones (longest
+# first: on the paper's coverage sweep, 2 jobs, 43 min instead of the 45 measured in shard order,
+# replayed from the measured part times).
+sweep_jobs = $(PY) -m aiotlib.experiments.sweep -m figure=$(1) 'shard=range($(shell expr $(2) - 1),-1,-1)' \
+  n_shards=$(2) profile=$(3) hydra/launcher=$(LAUNCHER) $(if $(filter joblib,$(LAUNCHER)),hydra.launcher.n_jobs=$(JOBS))
+
+# The figures `make paper` computes in its pool: the heaviest first; runtime_comparison is left to the
+# driver, which runs it alone on the machine, because it measures the methods' times.
+PAPER_SWEPT := min_density,coverage_vs_density,mu_sensitivity,layouts_time_maps,instantaneous_trace
 
 # The jobs compute the parts (resumable: rerun after a kill); the driver then only assembles them.
-sweep: $(STAMP) ## one figure in JOBS parallel jobs, then its notebook: make sweep FIGURE=min_density JOBS=4
-	$(call sweep_jobs,$(FIGURE),$(JOBS),$(PROFILE)) $(OVERRIDES) $(SWEEP_ARGS)
+# SHARDS defaults to 4 x JOBS: with one shard per job the last shard (the heaviest parts) ends last
+# alone; with four per job, queued heaviest first, the pool ends on light ones.
+sweep: $(STAMP) ## one figure in SHARDS shards, JOBS at once, then its notebook: make sweep FIGURE=min_density JOBS=4
+	$(call sweep_jobs,$(FIGURE),$(SHARDS),$(PROFILE)) $(OVERRIDES) $(SWEEP_ARGS)
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(FIGURE)] tables=[] $(OVERRIDES)
 
 # The whole paper profile, resumable: rerun after an interruption and only the missing parts are computed.
-paper: $(STAMP) ## the paper profile (hours): both sweeps in JOBS jobs of 8 shards, then all figures and tables -> figures/paper (COMMIT=true: to data/committed)
-	for fig in coverage_vs_density min_density; do $(call sweep_jobs,$$fig,8,paper) $(SWEEP_ARGS); done
+paper: $(STAMP) ## the paper profile (hours): its figures' parts in one pool (SHARDS shards each, JOBS at once), then all figures and tables -> figures/paper (COMMIT=true: to data/committed)
+	$(call sweep_jobs,$(PAPER_SWEPT),$(SHARDS),paper) $(SWEEP_ARGS)
 	$(PY) -m aiotlib.experiments.run_figures profile=paper 'tables=[runtime,paper_tables,claims]' \
 	  commit_results=$(COMMIT) paths.figures_dir=figures/paper
 

@@ -1,6 +1,7 @@
 """The sweep engine: shards of a figure computed by Hydra multirun jobs, then assembled by the driver."""
 
 import os
+import shlex
 import subprocess
 import sys
 
@@ -145,3 +146,45 @@ def test_a_job_computes_nothing_when_committed_results_match(tmp_path, monkeypat
                               "progress=false", "seed=5"])
     with pytest.raises(AssertionError, match="recomputed by a sweep job"):
         run_job(other)
+
+
+def test_one_multirun_computes_several_figures_and_the_driver_only_assembles(tmp_path, monkeypatch):
+    """``make paper``'s form: ``figure=a,b`` x shards in one multirun, shards queued last first."""
+    from aiotlib.experiments import instantaneous_trace as trace
+
+    figures = [*SMALL, "figure_configs.instantaneous_trace.methods=[grid]"]
+    proc = sweep("-m", "figure=instantaneous_trace,coverage_vs_density", "shard=range(1,-1,-1)", "n_shards=2",
+                 *figures, *paths(tmp_path), "progress=false")
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+
+    def must_not_compute(*_):
+        raise AssertionError("the driver recomputed a part the sweep wrote")
+
+    for module in (exp, trace):
+        store = results_store(module, compose("figures", [*figures, *paths(tmp_path)]))
+        assert sorted(p.stem for p in store.folder.glob("parts/*.csv")) == sorted(
+            module.part_params(compose("figures", figures))), module.FIGURE
+        monkeypatch.setattr(module, "compute_part", must_not_compute)
+    assert run([*figures, *paths(tmp_path), "figures=[coverage_vs_density,instantaneous_trace]", "tables=[]"],
+               execute_notebooks=False)
+
+
+def test_make_paper_queues_the_heaviest_shards_first():
+    """The Makefile's paper sweep: one pool, min_density first, each figure's shards from the last
+    (the heaviest parts: part lists go by increasing density) to the first; runtime_comparison,
+    which measures times, is left to the driver."""
+    from aiotlib.experiments.sweep import job_overrides
+
+    out = subprocess.run(["make", "-n", "paper", "JOBS=2", "STAMP="], cwd=REPO_DIR, capture_output=True,
+                         text=True, check=True).stdout
+    words = shlex.split(next(line for line in out.splitlines() if "aiotlib.experiments.sweep" in line))
+    args = words[words.index("aiotlib.experiments.sweep") + 2:]  # after the module's own "-m"
+    jobs = [dict(o.split("=", 1) for o in job) for job in job_overrides(args)]
+    assert [j["figure"] for j in jobs[:8]] == ["min_density"] * 8
+    assert [int(j["shard"]) for j in jobs[:8]] == list(range(7, -1, -1))
+    assert "runtime_comparison" not in {j["figure"] for j in jobs}
+    assert {j["figure"] for j in jobs} == {"min_density", "coverage_vs_density", "mu_sensitivity",
+                                           "layouts_time_maps", "instantaneous_trace"}
+    every = {int(j["shard"]) for j in jobs if j["figure"] == "coverage_vs_density"}
+    assert every == set(range(8)) and all(j["n_shards"] == "8" for j in jobs)

@@ -5,8 +5,10 @@
     python -m aiotlib.experiments.run_figures profile=quick figures=[coverage_vs_density] [k=v ...]
 
 ``make sweep FIGURE=... PROFILE=... JOBS=... LAUNCHER=...`` runs both (``conf/sweep.yaml`` documents
-the launchers and their fields); ``make paper`` runs both big sweeps of the paper profile and then
-every figure. A job whose figure has committed results matching its key computes nothing.
+the launchers and their fields). ``make paper`` computes the parts of five paper figures in one
+multirun (``figure=a,b,... shard=range(7,-1,-1)``: one pool, each figure's shards queued from the
+last, which holds its heaviest parts, to the first) and then builds every figure. A job whose figure
+has committed results matching its key computes nothing.
 
 Sharding: the parts of a figure (``part_params(cfg)``, in its order) are dealt round robin, so job
 ``shard`` of ``n_shards`` computes the parts whose index % n_shards == shard, in a plain Python
