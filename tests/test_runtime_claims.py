@@ -133,3 +133,16 @@ def test_claims_config_errors(tiny):
     bad = figure_config("tiny", [*overrides, "table_configs.claims.majority=1.5"])
     with pytest.raises(ConfigError, match="table_configs.claims.majority"):
         claims.validate(bad)
+
+
+def test_signed_differences_never_print_as_a_signed_zero():
+    assert claims.signed(0.0123, 3) == "+0.012"
+    assert claims.signed(-0.0001, 4) == "-0.0001"
+    assert claims.signed(-3.2e-5, 4) == "-3.2e-05"  # not "-0.0000"
+    assert claims.signed(4e-4, 3) == "+4.0e-04"
+    assert claims.signed(0.0, 4) == "+0.0000"
+    # a miss of our method too small for four decimals still shows its size on the claims page
+    rows = [{"scenario": "A", "method": m, "resolution_m": 0.01, "mean_effective_coverage": v}
+            for m, v in {"grid": 0.99990, "lp": 0.99995, "decay_greedy": 0.99992}.items()]
+    (claim,) = claims.resolution_claims(pd.DataFrame(rows), 0.01)
+    assert claim.verdict == "not reproduced" and "smallest margin -3.0e-05" in claim.ours

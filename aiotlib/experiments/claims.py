@@ -293,7 +293,8 @@ def bound_claims(coverage: pd.DataFrame) -> list[Claim]:
         worst = (pivot[sims].max(axis=1) - pivot["decay_bound"]).max()
         out.append(Claim(
             "Our decay-aware bound holds: no method's mean coverage exceeds it", "this artefact (issue #7)", "—",
-            f"largest (best method - bound) over {len(pivot)} scenarios: {worst:+.4f}", "<= 0", verdict(worst <= 1e-12)))
+            f"largest (best method - bound) over {len(pivot)} scenarios: {signed(worst, 4)}", "<= 0",
+            verdict(worst <= 1e-12)))
         ratio = (pivot["decay_bound"] / pivot["upper_bound"]).replace([np.inf, -np.inf], np.nan)
         gap_paper = (pivot["upper_bound"] - pivot[sims].max(axis=1)).mean()
         gap_ours = (pivot["decay_bound"] - pivot[sims].max(axis=1)).mean()
@@ -302,6 +303,14 @@ def bound_claims(coverage: pd.DataFrame) -> list[Claim]:
             f"ours / paper's: {ratio.min():.2f}-{ratio.max():.2f}; mean gap to the best method: paper's "
             f"{gap_paper:.3f}, ours {gap_ours:.3f}", "mean gap smaller", verdict(gap_ours < gap_paper)))
     return out
+
+
+def signed(x: float, decimals: int) -> str:
+    """``x`` with its sign to ``decimals`` places, or to two significant digits where that would
+    print a non-zero difference as ``+0.0000`` / ``-0.0000``."""
+    if x != 0 and abs(x) < 0.5 * 10.0**-decimals:
+        return f"{x:+.1e}"
+    return f"{x:+.{decimals}f}"
 
 
 def _scenario_label(names: Sequence[str], idx: Any) -> str:
@@ -325,13 +334,13 @@ def ours_claims(coverage: pd.DataFrame, runtime: pd.DataFrame, table: DictConfig
             continue
         frac, n = fraction_where(means, lambda r: best_within_error(r, OURS, paper))
         gain = means[("mean", OURS)] - means[[("mean", m) for m in paper]].max(axis=1)
-        misses = [f"{_scenario_label(means.index.names, idx)}: {gain[idx]:+.4f}"
+        misses = [f"{_scenario_label(means.index.names, idx)}: {signed(gain[idx], 4)}"
                   for idx, row in means.iterrows() if not best_within_error(row, OURS, paper)]
         out.append(Claim(
             "Ours (decay-aware greedy with the deferred schedule) is at least the best of the paper's four methods "
             f"in every scenario of the {label} figure", "this artefact (issue #7)", "—",
             f"at least the best (within 2 s.e.) in {frac:.0%} of {n} scenarios; mean gain over the best "
-            f"{gain.mean():+.3f}, largest {gain.max():+.3f}, smallest {gain.min():+.3f}"
+            f"{signed(gain.mean(), 3)}, largest {signed(gain.max(), 3)}, smallest {signed(gain.min(), 3)}"
             + (f"; below it in {'; '.join(misses)}" if misses else ""),
             "at least the best in every scenario", verdict(frac >= 1.0)))
     med = runtime[runtime.kind == "runtime"].groupby("method").runtime_s.median()
@@ -354,8 +363,8 @@ def resolution_claims(study: pd.DataFrame, reference_m: float) -> list[Claim]:
     return [Claim(
         f"Ours is at least the best of {', '.join(paper)} at the paper's {reference_m * 100:g} cm resolution",
         "this artefact (issue #7), resolution study", "—",
-        f"{int((margin >= 0).sum())} of {len(margin)} scenarios; smallest margin {margin.min():+.4f} "
-        f"({margin.idxmin()}), mean {margin.mean():+.4f} (one Monte Carlo run per deployment)",
+        f"{int((margin >= 0).sum())} of {len(margin)} scenarios; smallest margin {signed(margin.min(), 4)} "
+        f"({margin.idxmin()}), mean {signed(margin.mean(), 4)} (one Monte Carlo run per deployment)",
         "ours >= best in every scenario", verdict(bool((margin >= 0).all())))]
 
 
