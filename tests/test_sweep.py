@@ -169,6 +169,23 @@ def test_one_multirun_computes_several_figures_and_the_driver_only_assembles(tmp
     assert run([*figures, *paths(tmp_path), "figures=[coverage_vs_density,instantaneous_trace]", "tables=[]"],
                execute_notebooks=False)
 
+    # every computed part's time was recorded by its job, and reads back as a summary
+    from aiotlib.experiments.bench import main as bench_main
+    from aiotlib.experiments.sweep import part_times, summarize_part_times
+
+    (sweep_dir,) = {p.parent.parent for p in (tmp_path / "data" / "hydra").rglob("multirun.yaml")} or {None}
+    records = part_times(sweep_dir)
+    n_parts = sum(len(m.part_params(compose("figures", figures))) for m in (exp, trace))
+    assert sorted((r["figure"], r["part"]) for r in records) == sorted(
+        (m.FIGURE, p) for m in (exp, trace) for p in m.part_params(compose("figures", figures)))
+    assert all(r["seconds"] > 0 and 0 <= r["shard"] < r["n_shards"] == 2 for r in records)
+    summary = summarize_part_times(records)
+    assert summary["parts"] == n_parts and summary["processes"] == 1  # the basic launcher: this one process
+    assert summary["sum_s"] <= summary["wall_s"] + 1e-6  # one process: the parts ran one after another
+    assert set(summary["sum_by_figure_s"]) == {"coverage_vs_density", "instantaneous_trace"}
+    assert bench_main(["sweep-times", str(sweep_dir)]) == 0
+    assert bench_main(["sweep-times", str(tmp_path / "data" / "coverage_vs_density")]) == 2  # nothing recorded there
+
 
 def test_make_paper_queues_the_heaviest_shards_first():
     """The Makefile's paper sweep: one pool, min_density first, each figure's shards from the last

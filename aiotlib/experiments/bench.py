@@ -29,6 +29,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -274,6 +275,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["estimate"]:
         return estimate_main(argv[1:])
+    if argv[:1] == ["sweep-times"]:
+        return sweep_times_main(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1])
@@ -323,6 +326,32 @@ def estimate_main(argv: list[str]) -> int:
     if bench.exists():
         atomic_write_text(REPO_DIR / "BENCHMARKS.md", write_markdown(json.loads(bench.read_text())))
     print("\n".join(estimate_markdown(est)))
+    return 0
+
+
+def sweep_times_main(argv: list[str]) -> int:
+    """``bench sweep-times DIR``: what a multirun's jobs recorded (``make paper`` or ``make sweep``):
+    its wall time, the sum of its part times per figure, its processes and its longest part."""
+    from aiotlib.errors import ConfigError
+    from aiotlib.experiments.sweep import part_times, summarize_part_times
+
+    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench sweep-times")
+    parser.add_argument("sweep_dir", help="a multirun's folder, data/hydra/<date>/<time>")
+    args = parser.parse_args(argv)
+    if not Path(args.sweep_dir).is_dir():
+        parser.error(f"sweep_dir={args.sweep_dir!r} is not a folder")
+    try:
+        summary = summarize_part_times(part_times(Path(args.sweep_dir)))
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    longest = summary["longest_part"]
+    print(f"{summary['parts']} parts in {summary['processes']} processes: wall {summary['wall_s'] / 60:.1f} min, "
+          f"sum of part times {summary['sum_s'] / 60:.1f} min "
+          f"(longest: {longest['figure']} {longest['part']}, {longest['seconds']:.0f} s)")
+    for figure, seconds in sorted(summary["sum_by_figure_s"].items(), key=lambda kv: -kv[1]):
+        print(f"  {figure}: {seconds / 60:.1f} min of part time")
+    print(json.dumps(summary))
     return 0
 
 

@@ -16,7 +16,9 @@ process, and assembles nothing. Each part is written atomically to
 ``<data_dir>/<figure>/<profile>-<key>/parts/<id>.csv``; the driver, given the same profile and
 overrides, resolves the same results key, finds every part and only concatenates them. A killed
 job loses at most the part it was computing: rerunning the same command skips the finished parts
-(whatever the number of shards), so a sweep resumes where it stopped.
+(whatever the number of shards), so a sweep resumes where it stopped. Each job appends one line per
+part it computed (figure, part, start, seconds, process) to ``part_times.jsonl`` in its Hydra output
+folder; :func:`part_times` / ``python -m aiotlib.experiments.bench sweep-times <sweep dir>`` read them.
 
 Before anything is launched, every job's config is composed and validated here, in this process:
 a bad value (an unknown ``figure``, a ``shard`` outside ``[0, n_shards)``, any parameter the
@@ -26,15 +28,22 @@ Hydra's own files (config, logs, the submitit folder) go under ``<data_dir>/hydr
 
 from __future__ import annotations
 
+import json
+import os
+import socket
 import sys
+import time
+from pathlib import Path
 from types import ModuleType
 
 import hydra
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra._internal.utils import get_args_parser
+from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
 
 from aiotlib.config import compose, conf_dir, resolve_path
 from aiotlib.errors import ConfigError
@@ -42,6 +51,10 @@ from aiotlib.experiments.common import _committed, load_or_compute, results_stor
 from aiotlib.experiments.run_figures import FIGURES
 
 CONFIG_NAME = "sweep"
+
+#: One JSON line per part a job computed (figure, part, shard, start time, seconds, process, host), in
+#: the job's Hydra output folder: what :func:`part_times` and ``bench sweep-times`` read back.
+PART_TIMES = "part_times.jsonl"
 
 # conf/sweep.yaml puts Hydra's files under the data folder, resolved as every config path is (Hydra
 # hands this process's resolvers to the joblib and submitit jobs with the rest of its state).
@@ -103,9 +116,45 @@ def run_job(cfg: DictConfig) -> list[str]:
         print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: the committed results {exact.folder} match "
               f"the current code and config; nothing to compute", flush=True)
         return []
-    load_or_compute(module, cfg, progress=bool(cfg.progress), only=parts, assemble=False)
+    job_dir = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else None
+    bar = tqdm(parts, desc=f"{module.FIGURE} [{cfg.profile.name}] shard {cfg.shard}/{cfg.n_shards}", unit="part",
+               disable=not cfg.progress, dynamic_ncols=True)
+    for pid in bar:  # one part at a time, so that each computed part's time is recorded
+        fresh = not store.part_path(pid).exists()
+        start, t0 = time.time(), time.perf_counter()
+        load_or_compute(module, cfg, progress=False, only=[pid], assemble=False)
+        if fresh and job_dir is not None:
+            record = {"figure": module.FIGURE, "part": pid, "shard": cfg.shard, "n_shards": cfg.n_shards,
+                      "start_unix_s": start, "seconds": time.perf_counter() - t0, "pid": os.getpid(),
+                      "host": socket.gethostname()}
+            with open(job_dir / PART_TIMES, "a", encoding="utf-8") as f:
+                f.write(json.dumps(record) + "\n")
     print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: {len(parts)} parts in {store.folder}", flush=True)
     return parts
+
+
+def part_times(sweep_dir: Path) -> list[dict]:
+    """Every part time recorded under a multirun's folder (``data/hydra/<date>/<time>``), by start time."""
+    records = []
+    for path in sorted(Path(sweep_dir).rglob(PART_TIMES)):
+        records += [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+    return sorted(records, key=lambda r: r["start_unix_s"])
+
+
+def summarize_part_times(records: list[dict]) -> dict:
+    """Wall time (first start to last end), the sum of the part times per figure, the processes and
+    the longest part of a multirun's records (:func:`part_times`)."""
+    if not records:
+        raise ConfigError("no part times recorded there (a sweep records them from this version on)")
+    ends = [r["start_unix_s"] + r["seconds"] for r in records]
+    by_figure: dict[str, float] = {}
+    for r in records:
+        by_figure[r["figure"]] = by_figure.get(r["figure"], 0.0) + r["seconds"]
+    longest = max(records, key=lambda r: r["seconds"])
+    return {"wall_s": max(ends) - min(r["start_unix_s"] for r in records), "parts": len(records),
+            "sum_s": sum(by_figure.values()), "sum_by_figure_s": by_figure,
+            "processes": len({(r["host"], r["pid"]) for r in records}),
+            "longest_part": {"figure": longest["figure"], "part": longest["part"], "seconds": longest["seconds"]}}
 
 
 #: The command line application (it reads ``sys.argv``), with ``run_job`` as each job's task.
