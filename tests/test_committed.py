@@ -104,6 +104,13 @@ def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     assert row["parts"] == 2 and row["sampled"] == ["fov60_fmax0.1_rho0.02"]  # parts 0, 2, ...: the first
     assert row["estimate_s"] == pytest.approx(2 * row["sampled_s"][0]) and row["skipped"] == []
     assert "| coverage_vs_density | 2 | 1 |" in "\n".join(estimate_markdown(est))
+    # the markdown says which code was timed, and when that is not the current code
+    from aiotlib.config import code_version
+
+    assert est["code_version"] == code_version()
+    assert "Timed with the current code" in estimate_markdown(est)[-1]
+    assert "**not the current**" in estimate_markdown({**est, "code_version": "0" * 16})[-1]
+    assert "not recorded" in estimate_markdown({k: v for k, v in est.items() if k != "code_version"})[-1]
     # the sampled part went into the figure's store: the sweep skips it, a second estimate too
     cfg = compose("figures", ["profile=tiny", *overrides])
     store = results_store(exp, cfg)

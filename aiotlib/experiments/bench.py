@@ -247,7 +247,9 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
         rows.append({"figure": name, "parts": len(ids), "sampled": timed_ids, "sampled_s": times,
                      "skipped": skipped, "store": str(store.folder),
                      "estimate_s": sum(times) * len(ids) / len(times) if times else float("nan")})
-    return {"profile": profile, "stride": stride, "figures": rows,
+    from aiotlib.config import code_version
+
+    return {"profile": profile, "stride": stride, "figures": rows, "code_version": code_version(),
             "total_estimate_s": sum(r["estimate_s"] for r in rows)}
 
 
@@ -267,8 +269,22 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
     for r in est["figures"]:
         lines.append(f"| {r['figure']} | {r['parts']} | {len(r['sampled'])} | {sum(r['sampled_s']):.0f} | "
                      f"{r['estimate_s'] / 3600:.2f} |")
-    lines += ["", f"Total of these figures: about {est['total_estimate_s'] / 3600:.1f} h in one process."]
+    lines += ["", f"Total of these figures: about {est['total_estimate_s'] / 3600:.1f} h in one process.",
+              "", estimate_code_line(est.get("code_version"))]
     return lines
+
+
+def estimate_code_line(version: str | None) -> str:
+    """Which code the estimate timed, against the current code."""
+    from aiotlib.config import code_version
+
+    current = code_version()
+    if version is None:
+        return (f"Timed with code whose version was not recorded: rerun `make bench-paper` to time the "
+                f"current code (`{current}`).")
+    if version == current:
+        return f"Timed with the current code (version `{version}`)."
+    return f"Timed with code version `{version}`, **not the current** `{current}`: rerun `make bench-paper`."
 
 
 def main(argv: list[str] | None = None) -> int:
