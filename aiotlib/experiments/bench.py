@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from aiotlib.config import REPO_DIR, compose, method_from, scenario_from
+from aiotlib.config import REPO_DIR, code_version, compose, method_from, scenario_from
 from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts
 from aiotlib.model.deployment import atomic_write_text
 from aiotlib.model.energy import EnergyModel, window_counts
@@ -247,8 +247,6 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
         rows.append({"figure": name, "parts": len(ids), "sampled": timed_ids, "sampled_s": times,
                      "skipped": skipped, "store": str(store.folder),
                      "estimate_s": sum(times) * len(ids) / len(times) if times else float("nan")})
-    from aiotlib.config import code_version
-
     return {"profile": profile, "stride": stride, "figures": rows, "code_version": code_version(),
             "total_estimate_s": sum(r["estimate_s"] for r in rows)}
 
@@ -276,8 +274,6 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
 
 def estimate_code_line(version: str | None) -> str:
     """Which code the estimate timed, against the current code."""
-    from aiotlib.config import code_version
-
     current = code_version()
     if version is None:
         return (f"Timed with code whose version was not recorded: rerun `make bench-paper` to time the "

@@ -43,12 +43,12 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
-from tqdm import tqdm
 
 from aiotlib.config import compose, conf_dir, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.experiments.common import _committed, load_or_compute, results_store
+from aiotlib.experiments.common import _committed, results_store
 from aiotlib.experiments.run_figures import FIGURES
+from aiotlib.experiments.store import compute_parts
 
 CONFIG_NAME = "sweep"
 
@@ -117,18 +117,23 @@ def run_job(cfg: DictConfig) -> list[str]:
               f"the current code and config; nothing to compute", flush=True)
         return []
     job_dir = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else None
-    bar = tqdm(parts, desc=f"{module.FIGURE} [{cfg.profile.name}] shard {cfg.shard}/{cfg.n_shards}", unit="part",
-               disable=not cfg.progress, dynamic_ncols=True)
-    for pid in bar:  # one part at a time, so that each computed part's time is recorded
-        fresh = not store.part_path(pid).exists()
+    params = module.part_params(cfg)
+
+    def timed_part(pid: str):
+        """The figure's own ``compute_part``, its time appended to the job's ``PART_TIMES``."""
         start, t0 = time.time(), time.perf_counter()
-        load_or_compute(module, cfg, progress=False, only=[pid], assemble=False)
-        if fresh and job_dir is not None:
+        frame = module.compute_part(cfg, *params[pid])
+        if job_dir is not None:
             record = {"figure": module.FIGURE, "part": pid, "shard": cfg.shard, "n_shards": cfg.n_shards,
                       "start_unix_s": start, "seconds": time.perf_counter() - t0, "pid": os.getpid(),
                       "host": socket.gethostname()}
             with open(job_dir / PART_TIMES, "a", encoding="utf-8") as f:
                 f.write(json.dumps(record) + "\n")
+        return frame
+
+    # the store skips the parts already written, so only the parts computed here are timed
+    compute_parts(store, list(params), timed_part, desc=f"{module.FIGURE} [{cfg.profile.name}]",
+                  progress=bool(cfg.progress), only=parts, assemble=False)
     print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: {len(parts)} parts in {store.folder}", flush=True)
     return parts
 
