@@ -82,6 +82,7 @@ def test_stale_committed_results_are_named_and_recomputed_or_plotted(tmp_path, m
     source = results_source(exp, compose("figures", [*SMALL, *paths(root), "stale_results=plot"]))
     assert source["results_source"] == "committed-stale" and source["results_key"] == stale_folder.name
     assert source["results"] == "results.csv.gz" and source["stale"] == ["code_version", "profile.mc_runs"]
+    assert source["code_version"] == "0123456789abcdef" and source["results_dir"] == stale_folder.parent.name
     # the claims page names such a source, with the code version that computed it
     from aiotlib.experiments.claims import source_lines
 

@@ -213,6 +213,65 @@ def test_row_modes_by_hand():
     assert row_modes(counts).tolist() == [1, 0, 2, 4, 0]  # ties -> the smallest value
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 6), st.integers(0, 12), st.sampled_from([3, 40, 200]), st.integers(0, 2**31 - 1))
+def test_row_modes_equal_the_most_frequent_value(n_dev, n_win, top, seed):
+    """Histogram rows (values < 64) and sorted rows (larger values) both give the most frequent
+    value, the smallest on a tie (the reference: np.unique's counts)."""
+    from aiotlib.model.jit import row_modes
+
+    counts = np.random.default_rng(seed).integers(0, top, size=(n_dev, n_win)).astype(np.int64)
+    want = []
+    for row in counts:
+        values, freq = np.unique(row, return_counts=True)
+        want.append(int(values[np.argmax(freq)]) if row.size else 0)
+    assert row_modes(counts).tolist() == want
+
+
+@pytest.mark.parametrize("fov", [60.0, 180.0, 360.0])
+def test_row_spans_hold_every_nonzero_entry(fov):
+    """Each footprint row's span [lo, hi) starts and ends on a non-zero log(1 - p) and nothing
+    outside it is non-zero (the product path multiplies only there)."""
+    from aiotlib.model.coverage import footprints, pack_footprints
+    from aiotlib.model.jit import row_spans
+
+    g = np.random.default_rng(int(fov))
+    grid = EvaluationGrid(6.0, 0.1)
+    layout = random_layout(g, 15, fov, region=6.0)
+    packed = pack_footprints(footprints(layout, grid))
+    first, lo, hi = row_spans(packed.boxes, packed.offsets, packed.log_miss)
+    assert first[-1] == int((packed.boxes[:, 1] - packed.boxes[:, 0]).sum())
+    for j, (iy0, iy1, ix0, ix1) in enumerate(packed.boxes):
+        box = packed.log_miss[packed.offsets[j]:packed.offsets[j + 1]].reshape(iy1 - iy0, ix1 - ix0)
+        for r, row in enumerate(box):
+            nz = np.flatnonzero(row)
+            a, b = lo[first[j] + r], hi[first[j] + r]
+            if nz.size:
+                assert (a, b) == (nz[0], nz[-1] + 1)
+            else:
+                assert a == b
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_product_path_with_many_overlapping_deviations(seed):
+    """Many +-1 deviations per window over overlapping boxes (the row-by-row product path merges the
+    spans of a row): coverage and map equal the tiled kernel."""
+    from aiotlib.model.coverage import _tiled_miss_sums, footprints, pack_footprints
+    from aiotlib.model.jit import window_miss_sums
+
+    g = np.random.default_rng(seed)
+    grid = EvaluationGrid(6.0, 0.1)
+    layout = random_layout(g, 60, 180.0, region=6.0)
+    base = g.integers(1, 3, size=60)
+    counts = base[:, None] + g.choice([-1, 0, 0, 0, 1], size=(60, 40))
+    fps = footprints(layout, grid)
+    miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts.astype(np.int64), base[None, :],
+                                      np.zeros(40, dtype=np.int64), grid.n_side, True)
+    ref_miss, ref_map = _tiled_miss_sums(layout, counts, grid, fps, True, 2**26)
+    np.testing.assert_allclose(miss, ref_miss, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(flat_map.reshape(grid.n_side, -1), ref_map, rtol=1e-12, atol=1e-9)
+
+
 def test_evaluate_counts_uses_the_mode_when_few_requests_are_refused():
     """f_max = 0.1, t_ev = 10 TTIs: one request per window and period, so the mode is 1 and only the
     refused requests deviate; evaluate_counts takes the window kernel and agrees with the tiled one."""

@@ -430,9 +430,8 @@ def source_lines(cfg: DictConfig) -> list[str]:
     for name in _sources():
         src = results_source(FIGURES[name], cfg)
         if src["results_source"] == "committed-stale":
-            _, closest = _committed(FIGURES[name], cfg)
-            lines.append(f"- `{name}`: committed `{closest.folder.parent.name}/{src['results_key']}`, computed by "
-                         f"**other code or config** (code version `{closest.meta.get('code_version', '?')}`; "
+            lines.append(f"- `{name}`: committed `{src['results_dir']}/{src['results_key']}`, computed by "
+                         f"**other code or config** (code version `{src['code_version']}`; "
                          f"differs: {', '.join(src.get('stale', [])) or 'the key'})")
         else:
             exact, _ = _committed(FIGURES[name], cfg)  # an exact match has the same key as data/'s store

@@ -136,7 +136,7 @@ def _committed(module: ModuleType, cfg: DictConfig):
 def results_source(module: ModuleType, cfg: DictConfig) -> dict[str, Any]:
     """Where the figure's table comes from, for the provenance: ``data`` (computed here, ``results.csv``),
     ``committed`` (the matching committed folder's ``results.csv.gz``) or ``committed-stale`` (with
-    that folder's key and what differs)."""
+    that folder's key, its ``results_dir`` and ``code_version``, and what differs)."""
     store = results_store(module, cfg)
     computed = {"results_source": "data", "results_key": store.folder.name, "results": store.results_path.name}
     if store.has_results():
@@ -146,6 +146,7 @@ def results_source(module: ModuleType, cfg: DictConfig) -> dict[str, Any]:
         return {"results_source": "committed", "results_key": exact.folder.name, "results": COMMITTED_TABLE}
     if closest is not None and cfg.stale_results == "plot":
         return {"results_source": "committed-stale", "results_key": closest.folder.name, "results": COMMITTED_TABLE,
+                "results_dir": closest.folder.parent.name, "code_version": closest.meta.get("code_version", "?"),
                 "stale": stale_reasons(closest.meta, store.key_material)}
     return computed
 

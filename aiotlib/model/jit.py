@@ -21,6 +21,8 @@ _LOG_UNDERFLOW = -700.0
 #: factors together cannot move a point's miss probability by more than exp(+-this): no product
 #: then under- or overflows (a base miss that underflowed to 0 is off by at most exp(-745 + 600)).
 _PRODUCT_REACH = 600.0
+#: ``row_modes`` counts a row in a histogram when its values are below this (else it sorts the row).
+_MODE_HISTOGRAM = 64
 
 
 @njit(cache=True)
@@ -146,12 +148,14 @@ def periodic_window_counts(
                 gap = t - prev
                 u = uniforms[j, r]
                 r += 1
+                n_table = min(gap + 1, cols) - 1  # the table entries below the last one the row holds
                 if gap <= 0:
                     harvests = 0
-                elif gap < rows and u < cdf_table[gap, min(gap + 1, cols) - 1]:
+                elif gap < rows and u < cdf_table[gap, n_table]:
                     harvests = 0
-                    for i in range(min(gap + 1, cols) - 1):
-                        harvests += u >= cdf_table[gap, i]
+                    cdf_row = cdf_table[gap, :n_table]  # a slice indexed from 0: the count vectorises
+                    for i in range(n_table):
+                        harvests += u >= cdf_row[i]
                 else:
                     harvests = binomial_inverse(u, gap, harvest_probability)
                 battery = min(capacity, battery + harvests * q_harvest)
@@ -202,6 +206,7 @@ def batched_sparse_coverage(
     factor = np.ones(n_points)
     touched = np.zeros(n_points, dtype=np.bool_)
     stack = np.empty(n_points, dtype=np.int64)
+    deviating = np.empty(n_dev, dtype=np.int64)
     for e in range(n_batch):
         base = row_modes(np.ascontiguousarray(counts[e]))
         s_base[:] = 0.0
@@ -210,44 +215,47 @@ def batched_sparse_coverage(
                 continue
             cf = float(base[j])
             sl = slots[e, j]
-            for q in range(ptr[sl], ptr[sl + 1]):
-                s_base[index[q]] += cf * log_miss[q]
+            idx = index[ptr[sl]:ptr[sl + 1]]
+            lm = log_miss[ptr[sl]:ptr[sl + 1]]
+            for t in range(idx.size):
+                s_base[idx[t]] += cf * lm[t]
         base_total = 0.0
         for i in range(n_points):
             miss_base[i] = math.exp(s_base[i])
             base_total += miss_base[i]
         s[:] = s_base
+        window_counts = np.ascontiguousarray(counts[e].T)  # (K, N): one window's counts side by side
         for w in range(n_win):
             reach = 0.0
+            n_deviating = 0
             for j in range(n_dev):
-                d = counts[e, j, w] - base[j]
+                d = window_counts[w, j] - base[j]
                 if d != 0:
                     reach += deepest[slots[e, j]] if (d == 1 or d == -1) else np.inf
+                    deviating[n_deviating] = j
+                    n_deviating += 1
             change = 0.0
             if reach <= _PRODUCT_REACH:
-                for j in range(n_dev):
-                    d = counts[e, j, w] - base[j]
-                    if d == 0:
-                        continue
-                    src = miss if d == 1 else inverse
+                # slices indexed from 0: numba drops its negative-index check on the loop counter
+                for a in range(n_deviating):
+                    j = deviating[a]
                     sl = slots[e, j]
-                    for q in range(ptr[sl], ptr[sl + 1]):
-                        factor[index[q]] *= src[q]
-                for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
-                    if counts[e, j, w] == base[j]:
-                        continue
-                    sl = slots[e, j]
-                    for q in range(ptr[sl], ptr[sl + 1]):
-                        i = index[q]
+                    idx = index[ptr[sl]:ptr[sl + 1]]
+                    src = (miss if window_counts[w, j] - base[j] == 1 else inverse)[ptr[sl]:ptr[sl + 1]]
+                    for t in range(idx.size):
+                        factor[idx[t]] *= src[t]
+                for a in range(n_deviating):  # a point met twice adds (factor - 1) = 0 the second time
+                    sl = slots[e, deviating[a]]
+                    idx = index[ptr[sl]:ptr[sl + 1]]
+                    for t in range(idx.size):
+                        i = idx[t]
                         change += miss_base[i] * (factor[i] - 1.0)
                         factor[i] = 1.0
             else:
                 top = 0
-                for j in range(n_dev):
-                    d = counts[e, j, w] - base[j]
-                    if d == 0:
-                        continue
-                    cf = float(d)
+                for a in range(n_deviating):
+                    j = deviating[a]
+                    cf = float(window_counts[w, j] - base[j])
                     sl = slots[e, j]
                     for q in range(ptr[sl], ptr[sl + 1]):
                         i = index[q]
@@ -368,13 +376,31 @@ def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harv
 def row_modes(counts: np.ndarray) -> np.ndarray:
     """The most frequent value of each row of a non-negative integer array (the smallest on a tie).
 
+    A row whose largest value is below ``_MODE_HISTOGRAM`` is counted in a histogram (one pass);
+    any other row is sorted. Both give the same answer (tested against ``np.unique``).
+
     Args:
         counts: int64 (N, K). Returns int64 (N,).
     """
     n_dev, n_win = counts.shape
     out = np.zeros(n_dev, dtype=np.int64)
+    hist = np.zeros(_MODE_HISTOGRAM, dtype=np.int64)
     for j in range(n_dev):
-        row = np.sort(counts[j])
+        row = counts[j]
+        top = 0
+        for k in range(n_win):
+            top = max(top, row[k])
+        if top < _MODE_HISTOGRAM:
+            hist[:top + 1] = 0
+            for k in range(n_win):
+                hist[row[k]] += 1
+            best = 0
+            for v in range(1, top + 1):
+                if hist[v] > hist[best]:
+                    best = v
+            out[j] = best
+            continue
+        row = np.sort(row)
         best, best_run, run = row[0] if n_win else 0, 0, 0
         for k in range(n_win):
             run = run + 1 if k > 0 and row[k] == row[k - 1] else 1
@@ -385,41 +411,139 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _collect_row(miss_base: np.ndarray, factor: np.ndarray, map_sum: np.ndarray, start: int, width: int,
-                 with_map: bool) -> float:
-    """``sum_x miss_base[i] (factor[i] - 1)`` over ``i = start .. start + width - 1`` (four partial sums,
-    so that the additions do not wait for one another), subtracted from the map if asked; resets
-    ``factor`` to 1 there."""
-    c0 = c1 = c2 = c3 = 0.0
-    i = start
-    stop = start + width
-    while i + 4 <= stop:
-        d0 = miss_base[i] * (factor[i] - 1.0)
-        d1 = miss_base[i + 1] * (factor[i + 1] - 1.0)
-        d2 = miss_base[i + 2] * (factor[i + 2] - 1.0)
-        d3 = miss_base[i + 3] * (factor[i + 3] - 1.0)
-        c0 += d0
-        c1 += d1
-        c2 += d2
-        c3 += d3
-        if with_map:
-            map_sum[i] -= d0
-            map_sum[i + 1] -= d1
-            map_sum[i + 2] -= d2
-            map_sum[i + 3] -= d3
-        factor[i] = 1.0
-        factor[i + 1] = 1.0
-        factor[i + 2] = 1.0
-        factor[i + 3] = 1.0
-        i += 4
-    while i < stop:
-        d0 = miss_base[i] * (factor[i] - 1.0)
-        c0 += d0
-        if with_map:
-            map_sum[i] -= d0
-        factor[i] = 1.0
-        i += 1
-    return (c0 + c1) + (c2 + c3)
+def _add_box(acc: np.ndarray, flat: np.ndarray, q: int, iy0: int, iy1: int, ix0: int, ix1: int, n_side: int,
+             cf: float) -> None:
+    """``acc[y * n_side + x] += cf * flat[q + ...]`` over the row-major box ``[iy0, iy1) x [ix0, ix1)``.
+
+    Row by row through slices indexed from 0, so that numba drops its negative-index check and the
+    loop vectorises (element by element the same arithmetic as a plain double loop)."""
+    width = ix1 - ix0
+    for y in range(iy0, iy1):
+        dst = acc[y * n_side + ix0:y * n_side + ix1]
+        src = flat[q:q + width]
+        for x in range(width):
+            dst[x] += cf * src[x]
+        q += width
+
+
+@njit(cache=True)
+def row_spans(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where each row of each packed footprint is non-zero: ``(first, lo, hi)``.
+
+    Row ``r`` of device j's box (grid row ``boxes[j, 0] + r``) holds its non-zero ``flat`` entries
+    (``log(1 - p_j) < 0``: inside the sector) at local columns ``lo[first[j] + r] <= x < hi[...]``
+    (``lo == hi``: none); outside them ``1 - p_j = 1``. ``first`` is int64 (N + 1,), ``lo`` and ``hi``
+    int64 (total box rows,).
+    """
+    n_dev = boxes.shape[0]
+    first = np.zeros(n_dev + 1, dtype=np.int64)
+    for j in range(n_dev):
+        first[j + 1] = first[j] + max(boxes[j, 1] - boxes[j, 0], 0)
+    lo = np.zeros(first[n_dev], dtype=np.int64)
+    hi = np.zeros(first[n_dev], dtype=np.int64)
+    for j in range(n_dev):
+        width = boxes[j, 3] - boxes[j, 2]
+        q = offsets[j]
+        for r in range(first[j + 1] - first[j]):
+            a = 0
+            while a < width and flat[q + a] == 0.0:
+                a += 1
+            b = width
+            while b > a and flat[q + b - 1] == 0.0:
+                b -= 1
+            lo[first[j] + r] = a
+            hi[first[j] + r] = b
+            q += width
+    return first, lo, hi
+
+
+@njit(cache=True)
+def _product_change(miss: np.ndarray, inverse: np.ndarray, boxes: np.ndarray, offsets: np.ndarray,
+                    first: np.ndarray, span_lo: np.ndarray, span_hi: np.ndarray, devs: np.ndarray,
+                    signs: np.ndarray, nd: int, miss_base: np.ndarray, row_factor: np.ndarray,
+                    map_sum: np.ndarray, n_side: int, with_map: bool, seg_lo: np.ndarray,
+                    seg_hi: np.ndarray) -> float:
+    """``sum_i exp(S_b(i)) (prod_j m_j(i)^(d_j) - 1)`` over the points of the ``nd`` deviating devices
+    ``devs[:nd]`` (sorted by first box row, deviations ``signs[:nd]`` all +-1), row by row.
+
+    Each grid row multiplies the non-zero spans (:func:`row_spans`) of the devices that cross it
+    into ``row_factor`` (n_side,), which stays in cache and is 1 elsewhere, then sums over the
+    union of those spans, each point once, and resets ``row_factor`` to 1; the map, if asked,
+    loses the same terms. ``seg_lo``/``seg_hi``: scratch of length >= nd.
+    """
+    y_lo, y_hi = n_side, 0
+    for a in range(nd):
+        j = devs[a]
+        y_lo = min(y_lo, boxes[j, 0])
+        y_hi = max(y_hi, boxes[j, 1])
+    change = 0.0
+    for y in range(y_lo, y_hi):
+        n_seg = 0
+        for a in range(nd):
+            j = devs[a]
+            if boxes[j, 0] > y:
+                break  # sorted by first row: no later device reaches row y
+            if boxes[j, 1] <= y:
+                continue
+            r = y - boxes[j, 0]
+            lo = span_lo[first[j] + r]
+            hi = span_hi[first[j] + r]
+            if hi <= lo:
+                continue
+            x0 = boxes[j, 2]
+            q = offsets[j] + r * (boxes[j, 3] - x0) - x0
+            src = miss if signs[a] == 1 else inverse
+            # slices, indexed from 0: numba then drops its negative-index check and the loop vectorises
+            dst = row_factor[x0 + lo:x0 + hi]
+            fac = src[q + x0 + lo:q + x0 + hi]
+            for t in range(hi - lo):
+                dst[t] *= fac[t]
+            # keep the spans sorted by start (insertion), to merge them below
+            u = n_seg
+            while u > 0 and seg_lo[u - 1] > x0 + lo:
+                seg_lo[u] = seg_lo[u - 1]
+                seg_hi[u] = seg_hi[u - 1]
+                u -= 1
+            seg_lo[u] = x0 + lo
+            seg_hi[u] = x0 + hi
+            n_seg += 1
+        row = y * n_side
+        u = 0
+        while u < n_seg:
+            start, stop = seg_lo[u], seg_hi[u]
+            u += 1
+            while u < n_seg and seg_lo[u] <= stop:
+                stop = max(stop, seg_hi[u])
+                u += 1
+            base_row = miss_base[row + start:row + stop]
+            fac_row = row_factor[start:stop]
+            map_row = map_sum[row + start:row + stop] if with_map else map_sum
+            width = stop - start
+            c0 = c1 = c2 = c3 = 0.0  # four partial sums, so that the additions do not wait for one another
+            for t4 in range(width // 4):
+                t = 4 * t4
+                d0 = base_row[t] * (fac_row[t] - 1.0)
+                d1 = base_row[t + 1] * (fac_row[t + 1] - 1.0)
+                d2 = base_row[t + 2] * (fac_row[t + 2] - 1.0)
+                d3 = base_row[t + 3] * (fac_row[t + 3] - 1.0)
+                c0 += d0
+                c1 += d1
+                c2 += d2
+                c3 += d3
+                if with_map:
+                    map_row[t] -= d0
+                    map_row[t + 1] -= d1
+                    map_row[t + 2] -= d2
+                    map_row[t + 3] -= d3
+            for t in range(width - width % 4, width):
+                d0 = base_row[t] * (fac_row[t] - 1.0)
+                c0 += d0
+                if with_map:
+                    map_row[t] -= d0
+            for t in range(width):
+                fac_row[t] = 1.0
+            change += (c0 + c1) + (c2 + c3)
+    return change
 
 
 @njit(cache=True)
@@ -451,7 +575,9 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
       ``exp(S_k(i)) = exp(S_b(i)) prod_j m_j(i)^(n_j(k) - b_j)`` with ``m_j = 1 - p_j`` (and
       ``1 / m_j``, both computed once per device), so a point costs two multiplications and no
       ``exp``; used while the deviating factors together stay within ``exp(+-_PRODUCT_REACH)``
-      (no under- or overflow), which excludes a device sitting on a point (``p = 1``);
+      (no under- or overflow), which excludes a device sitting on a point (``p = 1``). It goes
+      row by row (:func:`_product_change`): only the non-zero span of each footprint row
+      (:func:`row_spans`), multiplied into one grid row held in cache, summed once per point;
     * any other window adds ``(n_j(k) - b_j) log m_j(i)`` to ``S_b(i)`` (devices in device order)
       and exponentiates each touched point once, then resets it to ``S_b(i)`` exactly;
     * where the deviating boxes together hold at least as many entries as the grid has points, the
@@ -472,7 +598,12 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     stack = np.empty(n_pts, dtype=np.int64)
     # the product path: exp(S_k(i)) = exp(S_b(i)) * prod_j m_j(i)^(n_j(k) - b_j), m_j = 1 - p_j, for
     # windows whose deviations are all +-1 (deepest[j]: how far one factor moves a product, log scale)
-    factor = np.ones(n_pts)
+    row_factor = np.ones(n_side)
+    first = span_lo = span_hi = np.zeros(0, dtype=np.int64)  # row_spans, at the first product window
+    devs = np.empty(n_dev, dtype=np.int64)
+    signs = np.empty(n_dev, dtype=np.int64)
+    seg_lo = np.empty(n_dev, dtype=np.int64)
+    seg_hi = np.empty(n_dev, dtype=np.int64)
     miss_sum = np.zeros(n_win)
     map_sum = np.zeros(n_pts if with_map else 0)
     order = np.argsort(group, kind="mergesort")
@@ -486,13 +617,8 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
         for j in range(n_dev):
             if base[g, j] == 0:
                 continue
-            cf = float(base[g, j])
-            q = offsets[j]
-            for y in range(boxes[j, 0], boxes[j, 1]):
-                row = y * n_side
-                for x in range(boxes[j, 2], boxes[j, 3]):
-                    s_base[row + x] += cf * flat[q]
-                    q += 1
+            _add_box(s_base, flat, offsets[j], boxes[j, 0], boxes[j, 1], boxes[j, 2], boxes[j, 3], n_side,
+                     float(base[g, j]))
         base_total = 0.0
         for i in range(n_pts):
             miss_base[i] = math.exp(s_base[i])
@@ -512,37 +638,29 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                     work += offsets[j + 1] - offsets[j]
             change = 0.0
             if reach <= _PRODUCT_REACH:
-                for j in range(n_dev):
+                nd = 0
+                for j in range(n_dev):  # the deviating devices, sorted by first box row (insertion)
                     d = counts[j, k] - base[g, j]
                     if d == 0:
                         continue
-                    src = miss if d == 1 else inverse
-                    q = offsets[j]
-                    width = boxes[j, 3] - boxes[j, 2]
-                    for y in range(boxes[j, 0], boxes[j, 1]):
-                        row = y * n_side + boxes[j, 2]
-                        for x in range(width):
-                            factor[row + x] *= src[q + x]
-                        q += width
-                for j in range(n_dev):  # a point met twice adds (factor - 1) = 0 the second time
-                    if counts[j, k] == base[g, j]:
-                        continue
-                    width = boxes[j, 3] - boxes[j, 2]
-                    for y in range(boxes[j, 0], boxes[j, 1]):
-                        change += _collect_row(miss_base, factor, map_sum, y * n_side + boxes[j, 2], width, with_map)
+                    u = nd
+                    while u > 0 and boxes[devs[u - 1], 0] > boxes[j, 0]:
+                        devs[u] = devs[u - 1]
+                        signs[u] = signs[u - 1]
+                        u -= 1
+                    devs[u] = j
+                    signs[u] = d
+                    nd += 1
+                if first.size == 0:
+                    first, span_lo, span_hi = row_spans(boxes, offsets, flat)
+                change = _product_change(miss, inverse, boxes, offsets, first, span_lo, span_hi, devs, signs, nd,
+                                         miss_base, row_factor, map_sum, n_side, with_map, seg_lo, seg_hi)
             elif work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
                 for j in range(n_dev):
                     d = counts[j, k] - base[g, j]
                     if d == 0:
                         continue
-                    cf = float(d)
-                    q = offsets[j]
-                    width = boxes[j, 3] - boxes[j, 2]
-                    for y in range(boxes[j, 0], boxes[j, 1]):
-                        row = y * n_side + boxes[j, 2]
-                        for x in range(width):
-                            s[row + x] += cf * flat[q + x]
-                        q += width
+                    _add_box(s, flat, offsets[j], boxes[j, 0], boxes[j, 1], boxes[j, 2], boxes[j, 3], n_side, float(d))
                 for i in range(n_pts):
                     e = math.exp(s[i])
                     change += e - miss_base[i]
