@@ -254,16 +254,17 @@ def test_row_spans_hold_every_nonzero_entry(fov):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_product_path_with_many_overlapping_deviations(seed):
-    """Many +-1 deviations per window over overlapping boxes (the row-by-row product path merges the
-    spans of a row): coverage and map equal the tiled kernel."""
+    """Many deviations of up to 8 per window over overlapping boxes (the row-by-row product path
+    merges the spans of a row, and multiplies a factor up to eight times): coverage and map equal
+    the tiled kernel."""
     from aiotlib.model.coverage import _tiled_miss_sums, footprints, pack_footprints
     from aiotlib.model.jit import window_miss_sums
 
     g = np.random.default_rng(seed)
     grid = EvaluationGrid(6.0, 0.1)
     layout = random_layout(g, 60, 180.0, region=6.0)
-    base = g.integers(1, 3, size=60)
-    counts = base[:, None] + g.choice([-1, 0, 0, 0, 1], size=(60, 40))
+    base = g.integers(3, 5, size=60)
+    counts = base[:, None] + g.choice([-3, -1, 0, 0, 0, 1, 2, 8], size=(60, 40))
     fps = footprints(layout, grid)
     miss, flat_map = window_miss_sums(*pack_footprints(fps).arrays(), counts.astype(np.int64), base[None, :],
                                       np.zeros(40, dtype=np.int64), grid.n_side, True)
@@ -292,7 +293,7 @@ def test_evaluate_counts_uses_the_mode_when_few_requests_are_refused():
 
 @pytest.mark.parametrize("on_a_point", [False, True])
 def test_window_kernel_product_and_exact_paths(on_a_point):
-    """+-1 deviations take the product path, other windows (and a device on a grid point, p = 1, whose
+    """Deviations of at most 8 take the product path, other windows (and a device on a grid point, p = 1, whose
     factor would underflow) the exact one, sparse (touched points) or dense (a pass over the grid
     where the deviating boxes hold at least as many entries as the grid has points); all equal the
     tiled kernel, windows mixed in one call."""
@@ -306,12 +307,13 @@ def test_window_kernel_product_and_exact_paths(on_a_point):
         layout = Layout(np.r_[9.5 * 0.2, layout.x_m[1:]], np.r_[7.5 * 0.2, layout.y_m[1:]],
                         layout.orientation_deg, layout.sensor)
     base = np.full(12, 2, dtype=np.int64)
-    counts = np.repeat(base[:, None], 6, axis=1)
+    counts = np.repeat(base[:, None], 7, axis=1)
     counts[[0, 3, 5], 1] += 1           # +1: product path
     counts[[0, 1, 2], 2] -= 1           # -1: product path
     counts[0, 3], counts[4, 3] = 1, 3   # mixed +-1 in one window
-    counts[0, 4] = 0                    # -2: exact path (sparse: one box, fewer entries than points)
-    counts[:, 5] = g.integers(4, 7, size=12)  # +2..+4 for all: exact path, dense (boxes >= points)
+    counts[0, 4] = 11                   # +9: exact path (sparse: one box, fewer entries than points)
+    counts[:, 5] = g.integers(11, 14, size=12)  # +9..+11 for all: exact path, dense (boxes >= points)
+    counts[[1, 2, 6], 6] = 0, 4, 10     # -2, +2, +8: product path, powers
     fps = footprints(layout, grid)
     assert sum(fp.log_miss.size for fp in fps) >= grid.n_points  # the dense branch is reached
     if on_a_point:

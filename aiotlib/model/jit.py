@@ -23,6 +23,8 @@ _LOG_UNDERFLOW = -700.0
 _PRODUCT_REACH = 600.0
 #: ``row_modes`` counts a row in a histogram when its values are below this (else it sorts the row).
 _MODE_HISTOGRAM = 64
+#: ``window_miss_sums`` multiplies (instead of exponentiating) where no count deviates by more than this.
+_PRODUCT_MAX_POWER = 8
 
 
 @njit(cache=True)
@@ -464,7 +466,8 @@ def _product_change(miss: np.ndarray, inverse: np.ndarray, boxes: np.ndarray, of
                     map_sum: np.ndarray, n_side: int, with_map: bool, seg_lo: np.ndarray,
                     seg_hi: np.ndarray) -> float:
     """``sum_i exp(S_b(i)) (prod_j m_j(i)^(d_j) - 1)`` over the points of the ``nd`` deviating devices
-    ``devs[:nd]`` (sorted by first box row, deviations ``signs[:nd]`` all +-1), row by row.
+    ``devs[:nd]`` (sorted by first box row, deviations ``d_j = signs[:nd]``, ``|d_j| <= _PRODUCT_MAX_POWER``),
+    row by row.
 
     Each grid row multiplies the non-zero spans (:func:`row_spans`) of the devices that cross it
     into ``row_factor`` (n_side,), which stays in cache and is 1 elsewhere, then sums over the
@@ -492,12 +495,19 @@ def _product_change(miss: np.ndarray, inverse: np.ndarray, boxes: np.ndarray, of
                 continue
             x0 = boxes[j, 2]
             q = offsets[j] + r * (boxes[j, 3] - x0) - x0
-            src = miss if signs[a] == 1 else inverse
+            src = miss if signs[a] > 0 else inverse
+            power = abs(signs[a])
             # slices, indexed from 0: numba then drops its negative-index check and the loop vectorises
             dst = row_factor[x0 + lo:x0 + hi]
             fac = src[q + x0 + lo:q + x0 + hi]
-            for t in range(hi - lo):
-                dst[t] *= fac[t]
+            if power == 1:
+                for t in range(hi - lo):
+                    dst[t] *= fac[t]
+            else:
+                for t in range(hi - lo):
+                    f = fac[t]
+                    for _ in range(power):
+                        dst[t] *= f
             # keep the spans sorted by start (insertion), to merge them below
             u = n_seg
             while u > 0 and seg_lo[u - 1] > x0 + lo:
@@ -571,13 +581,14 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
 
     Three paths, the same quantity (tests compare each with the tiled kernel):
 
-    * a window whose deviations are all ``+-1`` multiplies instead of exponentiating:
-      ``exp(S_k(i)) = exp(S_b(i)) prod_j m_j(i)^(n_j(k) - b_j)`` with ``m_j = 1 - p_j`` (and
-      ``1 / m_j``, both computed once per device), so a point costs two multiplications and no
-      ``exp``; used while the deviating factors together stay within ``exp(+-_PRODUCT_REACH)``
-      (no under- or overflow), which excludes a device sitting on a point (``p = 1``). It goes
-      row by row (:func:`_product_change`): only the non-zero span of each footprint row
-      (:func:`row_spans`), multiplied into one grid row held in cache, summed once per point;
+    * a window whose deviations are all small (``|n_j(k) - b_j| <= _PRODUCT_MAX_POWER``) multiplies
+      instead of exponentiating: ``exp(S_k(i)) = exp(S_b(i)) prod_j m_j(i)^(n_j(k) - b_j)`` with
+      ``m_j = 1 - p_j`` (and ``1 / m_j``, both computed once per device), so a point costs a few
+      multiplications and no ``exp``; used while the deviating factors together stay within
+      ``exp(+-_PRODUCT_REACH)`` (no under- or overflow), which excludes a device sitting on a point
+      (``p = 1``). It goes row by row (:func:`_product_change`): only the non-zero span of each
+      footprint row (:func:`row_spans`), multiplied into one grid row held in cache, summed once per
+      point;
     * any other window adds ``(n_j(k) - b_j) log m_j(i)`` to ``S_b(i)`` (devices in device order)
       and exponentiates each touched point once, then resets it to ``S_b(i)`` exactly;
     * where the deviating boxes together hold at least as many entries as the grid has points, the
@@ -597,9 +608,11 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     touched = np.zeros(n_pts, dtype=np.bool_)
     stack = np.empty(n_pts, dtype=np.int64)
     # the product path: exp(S_k(i)) = exp(S_b(i)) * prod_j m_j(i)^(n_j(k) - b_j), m_j = 1 - p_j, for
-    # windows whose deviations are all +-1 (deepest[j]: how far one factor moves a product, log scale)
+    # windows whose deviations are small (deepest[j]: how far one factor moves a product, log scale)
     row_factor = np.ones(n_side)
-    first = span_lo = span_hi = np.zeros(0, dtype=np.int64)  # row_spans, at the first product window
+    # computed here, not lazily at the first product window: numba then compiles the loops below
+    # (the sparse path's above all) into much slower code (4.5x, measured)
+    first, span_lo, span_hi = row_spans(boxes, offsets, flat)
     devs = np.empty(n_dev, dtype=np.int64)
     signs = np.empty(n_dev, dtype=np.int64)
     seg_lo = np.empty(n_dev, dtype=np.int64)
@@ -634,7 +647,7 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
             for j in range(n_dev):
                 d = counts[j, k] - base[g, j]
                 if d != 0:
-                    reach += deepest[j] if (d == 1 or d == -1) else np.inf
+                    reach += abs(d) * deepest[j] if abs(d) <= _PRODUCT_MAX_POWER else np.inf
                     work += offsets[j + 1] - offsets[j]
             change = 0.0
             if reach <= _PRODUCT_REACH:
@@ -651,8 +664,6 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                     devs[u] = j
                     signs[u] = d
                     nd += 1
-                if first.size == 0:
-                    first, span_lo, span_hi = row_spans(boxes, offsets, flat)
                 change = _product_change(miss, inverse, boxes, offsets, first, span_lo, span_hi, devs, signs, nd,
                                          miss_base, row_factor, map_sum, n_side, with_map, seg_lo, seg_hi)
             elif work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
