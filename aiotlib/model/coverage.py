@@ -26,7 +26,7 @@ import numpy as np
 
 from aiotlib.errors import ConfigError
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
-from aiotlib.model.jit import row_modes, window_miss_sums
+from aiotlib.model.jit import row_modes, row_spans, window_miss_sums
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
 #: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
@@ -447,6 +447,8 @@ class PackedFootprints:
         log_miss: ``log(1 - p_j(i))`` (0 outside the sector); ``miss`` = ``1 - p_j(i)`` and
             ``inverse`` = ``1 / (1 - p_j(i))`` (inf where ``p = 1``), same shape.
         deepest: ``-min_i log(1 - p_j(i))`` per device, (N,).
+        first, span_lo, span_hi: where each footprint row is non-zero
+            (:func:`aiotlib.model.jit.row_spans`), computed once per layout.
     """
 
     boxes: np.ndarray
@@ -455,10 +457,14 @@ class PackedFootprints:
     miss: np.ndarray
     inverse: np.ndarray
     deepest: np.ndarray
+    first: np.ndarray
+    span_lo: np.ndarray
+    span_hi: np.ndarray
 
     def arrays(self) -> tuple[np.ndarray, ...]:
-        """The first six arguments of :func:`aiotlib.model.jit.window_miss_sums`."""
-        return self.boxes, self.offsets, self.log_miss, self.miss, self.inverse, self.deepest
+        """The first nine arguments of :func:`aiotlib.model.jit.window_miss_sums`."""
+        return (self.boxes, self.offsets, self.log_miss, self.miss, self.inverse, self.deepest,
+                self.first, self.span_lo, self.span_hi)
 
 
 def product_factors(log_miss: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -488,7 +494,7 @@ def pack_footprints(fps: list[Footprint]) -> PackedFootprints:
     sizes = np.array([fp.log_miss.size for fp in fps], dtype=np.int64)
     offsets = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
     flat = np.concatenate([fp.log_miss.ravel() for fp in fps]) if fps else np.zeros(0)
-    return PackedFootprints(boxes, offsets, flat, *product_factors(flat, offsets))
+    return PackedFootprints(boxes, offsets, flat, *product_factors(flat, offsets), *row_spans(boxes, offsets, flat))
 
 
 def evaluate_counts(

@@ -428,6 +428,45 @@ def _add_box(acc: np.ndarray, flat: np.ndarray, q: int, iy0: int, iy1: int, ix0:
         q += width
 
 
+@njit(cache=True, inline="always")
+def _sort_by_device(devs: np.ndarray, signs: np.ndarray, nd: int) -> None:
+    """Sort ``devs[:nd]`` (and ``signs`` with it) into ascending device order (insertion; few entries)."""
+    for a in range(1, nd):
+        j, d = devs[a], signs[a]
+        u = a
+        while u > 0 and devs[u - 1] > j:
+            devs[u] = devs[u - 1]
+            signs[u] = signs[u - 1]
+            u -= 1
+        devs[u] = j
+        signs[u] = d
+
+
+@njit(cache=True, inline="always")
+def _scatter_box(s: np.ndarray, touched: np.ndarray, stack: np.ndarray, top: int, flat: np.ndarray, q: int,
+                 iy0: int, iy1: int, ix0: int, ix1: int, n_side: int, cf: float) -> int:
+    """``s[i] += cf * flat[...]`` over the non-zero entries of a row-major box, pushing each point
+    touched for the first time on ``stack``; returns the new stack height. Slices indexed from 0,
+    as in :func:`_add_box`."""
+    width = ix1 - ix0
+    for y in range(iy0, iy1):
+        base_i = y * n_side + ix0
+        dst = s[base_i:base_i + width]
+        seen = touched[base_i:base_i + width]
+        src = flat[q:q + width]
+        for x in range(width):
+            v = src[x]
+            if v == 0.0:
+                continue
+            if not seen[x]:
+                seen[x] = True
+                stack[top] = base_i + x
+                top += 1
+            dst[x] += cf * v
+        q += width
+    return top
+
+
 @njit(cache=True)
 def row_spans(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where each row of each packed footprint is non-zero: ``(first, lo, hi)``.
@@ -558,7 +597,8 @@ def _product_change(miss: np.ndarray, inverse: np.ndarray, boxes: np.ndarray, of
 
 @njit(cache=True)
 def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, miss: np.ndarray,
-                     inverse: np.ndarray, deepest: np.ndarray, counts: np.ndarray, base: np.ndarray,
+                     inverse: np.ndarray, deepest: np.ndarray, first: np.ndarray, span_lo: np.ndarray,
+                     span_hi: np.ndarray, counts: np.ndarray, base: np.ndarray,
                      group: np.ndarray, n_side: int, with_map: bool) -> tuple[np.ndarray, np.ndarray]:
     """``sum_i exp(S_k(i))`` per window and, optionally, ``sum_k (1 - exp(S_k(i)))`` per point, window by
     window over the devices whose count *differs from a baseline* only.
@@ -576,8 +616,9 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     sense where most do not (short t_ev, small f_max) or the few whose battery refused a request; with
     the requests, exactly the refused ones. Device j's footprint is the row-major box
     ``boxes[j] = (iy0, iy1, ix0, ix1)`` stored at ``flat[offsets[j]:offsets[j + 1]]``, with
-    ``miss = exp(flat)``, ``inverse = exp(-flat)`` and ``deepest[j] = -min flat[...]`` beside it
-    (:class:`aiotlib.model.coverage.PackedFootprints`).
+    ``miss = exp(flat)``, ``inverse = exp(-flat)``, ``deepest[j] = -min flat[...]`` and the rows'
+    non-zero spans ``first, span_lo, span_hi`` (:func:`row_spans`) beside it
+    (:class:`aiotlib.model.coverage.PackedFootprints`, computed once per layout).
 
     Three paths, the same quantity (tests compare each with the tiled kernel):
 
@@ -610,9 +651,6 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     # the product path: exp(S_k(i)) = exp(S_b(i)) * prod_j m_j(i)^(n_j(k) - b_j), m_j = 1 - p_j, for
     # windows whose deviations are small (deepest[j]: how far one factor moves a product, log scale)
     row_factor = np.ones(n_side)
-    # computed here, not lazily at the first product window: numba then compiles the loops below
-    # (the sparse path's above all) into much slower code (4.5x, measured)
-    first, span_lo, span_hi = row_spans(boxes, offsets, flat)
     devs = np.empty(n_dev, dtype=np.int64)
     signs = np.empty(n_dev, dtype=np.int64)
     seg_lo = np.empty(n_dev, dtype=np.int64)
@@ -642,71 +680,57 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                 map_sum[i] += (stop - start) * (1.0 - miss_base[i])
         for o in range(start, stop):
             k = order[o]
+            # one pass over the window's counts: the deviating devices, sorted by first box row
+            # (insertion, stable: device order within a row), with how far and how much they reach
             reach = 0.0
             work = 0
+            nd = 0
             for j in range(n_dev):
                 d = counts[j, k] - base[g, j]
-                if d != 0:
-                    reach += abs(d) * deepest[j] if abs(d) <= _PRODUCT_MAX_POWER else np.inf
-                    work += offsets[j + 1] - offsets[j]
+                if d == 0:
+                    continue
+                reach += abs(d) * deepest[j] if abs(d) <= _PRODUCT_MAX_POWER else np.inf
+                work += offsets[j + 1] - offsets[j]
+                u = nd
+                while u > 0 and boxes[devs[u - 1], 0] > boxes[j, 0]:
+                    devs[u] = devs[u - 1]
+                    signs[u] = signs[u - 1]
+                    u -= 1
+                devs[u] = j
+                signs[u] = d
+                nd += 1
             change = 0.0
             if reach <= _PRODUCT_REACH:
-                nd = 0
-                for j in range(n_dev):  # the deviating devices, sorted by first box row (insertion)
-                    d = counts[j, k] - base[g, j]
-                    if d == 0:
-                        continue
-                    u = nd
-                    while u > 0 and boxes[devs[u - 1], 0] > boxes[j, 0]:
-                        devs[u] = devs[u - 1]
-                        signs[u] = signs[u - 1]
-                        u -= 1
-                    devs[u] = j
-                    signs[u] = d
-                    nd += 1
                 change = _product_change(miss, inverse, boxes, offsets, first, span_lo, span_hi, devs, signs, nd,
                                          miss_base, row_factor, map_sum, n_side, with_map, seg_lo, seg_hi)
-            elif work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
-                for j in range(n_dev):
-                    d = counts[j, k] - base[g, j]
-                    if d == 0:
-                        continue
-                    _add_box(s, flat, offsets[j], boxes[j, 0], boxes[j, 1], boxes[j, 2], boxes[j, 3], n_side, float(d))
-                for i in range(n_pts):
-                    e = math.exp(s[i])
-                    change += e - miss_base[i]
-                    if with_map:
-                        map_sum[i] += miss_base[i] - e
-                    s[i] = s_base[i]
             else:
-                top = 0
-                for j in range(n_dev):
-                    d = counts[j, k] - base[g, j]
-                    if d == 0:
-                        continue
-                    cf = float(d)
-                    q = offsets[j]
-                    for y in range(boxes[j, 0], boxes[j, 1]):
-                        row = y * n_side
-                        for x in range(boxes[j, 2], boxes[j, 3]):
-                            v = flat[q]
-                            q += 1
-                            if v == 0.0:
-                                continue
-                            i = row + x
-                            if not touched[i]:
-                                touched[i] = True
-                                stack[top] = i
-                                top += 1
-                            s[i] += cf * v
-                for t in range(top):
-                    i = stack[t]
-                    e = math.exp(s[i])
-                    change += e - miss_base[i]
-                    if with_map:
-                        map_sum[i] += miss_base[i] - e
-                    s[i] = s_base[i]
-                    touched[i] = False
+                # the other two paths add in device order (their sums are then the tiled kernel's)
+                _sort_by_device(devs, signs, nd)
+                if work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
+                    for u in range(nd):
+                        j = devs[u]
+                        _add_box(s, flat, offsets[j], boxes[j, 0], boxes[j, 1], boxes[j, 2], boxes[j, 3], n_side,
+                                 float(signs[u]))
+                    for i in range(n_pts):
+                        e = math.exp(s[i])
+                        change += e - miss_base[i]
+                        if with_map:
+                            map_sum[i] += miss_base[i] - e
+                        s[i] = s_base[i]
+                else:
+                    top = 0
+                    for u in range(nd):
+                        j = devs[u]
+                        top = _scatter_box(s, touched, stack, top, flat, offsets[j], boxes[j, 0], boxes[j, 1],
+                                           boxes[j, 2], boxes[j, 3], n_side, float(signs[u]))
+                    for t in range(top):
+                        i = stack[t]
+                        e = math.exp(s[i])
+                        change += e - miss_base[i]
+                        if with_map:
+                            map_sum[i] += miss_base[i] - e
+                        s[i] = s_base[i]
+                        touched[i] = False
             miss_sum[k] = base_total + change
         start = stop
     return miss_sum, map_sum
