@@ -355,3 +355,24 @@ def test_request_baselines_where_the_sensing_devices_change():
     ref_miss, ref_map = _tiled_miss_sums(dep.layout, counts, grid, footprints(dep.layout, grid), True, 2**26)
     np.testing.assert_allclose(res.window_effective_coverage, 1 - ref_miss / grid.n_points, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(res.time_coverage_map, ref_map / counts.shape[1], rtol=1e-12, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 7), st.integers(1, 9), st.integers(1, 5), st.integers(0, 2**31 - 1))
+def test_accumulate_piece_is_numpy_multiply_then_add(h, w, n_win, seed):
+    """The tiled kernel's compiled step gives numpy's bits (``tmp = v * n; acc += tmp``), with rows
+    that are zero at either end or throughout, zero counts, and a piece placed inside the tile."""
+    from aiotlib.model.jit import accumulate_piece
+
+    g = np.random.default_rng(seed)
+    piece = np.log1p(-g.random((h, w)) * 0.999)
+    piece[g.random((h, w)) < 0.4] = 0.0  # outside the sector (rows' ends, whole rows, holes)
+    counts = g.integers(0, 4, size=n_win)
+    acc = g.normal(size=(n_win, h + 3, w + 2))
+    y0, x0 = int(g.integers(0, 4)), int(g.integers(0, 3))
+    expected = acc.copy()
+    view = expected[:, y0:y0 + h, x0:x0 + w]
+    for k in np.flatnonzero(counts):
+        view[k] += piece * float(counts[k])
+    accumulate_piece(acc, piece, counts.astype(np.int64), y0, x0)
+    np.testing.assert_array_equal(acc, expected)

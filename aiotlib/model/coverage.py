@@ -26,7 +26,7 @@ import numpy as np
 
 from aiotlib.errors import ConfigError
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
-from aiotlib.model.jit import row_modes, row_spans, window_miss_sums
+from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
 #: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
@@ -289,7 +289,7 @@ def _tiled_miss_sums(
     map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None
     k_chunk = max(1, min(n_win, memory_budget_bytes // (8 * TILE * TILE)))
     acc_buf = np.empty(k_chunk * TILE * TILE, dtype=np.float64)
-    scratch = np.empty(TILE * TILE, dtype=np.float64)
+    counts_c = np.ascontiguousarray(counts, dtype=np.int64)
     for ty0 in range(0, n, TILE):
         ty1 = min(n, ty0 + TILE)
         rows = active & (boxes[:, 0] < ty1) & (boxes[:, 1] > ty0)
@@ -315,13 +315,8 @@ def _tiled_miss_sums(
                 k1 = min(n_win, k0 + k_chunk)
                 acc = acc_buf[: (k1 - k0) * n_pts].reshape(k1 - k0, ty1 - ty0, tx1 - tx0)
                 acc.fill(0.0)
-                for j, y0, y1, x0, x1, lm in pieces:
-                    c = counts[j, k0:k1]
-                    view = acc[:, y0:y1, x0:x1]
-                    tmp = scratch[: lm.size].reshape(lm.shape)
-                    for k in np.flatnonzero(c):
-                        np.multiply(lm, float(c[k]), out=tmp)
-                        view[k] += tmp
+                for j, y0, y1, x0, x1, lm in pieces:  # device order: each point's sum in device order
+                    accumulate_piece(acc, lm, counts_c[j, k0:k1], y0, x0)
                 np.exp(acc, out=acc)  # miss probability of each point in each window
                 miss_sum[k0:k1] += acc.reshape(k1 - k0, -1).sum(axis=1)
                 if map_sum is not None:

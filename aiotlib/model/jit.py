@@ -412,6 +412,43 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
     return out
 
 
+@njit(cache=True)
+def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, counts: np.ndarray, y0: int, x0: int) -> None:
+    """``acc[k, y0 + y, x0 + x] += n(k) * log_miss[y, x]`` for every window k with ``n(k) != 0``.
+
+    The inner step of the tiled kernel (:func:`aiotlib.model.coverage._tiled_miss_sums`): one
+    device's piece ``log_miss`` (h, w) of ``log(1 - p)`` (eq. 6) added into a tile's accumulator
+    ``acc`` (K, tile_y, tile_x) of ``S_k(i)``, weighted by its counts ``counts`` (K,) (eq. 7). Each
+    entry is ``acc + (n * v)``, a product rounded and then a sum (numba contracts nothing into an
+    FMA without fastmath): the same bits as numpy's ``tmp = v * n; acc += tmp``. Only the non-zero
+    span of each row (inside the sector) is visited; ``acc + 0 * n`` would change no bit.
+    """
+    n_win = counts.shape[0]
+    h, w = log_miss.shape
+    lo = np.empty(h, dtype=np.int64)
+    hi = np.empty(h, dtype=np.int64)
+    for y in range(h):
+        src = log_miss[y]
+        a = 0
+        while a < w and src[a] == 0.0:
+            a += 1
+        b = w
+        while b > a and src[b - 1] == 0.0:
+            b -= 1
+        lo[y] = a
+        hi[y] = b
+    for k in range(n_win):
+        if counts[k] == 0:
+            continue
+        cf = float(counts[k])
+        for y in range(h):
+            a, b = lo[y], hi[y]
+            dst = acc[k, y0 + y, x0 + a:x0 + b]
+            src = log_miss[y, a:b]
+            for x in range(b - a):
+                dst[x] += cf * src[x]
+
+
 @njit(cache=True, inline="always")
 def _add_box(acc: np.ndarray, flat: np.ndarray, q: int, iy0: int, iy1: int, ix0: int, ix1: int, n_side: int,
              cf: float) -> None:
