@@ -412,6 +412,18 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
     return out
 
 
+@njit(cache=True, inline="always")
+def _nonzero_span(values: np.ndarray) -> tuple[int, int]:
+    """``(a, b)``: ``values[a:b]`` holds every non-zero entry of the 1-d ``values`` (``a == b``: none)."""
+    a = 0
+    while a < values.size and values[a] == 0.0:
+        a += 1
+    b = values.size
+    while b > a and values[b - 1] == 0.0:
+        b -= 1
+    return a, b
+
+
 @njit(cache=True)
 def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, counts: np.ndarray, y0: int, x0: int) -> None:
     """``acc[k, y0 + y, x0 + x] += n(k) * log_miss[y, x]`` for every window k with ``n(k) != 0``.
@@ -428,15 +440,7 @@ def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, counts: np.ndarray, 
     lo = np.empty(h, dtype=np.int64)
     hi = np.empty(h, dtype=np.int64)
     for y in range(h):
-        src = log_miss[y]
-        a = 0
-        while a < w and src[a] == 0.0:
-            a += 1
-        b = w
-        while b > a and src[b - 1] == 0.0:
-            b -= 1
-        lo[y] = a
-        hi[y] = b
+        lo[y], hi[y] = _nonzero_span(log_miss[y])
     for k in range(n_win):
         if counts[k] == 0:
             continue
@@ -523,14 +527,7 @@ def row_spans(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray) -> tuple
         width = boxes[j, 3] - boxes[j, 2]
         q = offsets[j]
         for r in range(first[j + 1] - first[j]):
-            a = 0
-            while a < width and flat[q + a] == 0.0:
-                a += 1
-            b = width
-            while b > a and flat[q + b - 1] == 0.0:
-                b -= 1
-            lo[first[j] + r] = a
-            hi[first[j] + r] = b
+            lo[first[j] + r], hi[first[j] + r] = _nonzero_span(flat[q:q + width])
             q += width
     return first, lo, hi
 
