@@ -374,5 +374,15 @@ def test_accumulate_piece_is_numpy_multiply_then_add(h, w, n_win, seed):
     view = expected[:, y0:y0 + h, x0:x0 + w]
     for k in np.flatnonzero(counts):
         view[k] += piece * float(counts[k])
-    accumulate_piece(acc, piece, counts.astype(np.int64), y0, x0)
+    accumulate_piece(acc, piece, 0, h, 0, w, counts.astype(np.int64), y0, x0)
     np.testing.assert_array_equal(acc, expected)
+    # a piece of a larger box (the cached footprints' case): only [r0, r1) x [c0, c1) is added
+    box = np.zeros((h + 2, w + 3))
+    box[1:h + 1, 2:w + 2] = piece
+    box[0], box[-1], box[:, :2], box[:, -1] = -1.0, -1.0, -1.0, -1.0  # outside the piece
+    again = expected.copy()
+    view = again[:, y0:y0 + h, x0:x0 + w]
+    for k in np.flatnonzero(counts):
+        view[k] += piece * float(counts[k])
+    accumulate_piece(acc, box, 1, h + 1, 2, w + 2, counts.astype(np.int64), y0, x0)
+    np.testing.assert_array_equal(acc, again)

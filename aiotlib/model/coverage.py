@@ -301,12 +301,14 @@ def _tiled_miss_sums(
             for j in hit:
                 iy0, iy1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1])
                 ix0, ix1 = max(tx0, boxes[j, 2]), min(tx1, boxes[j, 3])
-                if fps is not None:
+                if fps is not None:  # the piece [r0, r1) x [c0, c1) of the cached footprint
                     fp = fps[j]
-                    lm = fp.log_miss[iy0 - fp.iy0 : iy1 - fp.iy0, ix0 - fp.ix0 : ix1 - fp.ix0]
+                    lm = np.ascontiguousarray(fp.log_miss)
+                    r0, c0 = iy0 - fp.iy0, ix0 - fp.ix0
                 else:
                     lm = log_miss_box(xs[j], ys[j], os_[j], sensor, grid, iy0, iy1, ix0, ix1)
-                pieces.append((j, iy0 - ty0, iy1 - ty0, ix0 - tx0, ix1 - tx0, lm))
+                    r0, c0 = 0, 0
+                pieces.append((j, iy0 - ty0, ix0 - tx0, lm, r0, r0 + iy1 - iy0, c0, c0 + ix1 - ix0))
             n_pts = (ty1 - ty0) * (tx1 - tx0)
             if not pieces:
                 miss_sum += n_pts  # nobody covers this tile: every point misses (map stays 0)
@@ -315,8 +317,8 @@ def _tiled_miss_sums(
                 k1 = min(n_win, k0 + k_chunk)
                 acc = acc_buf[: (k1 - k0) * n_pts].reshape(k1 - k0, ty1 - ty0, tx1 - tx0)
                 acc.fill(0.0)
-                for j, y0, y1, x0, x1, lm in pieces:  # device order: each point's sum in device order
-                    accumulate_piece(acc, lm, counts_c[j, k0:k1], y0, x0)
+                for j, y0, x0, lm, r0, r1, c0, c1 in pieces:  # device order: each point's sum in device order
+                    accumulate_piece(acc, lm, r0, r1, c0, c1, counts_c[j, k0:k1], y0, x0)
                 np.exp(acc, out=acc)  # miss probability of each point in each window
                 miss_sum[k0:k1] += acc.reshape(k1 - k0, -1).sum(axis=1)
                 if map_sum is not None:

@@ -425,30 +425,35 @@ def _nonzero_span(values: np.ndarray) -> tuple[int, int]:
 
 
 @njit(cache=True)
-def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, counts: np.ndarray, y0: int, x0: int) -> None:
-    """``acc[k, y0 + y, x0 + x] += n(k) * log_miss[y, x]`` for every window k with ``n(k) != 0``.
+def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, r0: int, r1: int, c0: int, c1: int,
+                     counts: np.ndarray, y0: int, x0: int) -> None:
+    """``acc[k, y0 + y, x0 + x] += n(k) * log_miss[r0 + y, c0 + x]`` over the piece
+    ``[r0, r1) x [c0, c1)`` of ``log_miss``, for every window k with ``n(k) != 0``.
 
     The inner step of the tiled kernel (:func:`aiotlib.model.coverage._tiled_miss_sums`): one
-    device's piece ``log_miss`` (h, w) of ``log(1 - p)`` (eq. 6) added into a tile's accumulator
-    ``acc`` (K, tile_y, tile_x) of ``S_k(i)``, weighted by its counts ``counts`` (K,) (eq. 7). Each
-    entry is ``acc + (n * v)``, a product rounded and then a sum (numba contracts nothing into an
-    FMA without fastmath): the same bits as numpy's ``tmp = v * n; acc += tmp``. Only the non-zero
-    span of each row (inside the sector) is visited; ``acc + 0 * n`` would change no bit.
+    device's piece of ``log(1 - p)`` (eq. 6; ``log_miss`` C-contiguous, its whole box, so rows are
+    contiguous and the loop vectorises) added into a tile's accumulator ``acc`` (K, tile_y, tile_x)
+    of ``S_k(i)``, weighted by its counts ``counts`` (K,) (eq. 7). Each entry is ``acc + (n * v)``,
+    a product rounded and then a sum (numba contracts nothing into an FMA without fastmath): the
+    same bits as numpy's ``tmp = v * n; acc += tmp``. Only the non-zero span of each row (inside the
+    sector) is visited; ``acc + 0 * n`` would change no bit.
     """
     n_win = counts.shape[0]
-    h, w = log_miss.shape
+    h = r1 - r0
     lo = np.empty(h, dtype=np.int64)
     hi = np.empty(h, dtype=np.int64)
     for y in range(h):
-        lo[y], hi[y] = _nonzero_span(log_miss[y])
+        a, b = _nonzero_span(log_miss[r0 + y, c0:c1])
+        lo[y] = c0 + a
+        hi[y] = c0 + b
     for k in range(n_win):
         if counts[k] == 0:
             continue
         cf = float(counts[k])
         for y in range(h):
             a, b = lo[y], hi[y]
-            dst = acc[k, y0 + y, x0 + a:x0 + b]
-            src = log_miss[y, a:b]
+            dst = acc[k, y0 + y, x0 + a - c0:x0 + b - c0]
+            src = log_miss[r0 + y, a:b]
             for x in range(b - a):
                 dst[x] += cf * src[x]
 
