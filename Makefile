@@ -21,7 +21,7 @@ STRIDE      ?= 9
 PROFILE_ESTIMATE ?= paper
 COMMIT      ?= false
 
-.PHONY: help env test figures figure sweep paper table lab bench bench-paper lock clean-figures
+.PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-paper lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
@@ -83,6 +83,9 @@ table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|pape
 
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
 	$(PY) -m aiotlib.experiments.bench
+
+bench-figures: $(STAMP) ## time the quick profile's make figures from an empty results folder -> BENCHMARKS.figures.json (make bench reports it)
+	$(PY) -m aiotlib.experiments.bench figures-time --profile $(PROFILE)
 
 bench-paper: $(STAMP) ## estimate the paper profile's sweeps from a timed fraction of their parts -> BENCHMARKS.md (STRIDE=9)
 	$(PY) -m aiotlib.experiments.bench estimate --profile $(PROFILE_ESTIMATE) --stride $(STRIDE)

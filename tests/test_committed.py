@@ -5,7 +5,7 @@ import json
 import pandas as pd
 import pytest
 
-from aiotlib.config import compose
+from aiotlib.config import REPO_DIR, compose
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density as exp
 from aiotlib.experiments.common import results_source, results_store
@@ -123,3 +123,22 @@ def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     monkeypatch.undo()
     full = exp.load_or_compute(cfg, progress=False)  # computes only the other part
     pd.testing.assert_frame_equal(full[full.density == 0.02].reset_index(drop=True), original)
+
+
+def test_figures_time_runs_the_driver_from_an_empty_results_folder(tmp_path):
+    """``bench figures-time``: the driver in a fresh process, nothing cached, figures where asked;
+    a failing run records nothing; the markdown says which code was timed."""
+    from aiotlib.config import code_version
+    from aiotlib.experiments.bench import figures_markdown, time_figures
+
+    repo_store = REPO_DIR / "data" / "instantaneous_trace"
+    before = sorted(repo_store.rglob("*")) if repo_store.exists() else []
+    rec = time_figures("tiny", tmp_path / "figs", ("figures=[instantaneous_trace]", "tables=[]"))
+    assert rec["wall_s"] > 0 and rec["code_version"] == code_version() and rec["profile"] == "tiny"
+    assert (tmp_path / "figs" / "instantaneous_trace.png").exists()
+    assert (sorted(repo_store.rglob("*")) if repo_store.exists() else []) == before  # computed elsewhere
+    text = "\n".join(figures_markdown(rec))
+    assert "PROFILE=tiny" in text and "with the current code" in text
+    assert "not the current" in "\n".join(figures_markdown({**rec, "code_version": "0" * 16}))
+    with pytest.raises(RuntimeError, match="failed"):
+        time_figures("tiny", tmp_path / "figs", ("figures=[no_such_figure]",))

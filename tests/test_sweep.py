@@ -1,5 +1,6 @@
 """The sweep engine: shards of a figure computed by Hydra multirun jobs, then assembled by the driver."""
 
+import json
 import os
 import shlex
 import subprocess
@@ -9,7 +10,7 @@ import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
-from aiotlib.config import REPO_DIR, compose
+from aiotlib.config import REPO_DIR, code_version, compose
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density as exp
 from aiotlib.experiments.common import results_store
@@ -183,8 +184,25 @@ def test_one_multirun_computes_several_figures_and_the_driver_only_assembles(tmp
     assert summary["parts"] == n_parts and summary["processes"] == 1  # the basic launcher: this one process
     assert summary["sum_s"] <= summary["wall_s"] + 1e-6  # one process: the parts ran one after another
     assert set(summary["sum_by_figure_s"]) == {"coverage_vs_density", "instantaneous_trace"}
+    for figure, wall in summary["wall_by_figure_s"].items():  # one process: a figure's span holds its parts
+        assert summary["sum_by_figure_s"][figure] - 1e-6 <= wall <= summary["wall_s"] + 1e-6
     assert bench_main(["sweep-times", str(sweep_dir)]) == 0
     assert bench_main(["sweep-times", str(tmp_path / "data" / "coverage_vs_density")]) == 2  # nothing recorded there
+
+    # --record keeps the summary (the folder relative to the repository) for BENCHMARKS.md's section
+    import aiotlib.experiments.bench as bench
+
+    monkeypatch.setattr(bench, "REPO_DIR", tmp_path)
+    assert bench_main(["sweep-times", str(sweep_dir), "--record", "--profile", "quick", "--total-wall-s", "90"]) == 0
+    record = json.loads((tmp_path / bench.SWEEP_RECORD).read_text())
+    assert record["sweep_dir"] == sweep_dir.relative_to(tmp_path).as_posix() and record["parts"] == n_parts
+    assert record["code_version"] == code_version() and record["total_wall_s"] == 90.0
+    text = "\n".join(bench.sweep_markdown(record))
+    assert "`quick` profile: measured" in text and "1.5 min" in text and "with the current code" in text
+    assert "coverage_vs_density" in text and "instantaneous_trace" in text
+    assert "not the current" in "\n".join(bench.sweep_markdown({**record, "code_version": "0" * 16}))
+    with pytest.raises(SystemExit):  # a wall time must be positive
+        bench_main(["sweep-times", str(sweep_dir), "--record", "--total-wall-s", "-1"])
 
 
 def test_make_paper_queues_the_heaviest_shards_first():

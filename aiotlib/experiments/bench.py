@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from aiotlib.config import REPO_DIR, code_version, compose, method_from, scenario_from
-from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts
+from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts, footprint_bytes, footprints
 from aiotlib.model.deployment import atomic_write_text
 from aiotlib.model.energy import EnergyModel, window_counts
 from aiotlib.model.geometry import EvaluationGrid, Sensor, detection_probability
@@ -43,6 +43,8 @@ from aiotlib.model.operation import operate_static_schedule
 from aiotlib.rng import derive_rng
 
 DENSE_LIMIT_BYTES = 2**30
+#: The kernel is also timed with the footprints computed beforehand where they take at most this much.
+CACHED_LIMIT_BYTES = 2**31
 
 
 def cpu_model() -> str:
@@ -99,6 +101,15 @@ def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
                 row = {"n_devices": n, "fov_deg": fov, "resolution_m": h, "points": grid.n_points,
                        "median_s": statistics.median(t), "repeats": reps,
                        "point_updates_per_s": updates / statistics.median(t)}
+                if footprint_bytes(layout, grid) <= CACHED_LIMIT_BYTES:
+                    # as an optimiser calls it: the layout's footprints computed once and reused
+                    fps = footprints(layout, grid)
+                    tc = timed(lambda: evaluate_counts(layout, counts, grid, fps=fps), reps)
+                    if not np.array_equal(evaluate_counts(layout, counts, grid, fps=fps).window_effective_coverage,
+                                          evaluate_counts(layout, counts, grid).window_effective_coverage):
+                        raise AssertionError(f"cached footprints change the coverage (N={n}, FoV {fov}, h={h})")
+                    row["cached_median_s"] = statistics.median(tc)
+                    del fps
                 if grid.n_points * n * 8 * 2 <= DENSE_LIMIT_BYTES:
                     td = timed(lambda: dense_reference(layout, counts, grid), reps)
                     ref = dense_reference(layout, counts, grid)
@@ -189,14 +200,19 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         "## Effective-coverage kernel (10 windows)",
         "",
-        "| N | FoV | h (m) | points | ours (s) | point-updates/s | dense numpy (s) | max abs diff |",
-        "|---|---|---|---|---|---|---|---|",
+        "`ours`: `evaluate_counts` from the layout (footprints computed inside); `cached footprints`: the "
+        "same call with the layout's footprints computed beforehand, as the optimisers and the Monte Carlo "
+        "runs of one deployment reuse them (same numbers, checked); point-updates/s is for `ours`.",
+        "",
+        "| N | FoV | h (m) | points | ours (s) | cached footprints (s) | point-updates/s | dense numpy (s) | max abs diff |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in data["kernel"]:
         dense = f"{r['dense_median_s']:.3f}" if "dense_median_s" in r else "— (matrix > 1 GiB)"
         diff = f"{r['dense_max_abs_diff']:.1e}" if "dense_max_abs_diff" in r else "—"
+        cached = f"{r['cached_median_s']:.4f}" if "cached_median_s" in r else "—"
         lines.append(f"| {r['n_devices']} | {r['fov_deg']:g}° | {r['resolution_m']} | {r['points']:,} | "
-                     f"{r['median_s']:.4f} | {r['point_updates_per_s']:.2e} | {dense} | {diff} |")
+                     f"{r['median_s']:.4f} | {cached} | {r['point_updates_per_s']:.2e} | {dense} | {diff} |")
     f = data["scaling"]
     lines += [
         "",
@@ -205,10 +221,101 @@ def write_markdown(data: dict[str, Any]) -> str:
         "coverage matrix; the kernel touches only sector boxes, so its work grows with N times the points "
         "per sector (∝ P at fixed N), not with P times N.",
     ]
+    figures_record = REPO_DIR / FIGURES_RECORD
+    if figures_record.exists():
+        lines += figures_markdown(json.loads(figures_record.read_text()))
+    sweep = REPO_DIR / SWEEP_RECORD
+    if sweep.exists():
+        lines += sweep_markdown(json.loads(sweep.read_text()))
     estimate = REPO_DIR / "BENCHMARKS.estimate.json"
     if estimate.exists():
         lines += estimate_markdown(json.loads(estimate.read_text()))
     return "\n".join(lines) + "\n"
+
+
+#: Where ``bench figures-time`` keeps its measurement (read by :func:`write_markdown`).
+FIGURES_RECORD = "BENCHMARKS.figures.json"
+
+
+def figures_markdown(record: dict[str, Any]) -> list[str]:
+    """The section of ``BENCHMARKS.md`` on a timed ``make figures`` (``bench figures-time``)."""
+    current = code_version()
+    lines = [
+        "",
+        f"## `make figures PROFILE={record['profile']}`: measured",
+        "",
+        f"Every figure, table and notebook of the `{record['profile']}` profile from an empty results folder "
+        f"(nothing cached), one process: **{record['wall_s'] / 60:.1f} min** wall"
+        + (" (with the current code)." if record.get("code_version") == current else
+           f" (code `{record.get('code_version')}`, not the current `{current}`: rerun `make bench-figures`)."),
+    ]
+    return lines
+
+
+def time_figures(profile: str, figures_dir: Path | None = None, overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Run ``run_figures profile=PROFILE [overrides]`` in a fresh process with an empty temporary
+    results folder (so every part is computed) and return its wall time. The figures go to
+    ``figures_dir`` (default: a temporary folder, so the repository's figures are left as they are)."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="aiot-figures-time-") as tmp:
+        out = Path(tmp) / "figures" if figures_dir is None else figures_dir
+        cmd = [sys.executable, "-m", "aiotlib.experiments.run_figures", f"profile={profile}",
+               f"paths.data_dir={Path(tmp) / 'data'}", f"paths.figures_dir={out}", *overrides]
+        t0 = time.perf_counter()
+        done = subprocess.run(cmd, cwd=REPO_DIR)
+        wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(f"run_figures profile={profile} failed (exit {done.returncode}); nothing recorded")
+    return {"profile": profile, "wall_s": wall, "code_version": code_version(), "overrides": list(overrides)}
+
+
+def figures_time_main(argv: list[str]) -> int:
+    """``bench figures-time [--profile quick]``: time the profile's ``make figures`` from scratch and
+    keep it in ``BENCHMARKS.figures.json`` (``make bench`` puts it in ``BENCHMARKS.md``)."""
+    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench figures-time")
+    parser.add_argument("--profile", default="quick")
+    args = parser.parse_args(argv)
+    record = time_figures(args.profile)
+    atomic_write_text(REPO_DIR / FIGURES_RECORD, json.dumps(record, indent=1) + "\n")
+    print(f"make figures PROFILE={args.profile}: {record['wall_s'] / 60:.1f} min; recorded in {FIGURES_RECORD}")
+    return 0
+
+
+#: Where ``bench sweep-times DIR --record`` keeps a measured multirun (read by :func:`write_markdown`).
+SWEEP_RECORD = "BENCHMARKS.sweep.json"
+
+
+def sweep_markdown(record: dict[str, Any]) -> list[str]:
+    """The section of ``BENCHMARKS.md`` on a measured sweep (``bench sweep-times DIR --record``)."""
+    current = code_version()
+    version = record.get("code_version")
+    lines = [
+        "",
+        f"## `{record.get('profile', '?')}` profile: measured",
+        "",
+        f"A multirun's own record (`{record['sweep_dir']}`, {record['parts']} parts in {record['processes']} "
+        f"processes): sweep wall time **{record['wall_s'] / 60:.1f} min**, sum of part times "
+        f"{record['sum_s'] / 60:.1f} min; the longest part {record['longest_part']['figure']} "
+        f"{record['longest_part']['part']}, {record['longest_part']['seconds']:.0f} s.",
+    ]
+    if record.get("total_wall_s") is not None:
+        lines.append("")
+        lines.append(f"The whole command, `{record.get('command', '?')}`, sweep and driver (remaining figures, "
+                     f"tables, notebooks): **{record['total_wall_s'] / 60:.1f} min** wall.")
+    lines += ["", "| figure | wall (min) | part time (min) |", "|---|---|---|"]
+    walls = record.get("wall_by_figure_s", {})
+    for figure, seconds in sorted(record["sum_by_figure_s"].items(), key=lambda kv: -kv[1]):
+        wall = f"{walls[figure] / 60:.1f}" if figure in walls else "—"
+        lines.append(f"| {figure} | {wall} | {seconds / 60:.1f} |")
+    lines.append("")
+    if version == current:
+        lines.append(f"Measured with the current code (`{current}`).")
+    else:
+        lines.append(f"Measured with code `{version}`, not the current `{current}`: rerun the sweep and "
+                     "`bench sweep-times DIR --record` to measure the current code.")
+    return lines
 
 
 def estimate_profile(profile: str, figures: list[str], stride: int, progress: bool = True,
@@ -289,6 +396,8 @@ def main(argv: list[str] | None = None) -> int:
         return estimate_main(argv[1:])
     if argv[:1] == ["sweep-times"]:
         return sweep_times_main(argv[1:])
+    if argv[:1] == ["figures-time"]:
+        return figures_time_main(argv[1:])
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1])
@@ -349,7 +458,15 @@ def sweep_times_main(argv: list[str]) -> int:
 
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench sweep-times")
     parser.add_argument("sweep_dir", help="a multirun's folder, data/hydra/<date>/<time>")
+    parser.add_argument("--record", action="store_true",
+                        help=f"keep the summary in {SWEEP_RECORD} for BENCHMARKS.md (with the current code version)")
+    parser.add_argument("--profile", default="paper", help="the profile the sweep ran (for --record)")
+    parser.add_argument("--total-wall-s", type=float, default=None,
+                        help="the whole command's measured wall time, sweep and driver (for --record)")
+    parser.add_argument("--command", default="make paper JOBS=2 COMMIT=true", help="the command timed (for --record)")
     args = parser.parse_args(argv)
+    if args.total_wall_s is not None and args.total_wall_s <= 0:
+        parser.error(f"--total-wall-s={args.total_wall_s} must be > 0")
     if not Path(args.sweep_dir).is_dir():
         parser.error(f"sweep_dir={args.sweep_dir!r} is not a folder")
     try:
@@ -364,6 +481,14 @@ def sweep_times_main(argv: list[str]) -> int:
     for figure, seconds in sorted(summary["sum_by_figure_s"].items(), key=lambda kv: -kv[1]):
         print(f"  {figure}: {seconds / 60:.1f} min of part time")
     print(json.dumps(summary))
+    if args.record:
+        sweep_dir = Path(args.sweep_dir).resolve()
+        if sweep_dir.is_relative_to(REPO_DIR.resolve()):  # no path of this machine in the record
+            sweep_dir = sweep_dir.relative_to(REPO_DIR.resolve())
+        record = {**summary, "sweep_dir": sweep_dir.as_posix(), "profile": args.profile,
+                  "code_version": code_version(), "total_wall_s": args.total_wall_s, "command": args.command}
+        atomic_write_text(REPO_DIR / SWEEP_RECORD, json.dumps(record, indent=1) + "\n")
+        print(f"recorded in {SWEEP_RECORD}; `make bench` puts it in BENCHMARKS.md")
     return 0
 
 

@@ -153,11 +153,15 @@ def summarize_part_times(records: list[dict]) -> dict:
         raise ConfigError("no part times recorded there (a sweep records them from this version on)")
     ends = [r["start_unix_s"] + r["seconds"] for r in records]
     by_figure: dict[str, float] = {}
-    for r in records:
+    spans: dict[str, tuple[float, float]] = {}  # first start, last end of each figure's parts
+    for r, end in zip(records, ends):
         by_figure[r["figure"]] = by_figure.get(r["figure"], 0.0) + r["seconds"]
+        lo, hi = spans.get(r["figure"], (r["start_unix_s"], end))
+        spans[r["figure"]] = (min(lo, r["start_unix_s"]), max(hi, end))
     longest = max(records, key=lambda r: r["seconds"])
     return {"wall_s": max(ends) - min(r["start_unix_s"] for r in records), "parts": len(records),
             "sum_s": sum(by_figure.values()), "sum_by_figure_s": by_figure,
+            "wall_by_figure_s": {f: hi - lo for f, (lo, hi) in spans.items()},
             "processes": len({(r["host"], r["pid"]) for r in records}),
             "longest_part": {"figure": longest["figure"], "part": longest["part"], "seconds": longest["seconds"]}}
 
