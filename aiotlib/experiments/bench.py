@@ -101,19 +101,19 @@ def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
                 row = {"n_devices": n, "fov_deg": fov, "resolution_m": h, "points": grid.n_points,
                        "median_s": statistics.median(t), "repeats": reps,
                        "point_updates_per_s": updates / statistics.median(t)}
+                ours = evaluate_counts(layout, counts, grid).window_effective_coverage  # what both checks compare
                 if footprint_bytes(layout, grid) <= CACHED_LIMIT_BYTES:
                     # as an optimiser calls it: the layout's footprints computed once and reused
                     fps = footprints(layout, grid)
                     tc = timed(lambda: evaluate_counts(layout, counts, grid, fps=fps), reps)
                     if not np.array_equal(evaluate_counts(layout, counts, grid, fps=fps).window_effective_coverage,
-                                          evaluate_counts(layout, counts, grid).window_effective_coverage):
+                                          ours):
                         raise AssertionError(f"cached footprints change the coverage (N={n}, FoV {fov}, h={h})")
                     row["cached_median_s"] = statistics.median(tc)
                     del fps
                 if grid.n_points * n * 8 * 2 <= DENSE_LIMIT_BYTES:
                     td = timed(lambda: dense_reference(layout, counts, grid), reps)
                     ref = dense_reference(layout, counts, grid)
-                    ours = evaluate_counts(layout, counts, grid).window_effective_coverage
                     row["dense_median_s"] = statistics.median(td)
                     row["dense_max_abs_diff"] = float(np.abs(ref - ours).max())
                 rows.append(row)
@@ -239,15 +239,14 @@ FIGURES_RECORD = "BENCHMARKS.figures.json"
 
 def figures_markdown(record: dict[str, Any]) -> list[str]:
     """The section of ``BENCHMARKS.md`` on a timed ``make figures`` (``bench figures-time``)."""
-    current = code_version()
     lines = [
         "",
         f"## `make figures PROFILE={record['profile']}`: measured",
         "",
         f"Every figure, table and notebook of the `{record['profile']}` profile from an empty results folder "
-        f"(nothing cached), one process: **{record['wall_s'] / 60:.1f} min** wall"
-        + (" (with the current code)." if record.get("code_version") == current else
-           f" (code `{record.get('code_version')}`, not the current `{current}`: rerun `make bench-figures`)."),
+        f"(nothing cached), one process: **{record['wall_s'] / 60:.1f} min** wall.",
+        "",
+        code_line(record.get("code_version"), "Measured", "`make bench-figures`"),
     ]
     return lines
 
@@ -289,8 +288,6 @@ SWEEP_RECORD = "BENCHMARKS.sweep.json"
 
 def sweep_markdown(record: dict[str, Any]) -> list[str]:
     """The section of ``BENCHMARKS.md`` on a measured sweep (``bench sweep-times DIR --record``)."""
-    current = code_version()
-    version = record.get("code_version")
     lines = [
         "",
         f"## `{record.get('profile', '?')}` profile: measured",
@@ -309,12 +306,8 @@ def sweep_markdown(record: dict[str, Any]) -> list[str]:
     for figure, seconds in sorted(record["sum_by_figure_s"].items(), key=lambda kv: -kv[1]):
         wall = f"{walls[figure] / 60:.1f}" if figure in walls else "—"
         lines.append(f"| {figure} | {wall} | {seconds / 60:.1f} |")
-    lines.append("")
-    if version == current:
-        lines.append(f"Measured with the current code (`{current}`).")
-    else:
-        lines.append(f"Measured with code `{version}`, not the current `{current}`: rerun the sweep and "
-                     "`bench sweep-times DIR --record` to measure the current code.")
+    lines += ["", code_line(record.get("code_version"), "Measured",
+                            "the sweep and `bench sweep-times DIR --record`")]
     return lines
 
 
@@ -375,19 +368,19 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
         lines.append(f"| {r['figure']} | {r['parts']} | {len(r['sampled'])} | {sum(r['sampled_s']):.0f} | "
                      f"{r['estimate_s'] / 3600:.2f} |")
     lines += ["", f"Total of these figures: about {est['total_estimate_s'] / 3600:.1f} h in one process.",
-              "", estimate_code_line(est.get("code_version"))]
+              "", code_line(est.get("code_version"), "Timed", "`make bench-paper`")]
     return lines
 
 
-def estimate_code_line(version: str | None) -> str:
-    """Which code the estimate timed, against the current code."""
+def code_line(version: str | None, verb: str, rerun: str) -> str:
+    """Which code a recorded timing measured, against the current code (``verb``: "Timed" or
+    "Measured"; ``rerun``: what to run again to time the current code)."""
     current = code_version()
     if version is None:
-        return (f"Timed with code whose version was not recorded: rerun `make bench-paper` to time the "
-                f"current code (`{current}`).")
+        return f"{verb} with code whose version was not recorded: rerun {rerun} to time the current code (`{current}`)."
     if version == current:
-        return f"Timed with the current code (version `{version}`)."
-    return f"Timed with code version `{version}`, **not the current** `{current}`: rerun `make bench-paper`."
+        return f"{verb} with the current code (version `{version}`)."
+    return f"{verb} with code version `{version}`, **not the current** `{current}`: rerun {rerun}."
 
 
 def main(argv: list[str] | None = None) -> int:
