@@ -475,12 +475,13 @@ def _add_box(acc: np.ndarray, flat: np.ndarray, q: int, iy0: int, iy1: int, ix0:
 
 
 @njit(cache=True, inline="always")
-def _sort_by_device(devs: np.ndarray, signs: np.ndarray, nd: int) -> None:
-    """Sort ``devs[:nd]`` (and ``signs`` with it) into ascending device order (insertion; few entries)."""
+def _sort_by_first_row(devs: np.ndarray, signs: np.ndarray, nd: int, boxes: np.ndarray) -> None:
+    """Sort ``devs[:nd]`` (and ``signs`` with it) by their boxes' first row ``boxes[j, 0]``
+    (insertion, stable: device order within a row; few entries), as :func:`_product_change` needs."""
     for a in range(1, nd):
         j, d = devs[a], signs[a]
         u = a
-        while u > 0 and devs[u - 1] > j:
+        while u > 0 and boxes[devs[u - 1], 0] > boxes[j, 0]:
             devs[u] = devs[u - 1]
             signs[u] = signs[u - 1]
             u -= 1
@@ -719,8 +720,8 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                 map_sum[i] += (stop - start) * (1.0 - miss_base[i])
         for o in range(start, stop):
             k = order[o]
-            # one pass over the window's counts: the deviating devices, sorted by first box row
-            # (insertion, stable: device order within a row), with how far and how much they reach
+            # one pass over the window's counts: the deviating devices in device order, with how far
+            # and how much they reach
             reach = 0.0
             work = 0
             nd = 0
@@ -730,21 +731,15 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                     continue
                 reach += abs(d) * deepest[j] if abs(d) <= _PRODUCT_MAX_POWER else np.inf
                 work += offsets[j + 1] - offsets[j]
-                u = nd
-                while u > 0 and boxes[devs[u - 1], 0] > boxes[j, 0]:
-                    devs[u] = devs[u - 1]
-                    signs[u] = signs[u - 1]
-                    u -= 1
-                devs[u] = j
-                signs[u] = d
+                devs[nd] = j
+                signs[nd] = d
                 nd += 1
             change = 0.0
             if reach <= _PRODUCT_REACH:
+                _sort_by_first_row(devs, signs, nd, boxes)
                 change = _product_change(miss, inverse, boxes, offsets, first, span_lo, span_hi, devs, signs, nd,
                                          miss_base, row_factor, map_sum, n_side, with_map, seg_lo, seg_hi)
-            else:
-                # the other two paths add in device order (their sums are then the tiled kernel's)
-                _sort_by_device(devs, signs, nd)
+            else:  # the other two paths add in device order (their sums are then the tiled kernel's)
                 if work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
                     for u in range(nd):
                         j = devs[u]
