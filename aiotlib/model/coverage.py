@@ -26,7 +26,7 @@ import numpy as np
 
 from aiotlib.errors import ConfigError
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
-from aiotlib.model.jit import row_modes, row_spans, window_miss_sums
+from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
 #: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
@@ -289,7 +289,7 @@ def _tiled_miss_sums(
     map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None
     k_chunk = max(1, min(n_win, memory_budget_bytes // (8 * TILE * TILE)))
     acc_buf = np.empty(k_chunk * TILE * TILE, dtype=np.float64)
-    scratch = np.empty(TILE * TILE, dtype=np.float64)
+    counts_c = np.ascontiguousarray(counts, dtype=np.int64)
     for ty0 in range(0, n, TILE):
         ty1 = min(n, ty0 + TILE)
         rows = active & (boxes[:, 0] < ty1) & (boxes[:, 1] > ty0)
@@ -301,12 +301,14 @@ def _tiled_miss_sums(
             for j in hit:
                 iy0, iy1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1])
                 ix0, ix1 = max(tx0, boxes[j, 2]), min(tx1, boxes[j, 3])
-                if fps is not None:
+                if fps is not None:  # the piece [r0, r1) x [c0, c1) of the cached footprint
                     fp = fps[j]
-                    lm = fp.log_miss[iy0 - fp.iy0 : iy1 - fp.iy0, ix0 - fp.ix0 : ix1 - fp.ix0]
+                    lm = np.ascontiguousarray(fp.log_miss)
+                    r0, c0 = iy0 - fp.iy0, ix0 - fp.ix0
                 else:
                     lm = log_miss_box(xs[j], ys[j], os_[j], sensor, grid, iy0, iy1, ix0, ix1)
-                pieces.append((j, iy0 - ty0, iy1 - ty0, ix0 - tx0, ix1 - tx0, lm))
+                    r0, c0 = 0, 0
+                pieces.append((j, iy0 - ty0, ix0 - tx0, lm, r0, r0 + iy1 - iy0, c0, c0 + ix1 - ix0))
             n_pts = (ty1 - ty0) * (tx1 - tx0)
             if not pieces:
                 miss_sum += n_pts  # nobody covers this tile: every point misses (map stays 0)
@@ -315,13 +317,8 @@ def _tiled_miss_sums(
                 k1 = min(n_win, k0 + k_chunk)
                 acc = acc_buf[: (k1 - k0) * n_pts].reshape(k1 - k0, ty1 - ty0, tx1 - tx0)
                 acc.fill(0.0)
-                for j, y0, y1, x0, x1, lm in pieces:
-                    c = counts[j, k0:k1]
-                    view = acc[:, y0:y1, x0:x1]
-                    tmp = scratch[: lm.size].reshape(lm.shape)
-                    for k in np.flatnonzero(c):
-                        np.multiply(lm, float(c[k]), out=tmp)
-                        view[k] += tmp
+                for j, y0, x0, lm, r0, r1, c0, c1 in pieces:  # device order: each point's sum in device order
+                    accumulate_piece(acc, lm, r0, r1, c0, c1, counts_c[j, k0:k1], y0, x0)
                 np.exp(acc, out=acc)  # miss probability of each point in each window
                 miss_sum[k0:k1] += acc.reshape(k1 - k0, -1).sum(axis=1)
                 if map_sum is not None:

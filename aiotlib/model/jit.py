@@ -413,6 +413,52 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
+def _nonzero_span(values: np.ndarray) -> tuple[int, int]:
+    """``(a, b)``: ``values[a:b]`` holds every non-zero entry of the 1-d ``values`` (``a == b``: none)."""
+    a = 0
+    while a < values.size and values[a] == 0.0:
+        a += 1
+    b = values.size
+    while b > a and values[b - 1] == 0.0:
+        b -= 1
+    return a, b
+
+
+@njit(cache=True)
+def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, r0: int, r1: int, c0: int, c1: int,
+                     counts: np.ndarray, y0: int, x0: int) -> None:
+    """``acc[k, y0 + y, x0 + x] += n(k) * log_miss[r0 + y, c0 + x]`` over the piece
+    ``[r0, r1) x [c0, c1)`` of ``log_miss``, for every window k with ``n(k) != 0``.
+
+    The inner step of the tiled kernel (:func:`aiotlib.model.coverage._tiled_miss_sums`): one
+    device's piece of ``log(1 - p)`` (eq. 6; ``log_miss`` C-contiguous, its whole box, so rows are
+    contiguous and the loop vectorises) added into a tile's accumulator ``acc`` (K, tile_y, tile_x)
+    of ``S_k(i)``, weighted by its counts ``counts`` (K,) (eq. 7). Each entry is ``acc + (n * v)``,
+    a product rounded and then a sum (numba contracts nothing into an FMA without fastmath): the
+    same bits as numpy's ``tmp = v * n; acc += tmp``. Only the non-zero span of each row (inside the
+    sector) is visited; ``acc + 0 * n`` would change no bit.
+    """
+    n_win = counts.shape[0]
+    h = r1 - r0
+    lo = np.empty(h, dtype=np.int64)
+    hi = np.empty(h, dtype=np.int64)
+    for y in range(h):
+        a, b = _nonzero_span(log_miss[r0 + y, c0:c1])
+        lo[y] = c0 + a
+        hi[y] = c0 + b
+    for k in range(n_win):
+        if counts[k] == 0:
+            continue
+        cf = float(counts[k])
+        for y in range(h):
+            a, b = lo[y], hi[y]
+            dst = acc[k, y0 + y, x0 + a - c0:x0 + b - c0]
+            src = log_miss[r0 + y, a:b]
+            for x in range(b - a):
+                dst[x] += cf * src[x]
+
+
+@njit(cache=True, inline="always")
 def _add_box(acc: np.ndarray, flat: np.ndarray, q: int, iy0: int, iy1: int, ix0: int, ix1: int, n_side: int,
              cf: float) -> None:
     """``acc[y * n_side + x] += cf * flat[q + ...]`` over the row-major box ``[iy0, iy1) x [ix0, ix1)``.
@@ -429,12 +475,13 @@ def _add_box(acc: np.ndarray, flat: np.ndarray, q: int, iy0: int, iy1: int, ix0:
 
 
 @njit(cache=True, inline="always")
-def _sort_by_device(devs: np.ndarray, signs: np.ndarray, nd: int) -> None:
-    """Sort ``devs[:nd]`` (and ``signs`` with it) into ascending device order (insertion; few entries)."""
+def _sort_by_first_row(devs: np.ndarray, signs: np.ndarray, nd: int, boxes: np.ndarray) -> None:
+    """Sort ``devs[:nd]`` (and ``signs`` with it) by their boxes' first row ``boxes[j, 0]``
+    (insertion, stable: device order within a row; few entries), as :func:`_product_change` needs."""
     for a in range(1, nd):
         j, d = devs[a], signs[a]
         u = a
-        while u > 0 and devs[u - 1] > j:
+        while u > 0 and boxes[devs[u - 1], 0] > boxes[j, 0]:
             devs[u] = devs[u - 1]
             signs[u] = signs[u - 1]
             u -= 1
@@ -486,14 +533,7 @@ def row_spans(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray) -> tuple
         width = boxes[j, 3] - boxes[j, 2]
         q = offsets[j]
         for r in range(first[j + 1] - first[j]):
-            a = 0
-            while a < width and flat[q + a] == 0.0:
-                a += 1
-            b = width
-            while b > a and flat[q + b - 1] == 0.0:
-                b -= 1
-            lo[first[j] + r] = a
-            hi[first[j] + r] = b
+            lo[first[j] + r], hi[first[j] + r] = _nonzero_span(flat[q:q + width])
             q += width
     return first, lo, hi
 
@@ -680,8 +720,8 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                 map_sum[i] += (stop - start) * (1.0 - miss_base[i])
         for o in range(start, stop):
             k = order[o]
-            # one pass over the window's counts: the deviating devices, sorted by first box row
-            # (insertion, stable: device order within a row), with how far and how much they reach
+            # one pass over the window's counts: the deviating devices in device order, with how far
+            # and how much they reach
             reach = 0.0
             work = 0
             nd = 0
@@ -691,21 +731,15 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                     continue
                 reach += abs(d) * deepest[j] if abs(d) <= _PRODUCT_MAX_POWER else np.inf
                 work += offsets[j + 1] - offsets[j]
-                u = nd
-                while u > 0 and boxes[devs[u - 1], 0] > boxes[j, 0]:
-                    devs[u] = devs[u - 1]
-                    signs[u] = signs[u - 1]
-                    u -= 1
-                devs[u] = j
-                signs[u] = d
+                devs[nd] = j
+                signs[nd] = d
                 nd += 1
             change = 0.0
             if reach <= _PRODUCT_REACH:
+                _sort_by_first_row(devs, signs, nd, boxes)
                 change = _product_change(miss, inverse, boxes, offsets, first, span_lo, span_hi, devs, signs, nd,
                                          miss_base, row_factor, map_sum, n_side, with_map, seg_lo, seg_hi)
-            else:
-                # the other two paths add in device order (their sums are then the tiled kernel's)
-                _sort_by_device(devs, signs, nd)
+            else:  # the other two paths add in device order (their sums are then the tiled kernel's)
                 if work >= n_pts:  # dense: add every deviating box, then one pass over the whole grid
                     for u in range(nd):
                         j = devs[u]
