@@ -84,7 +84,7 @@ table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|pape
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
 	$(PY) -m aiotlib.experiments.bench
 
-bench-figures: $(STAMP) ## time the quick profile's make figures from an empty results folder -> BENCHMARKS.figures.json (make bench reports it)
+bench-figures: $(STAMP) ## time the quick profile's make figures from an empty results folder -> BENCHMARKS.figures.json and BENCHMARKS.md
 	$(PY) -m aiotlib.experiments.bench figures-time --profile $(PROFILE)
 
 bench-paper: $(STAMP) ## estimate the paper profile's sweeps from a timed fraction of their parts -> BENCHMARKS.md (STRIDE=9)

@@ -233,6 +233,16 @@ def write_markdown(data: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def rerender_markdown() -> str:
+    """Rewrite ``BENCHMARKS.md`` from the last ``make bench`` (``BENCHMARKS.json``) and the records
+    beside it, timing nothing, so that a new record shows at once; returns what was done."""
+    data_path = REPO_DIR / "BENCHMARKS.json"
+    if not data_path.exists():
+        return "BENCHMARKS.md not written (no BENCHMARKS.json yet): `make bench` writes both"
+    atomic_write_text(REPO_DIR / "BENCHMARKS.md", write_markdown(json.loads(data_path.read_text())))
+    return "BENCHMARKS.md re-rendered with it (the other sections as the last `make bench` measured them)"
+
+
 #: Where ``bench figures-time`` keeps its measurement (read by :func:`write_markdown`).
 FIGURES_RECORD = "BENCHMARKS.figures.json"
 
@@ -272,13 +282,14 @@ def time_figures(profile: str, figures_dir: Path | None = None, overrides: tuple
 
 def figures_time_main(argv: list[str]) -> int:
     """``bench figures-time [--profile quick]``: time the profile's ``make figures`` from scratch and
-    keep it in ``BENCHMARKS.figures.json`` (``make bench`` puts it in ``BENCHMARKS.md``)."""
+    keep it in ``BENCHMARKS.figures.json`` and re-render ``BENCHMARKS.md`` with it."""
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench figures-time")
     parser.add_argument("--profile", default="quick")
     args = parser.parse_args(argv)
     record = time_figures(args.profile)
     atomic_write_text(REPO_DIR / FIGURES_RECORD, json.dumps(record, indent=1) + "\n")
-    print(f"make figures PROFILE={args.profile}: {record['wall_s'] / 60:.1f} min; recorded in {FIGURES_RECORD}")
+    print(f"make figures PROFILE={args.profile}: {record['wall_s'] / 60:.1f} min; recorded in {FIGURES_RECORD}; "
+          + rerender_markdown())
     return 0
 
 
@@ -481,7 +492,7 @@ def sweep_times_main(argv: list[str]) -> int:
         record = {**summary, "sweep_dir": sweep_dir.as_posix(), "profile": args.profile,
                   "code_version": code_version(), "total_wall_s": args.total_wall_s, "command": args.command}
         atomic_write_text(REPO_DIR / SWEEP_RECORD, json.dumps(record, indent=1) + "\n")
-        print(f"recorded in {SWEEP_RECORD}; `make bench` puts it in BENCHMARKS.md")
+        print(f"recorded in {SWEEP_RECORD}; " + rerender_markdown())
     return 0
 
 
