@@ -227,21 +227,26 @@ def write_markdown(data: dict[str, Any]) -> str:
     sweep = REPO_DIR / SWEEP_RECORD
     if sweep.exists():
         lines += sweep_markdown(json.loads(sweep.read_text()))
-    estimate = REPO_DIR / "BENCHMARKS.estimate.json"
+    estimate = REPO_DIR / ESTIMATE_RECORD
     if estimate.exists():
         lines += estimate_markdown(json.loads(estimate.read_text()))
     return "\n".join(lines) + "\n"
 
 
-def rerender_markdown() -> str:
-    """Rewrite ``BENCHMARKS.md`` from the last ``make bench`` (``BENCHMARKS.json``) and the records
-    beside it, timing nothing, so that a new record shows at once; returns what was done."""
+def keep_record(name: str, record: dict[str, Any]) -> str:
+    """Write a timing record (``BENCHMARKS.<what>.json``, read by :func:`write_markdown`) and rewrite
+    ``BENCHMARKS.md`` from the last ``make bench`` (``BENCHMARKS.json``) and the records beside it,
+    timing nothing, so that the new record shows at once; returns what was done."""
+    atomic_write_text(REPO_DIR / name, json.dumps(record, indent=1) + "\n")
     data_path = REPO_DIR / "BENCHMARKS.json"
     if not data_path.exists():
-        return "BENCHMARKS.md not written (no BENCHMARKS.json yet): `make bench` writes both"
+        return f"recorded in {name}; BENCHMARKS.md not written (no BENCHMARKS.json yet): `make bench` writes both"
     atomic_write_text(REPO_DIR / "BENCHMARKS.md", write_markdown(json.loads(data_path.read_text())))
-    return "BENCHMARKS.md re-rendered with it (the other sections as the last `make bench` measured them)"
+    return f"recorded in {name}; BENCHMARKS.md re-rendered with it (the other sections as the last `make bench` measured them)"
 
+
+#: Where ``bench estimate`` (``make bench-paper``) keeps its estimate (read by :func:`write_markdown`).
+ESTIMATE_RECORD = "BENCHMARKS.estimate.json"
 
 #: Where ``bench figures-time`` keeps its measurement (read by :func:`write_markdown`).
 FIGURES_RECORD = "BENCHMARKS.figures.json"
@@ -287,9 +292,7 @@ def figures_time_main(argv: list[str]) -> int:
     parser.add_argument("--profile", default="quick")
     args = parser.parse_args(argv)
     record = time_figures(args.profile)
-    atomic_write_text(REPO_DIR / FIGURES_RECORD, json.dumps(record, indent=1) + "\n")
-    print(f"make figures PROFILE={args.profile}: {record['wall_s'] / 60:.1f} min; recorded in {FIGURES_RECORD}; "
-          + rerender_markdown())
+    print(f"make figures PROFILE={args.profile}: {record['wall_s'] / 60:.1f} min; " + keep_record(FIGURES_RECORD, record))
     return 0
 
 
@@ -438,7 +441,7 @@ def estimate_main(argv: list[str]) -> int:
     if args.stride < 1:
         parser.error(f"--stride={args.stride} must be >= 1")
     est = estimate_profile(args.profile, args.figures, args.stride)
-    path = REPO_DIR / "BENCHMARKS.estimate.json"
+    path = REPO_DIR / ESTIMATE_RECORD
     if args.merge and path.exists():  # keep the other figures of an earlier estimate of this profile
         old = json.loads(path.read_text())
         if old.get("profile") == est["profile"] and old.get("stride") == est["stride"]:
@@ -446,10 +449,7 @@ def estimate_main(argv: list[str]) -> int:
             rows.update({r["figure"]: r for r in est["figures"]})
             est["figures"] = list(rows.values())
             est["total_estimate_s"] = sum(r["estimate_s"] for r in est["figures"])
-    atomic_write_text(path, json.dumps(est, indent=1) + "\n")
-    bench = REPO_DIR / "BENCHMARKS.json"
-    if bench.exists():
-        atomic_write_text(REPO_DIR / "BENCHMARKS.md", write_markdown(json.loads(bench.read_text())))
+    keep_record(ESTIMATE_RECORD, est)
     print("\n".join(estimate_markdown(est)))
     return 0
 
@@ -491,8 +491,7 @@ def sweep_times_main(argv: list[str]) -> int:
             sweep_dir = sweep_dir.relative_to(REPO_DIR.resolve())
         record = {**summary, "sweep_dir": sweep_dir.as_posix(), "profile": args.profile,
                   "code_version": code_version(), "total_wall_s": args.total_wall_s, "command": args.command}
-        atomic_write_text(REPO_DIR / SWEEP_RECORD, json.dumps(record, indent=1) + "\n")
-        print(f"recorded in {SWEEP_RECORD}; " + rerender_markdown())
+        print(keep_record(SWEEP_RECORD, record))
     return 0
 
 
