@@ -82,7 +82,7 @@ table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|pape
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]
 
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
-	$(PY) -m aiotlib.experiments.bench
+	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench
 
 bench-figures: $(STAMP) ## time the quick profile's make figures from an empty results folder -> BENCHMARKS.figures.json and BENCHMARKS.md
 	$(PY) -m aiotlib.experiments.bench figures-time --profile $(PROFILE)

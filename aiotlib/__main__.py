@@ -15,7 +15,7 @@ from aiotlib.errors import ConfigError
 
 USAGE = """usage: python -m aiotlib {evaluate,optimize} ...
 
-  evaluate FILE.json [--resolution-m H] [--seed S]
+  evaluate FILE.json [--resolution-m H] [--seed S] [--precision float64|float32]
       Mean and per-window effective coverage of a deployment file (exact on its
       activity_counts; otherwise its duty cycles are simulated through the energy model).
   optimize [hydra overrides ...]
@@ -34,6 +34,9 @@ def _evaluate(argv: list[str]) -> int:
     parser.add_argument("--resolution-m", type=float, default=None,
                         help="evaluation grid spacing h in metres (default: the file's reported resolution, else 0.05)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the simulated operation (files without activity_counts)")
+    parser.add_argument("--precision", choices=("float64", "float32"), default="float64",
+                        help="arithmetic of the coverage kernel: float64 (default) or float32, about twice as fast "
+                             "at fine resolution, within about 1e-6 (README, Benchmarks)")
     args = parser.parse_args(argv)
     if args.seed < 0:
         raise ConfigError(f"--seed={args.seed} must be >= 0")
@@ -45,11 +48,12 @@ def _evaluate(argv: list[str]) -> int:
     from aiotlib.model.coverage import check_grid_memory
 
     check_grid_memory(grid, name="--resolution-m")
-    result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"))
+    result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"), precision=args.precision)
     out = {
         "mean_effective_coverage": result.mean_effective_coverage,
         "window_effective_coverage": [float(v) for v in result.window_effective_coverage],
         "resolution_m": h,
+        "precision": args.precision,
         "n_devices": dep.n_devices,
         "simulated": dep.activity_counts is None,
     }

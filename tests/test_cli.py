@@ -87,6 +87,12 @@ def test_evaluate_counts_exactly_and_simulates_without(tmp_path):
     dep = deployment_from_dict(data)
     exact = evaluate_counts(dep.layout, dep.activity_counts, evaluation_grid(4.0, 0.5, "h"))
     assert out["window_effective_coverage"] == list(exact.window_effective_coverage)
+    assert out["precision"] == "float64"
+    fast = json.loads(cli("evaluate", str(p), "--resolution-m", "0.5", "--precision", "float32").stdout)
+    assert fast["precision"] == "float32"
+    np.testing.assert_allclose(fast["window_effective_coverage"], exact.window_effective_coverage, rtol=0, atol=1e-6)
+    bad = cli("evaluate", str(p), "--precision", "float16")
+    assert bad.returncode != 0 and "--precision" in bad.stderr and "float16" in bad.stderr
     sim = small_file(energy={"harvest_probability": 0.1, "f_max": 0.1}, horizon_tti=100)
     p2 = tmp_path / "s.json"
     p2.write_text(json.dumps(sim))

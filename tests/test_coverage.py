@@ -305,3 +305,44 @@ def test_distinct_columns_by_hand_and_on_a_collision(monkeypatch):
         "integers": lambda self, lo, hi, size, dtype: np.zeros(size, dtype=dtype)})() if seed == 0x5EED else real(seed))
     rows2, index2 = cov.distinct_columns(a)
     assert rows2.tolist() == rows.tolist() and index2.tolist() == index.tolist()
+
+
+@pytest.mark.parametrize("fov", [60.0, 180.0, 360.0])
+def test_float32_precision_against_the_direct_formula_and_float64(fov):
+    """precision="float32" (float32 footprints, each tile's sums as a matrix product): within
+    float32 accuracy of the direct formula and of float64, over several tiles, with window chunks."""
+    g = np.random.default_rng(int(fov) + 7)
+    grid = EvaluationGrid(4.0, 0.25)
+    layout = random_layout(g, 5, fov)
+    counts = g.integers(0, 4, size=(5, 3))
+    got = evaluate_counts(layout, counts, grid, precision="float32").window_effective_coverage
+    np.testing.assert_allclose(got, direct_eff_cov(layout, counts, grid), rtol=0, atol=2e-6)
+    big = EvaluationGrid(12.8, 0.05)  # 256 x 256 points: 2 x 2 tiles, boxes across tile edges
+    layout = random_layout(g, 30, fov, region=12.8, r_max=2.0)
+    counts = g.integers(0, 9, size=(30, 7))
+    a = evaluate_counts(layout, counts, big, with_map=True)
+    b = evaluate_counts(layout, counts, big, with_map=True, precision="float32")
+    c = evaluate_counts(layout, counts, big, with_map=True, precision="float32", memory_budget_bytes=4 * 128 * 128 * 2)
+    np.testing.assert_allclose(b.window_effective_coverage, a.window_effective_coverage, rtol=0, atol=2e-6)
+    np.testing.assert_allclose(b.time_coverage_map, a.time_coverage_map, rtol=0, atol=2e-5)
+    np.testing.assert_array_equal(b.window_effective_coverage, c.window_effective_coverage)  # chunks of 2 windows
+    np.testing.assert_array_equal(b.time_coverage_map, evaluate_counts(  # same call, same bits
+        layout, counts, big, with_map=True, precision="float32").time_coverage_map)
+    assert np.all((b.time_coverage_map >= 0) & (b.time_coverage_map <= 1))
+    assert not np.array_equal(a.window_effective_coverage, b.window_effective_coverage)  # really float32
+
+
+def test_float32_precision_bad_input():
+    layout = Layout(np.array([1.0]), np.array([1.0]), np.array([0.0]), Sensor(60.0, 3.0, 1.0))
+    grid = EvaluationGrid(4.0, 0.5)
+    with pytest.raises(ConfigError, match="precision='float16' must be one of float64, float32"):
+        evaluate_counts(layout, np.ones((1, 3)), grid, precision="float16")
+    with pytest.raises(ConfigError, match="fps and packed are float64"):
+        evaluate_counts(layout, np.ones((1, 3)), grid, precision="float32", fps=footprints(layout, grid))
+    with pytest.raises(ConfigError, match="below 2\\*\\*24"):
+        evaluate_counts(layout, np.full((1, 3), 2**24), grid, precision="float32")
+    # a device that never senses, and a grid no sector reaches, in float32 as in float64
+    far = Layout(np.array([1.0, 3.0]), np.array([1.0, 3.0]), np.array([0.0, 0.0]), Sensor(60.0, 0.4, 1.0))
+    counts = np.array([[0, 2], [0, 0]])
+    np.testing.assert_allclose(evaluate_counts(far, counts, grid, precision="float32").window_effective_coverage,
+                               evaluate_counts(far, counts, grid).window_effective_coverage, atol=1e-7)

@@ -111,6 +111,11 @@ def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
                         raise AssertionError(f"cached footprints change the coverage (N={n}, FoV {fov}, h={h})")
                     row["cached_median_s"] = statistics.median(tc)
                     del fps
+                # the opt-in float32 arithmetic (precision="float32"), against float64 on the same input
+                t32 = timed(lambda: evaluate_counts(layout, counts, grid, precision="float32"), reps)
+                fast = evaluate_counts(layout, counts, grid, precision="float32").window_effective_coverage
+                row["float32_median_s"] = statistics.median(t32)
+                row["float32_max_abs_diff"] = float(np.abs(fast - ours).max())
                 if grid.n_points * n * 8 * 2 <= DENSE_LIMIT_BYTES:
                     td = timed(lambda: dense_reference(layout, counts, grid), reps)
                     ref = dense_reference(layout, counts, grid)
@@ -202,17 +207,24 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         "`ours`: `evaluate_counts` from the layout (footprints computed inside); `cached footprints`: the "
         "same call with the layout's footprints computed beforehand, as the optimisers and the Monte Carlo "
-        "runs of one deployment reuse them (same numbers, checked); point-updates/s is for `ours`.",
+        "runs of one deployment reuse them (same numbers, checked); point-updates/s is for `ours`; "
+        "`float32`: the same call with `precision=\"float32\"` (opt-in; float32 footprints, each tile's sums "
+        f"one BLAS product, BLAS threads: {m.get('blas_threads', 'not recorded')}) and its largest difference "
+        "from `ours` over the windows; `max abs diff`: the dense numpy reference against `ours`.",
         "",
-        "| N | FoV | h (m) | points | ours (s) | cached footprints (s) | point-updates/s | dense numpy (s) | max abs diff |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| N | FoV | h (m) | points | ours (s) | cached footprints (s) | float32 (s) | float32 diff | "
+        "point-updates/s | dense numpy (s) | max abs diff |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in data["kernel"]:
         dense = f"{r['dense_median_s']:.3f}" if "dense_median_s" in r else "— (matrix > 1 GiB)"
         diff = f"{r['dense_max_abs_diff']:.1e}" if "dense_max_abs_diff" in r else "—"
         cached = f"{r['cached_median_s']:.4f}" if "cached_median_s" in r else "—"
+        f32 = f"{r['float32_median_s']:.4f}" if "float32_median_s" in r else "—"
+        f32_diff = f"{r['float32_max_abs_diff']:.1e}" if "float32_max_abs_diff" in r else "—"
         lines.append(f"| {r['n_devices']} | {r['fov_deg']:g}° | {r['resolution_m']} | {r['points']:,} | "
-                     f"{r['median_s']:.4f} | {cached} | {r['point_updates_per_s']:.2e} | {dense} | {diff} |")
+                     f"{r['median_s']:.4f} | {cached} | {f32} | {f32_diff} | {r['point_updates_per_s']:.2e} | "
+                     f"{dense} | {diff} |")
     f = data["scaling"]
     lines += [
         "",
@@ -417,7 +429,8 @@ def main(argv: list[str] | None = None) -> int:
 
     data = {
         "machine": {"machine": platform.machine(), "processor": cpu_model(), "cores": os.cpu_count(),
-                    "python": platform.python_version(), "numpy": np.__version__},
+                    "python": platform.python_version(), "numpy": np.__version__,
+                    "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS", "OpenBLAS default (all cores)")},
         "simulator_median_s": statistics.median(sim),
         "kernel": kernel,
         "methods": methods,

@@ -37,6 +37,10 @@ def section(cfg: DictConfig) -> dict[str, Any]:
     return standard_section(cfg, FIGURE)
 
 
+#: Footer wording of each ``method_settings`` value.
+METHOD_SETTINGS_LABEL = {"defaults": "default settings (conf/method)", "profile": "the profile's settings"}
+
+
 def _scenario(cfg: DictConfig):
     return scenario_from(OmegaConf.merge(cfg.scenario, cfg.figure_configs[FIGURE].scenario))
 
@@ -50,7 +54,7 @@ def _method(cfg: DictConfig, name: str, region_m: float):
 
 def validate(cfg: DictConfig) -> None:
     fig = cfg.figure_configs[FIGURE]
-    if fig.method_settings not in ("defaults", "profile"):
+    if fig.method_settings not in METHOD_SETTINGS_LABEL:
         raise ConfigError(f"figure_configs.{FIGURE}.method_settings={fig.method_settings!r}; allowed: defaults, profile")
     if int(fig.repeats) < 1:
         raise ConfigError(f"figure_configs.{FIGURE}.repeats={fig.repeats!r} must be >= 1")
@@ -175,7 +179,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         bx.legend(frameon=False, loc="lower right")
         bx.set_title("(b) learning curves, repeat 0")
         fig.text(0.995, 0.002, f"N = {int(df.n_devices.dropna().iloc[0])}, profile {cfg.profile.name}, "
-                 f"methods: {cfg.figure_configs[FIGURE].method_settings} settings",
+                 f"methods: {METHOD_SETTINGS_LABEL[cfg.figure_configs[FIGURE].method_settings]}",
                  ha="right", va="bottom", fontsize=5.5, color="0.4")
         fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig

@@ -90,12 +90,17 @@ def device_box(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, g
 
 def log_miss_box(
     x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid,
-    iy0: int, iy1: int, ix0: int, ix1: int,
+    iy0: int, iy1: int, ix0: int, ix1: int, dtype: type = np.float64,
 ) -> np.ndarray:
-    """``log(1 - p_j(i))`` (eqs. 1-3) on the grid points ``[iy0, iy1) x [ix0, ix1)``; 0 outside the sector."""
+    """``log(1 - p_j(i))`` (eqs. 1-3) on the grid points ``[iy0, iy1) x [ix0, ix1)``; 0 outside the sector.
+
+    ``dtype`` (float64, or float32 for ``precision="float32"``) is the arithmetic of every step
+    after the offsets from the device, which are computed in float64 and then rounded (so a float32
+    point is misplaced by at most 6e-8 of its distance from the device, not of its coordinate).
+    """
     h = grid.resolution_m
-    dx = ((np.arange(ix0, ix1, dtype=np.float64) + 0.5) * h - x_m)[None, :]
-    dy = ((np.arange(iy0, iy1, dtype=np.float64) + 0.5) * h - y_m)[:, None]
+    dx = ((np.arange(ix0, ix1, dtype=np.float64) + 0.5) * h - x_m).astype(dtype, copy=False)[None, :]
+    dy = ((np.arange(iy0, iy1, dtype=np.float64) + 0.5) * h - y_m).astype(dtype, copy=False)[:, None]
     mask = in_sector(dx, dy, orientation_deg, sensor)
     r = _log_miss(dx, dy, sensor.eta_per_m)
     r *= mask
@@ -326,6 +331,83 @@ def _tiled_miss_sums(
     return miss_sum, map_sum
 
 
+#: Arithmetic of :func:`evaluate_counts`: ``"float64"`` (the default, every result of the artefact) or
+#: ``"float32"`` (opt-in, about twice as fast at fine resolution; differences of order 1e-6, measured
+#: by ``make bench``).
+PRECISIONS = ("float64", "float32")
+
+#: float32 represents every integer count up to this exactly.
+FLOAT32_MAX_COUNT = 2**24
+
+
+def _tiled_miss_sums_float32(
+    layout: Layout,
+    counts: np.ndarray,
+    grid: EvaluationGrid,
+    with_map: bool,
+    memory_budget_bytes: int,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`_tiled_miss_sums` in float32, with ``S`` of a tile as one matrix product.
+
+    Same sums, other arithmetic: per band of ``TILE`` grid rows, each device's strip of
+    ``log(1 - p_j(i))`` (eqs. 1-3) is computed in float32 (numpy's vectorised float32 ``exp`` and
+    ``log1p``, twice the lanes of float64); per tile, the pieces of the J devices that meet it are
+    gathered into a dense ``L`` (J, tile points) and ``S_k(i) = sum_j n_j(k) L_j(i)`` (eq. 7) is the
+    float32 product ``n^T L`` (BLAS), whose order of summation is BLAS's, not the device order.
+    The miss probabilities ``exp(S)`` are summed per window in float64. Deterministic on a machine
+    (BLAS splits a product over its outputs, never over the sum; 1 and 2 BLAS threads gave the
+    same bits here). Memory beyond the ``(K_chunk, tile)`` accumulator: the strips of one band,
+    about (devices meeting the band) x TILE x (box width) x 4 bytes (40 MB at h = 1 cm, N = 400).
+    """
+    n = grid.n_side
+    n_dev, n_win = counts.shape
+    sensor = layout.sensor
+    xs, ys, os_ = (np.asarray(v, dtype=np.float64) for v in (layout.x_m, layout.y_m, layout.orientation_deg))
+    boxes = device_boxes(xs, ys, os_, sensor, grid)
+    active = counts.any(axis=1)
+    weights = np.ascontiguousarray(counts, dtype=np.float32)  # exact: counts < FLOAT32_MAX_COUNT
+    miss_sum = np.zeros(n_win, dtype=np.float64)
+    map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None
+    k_chunk = max(1, min(n_win, memory_budget_bytes // (4 * TILE * TILE)))
+    acc_buf = np.empty(k_chunk * TILE * TILE, dtype=np.float32)
+    gather_buf = np.empty(0, dtype=np.float32)
+    for ty0 in range(0, n, TILE):
+        ty1 = min(n, ty0 + TILE)
+        band = np.flatnonzero(active & (boxes[:, 0] < ty1) & (boxes[:, 1] > ty0))
+        strips = {}  # device -> its box's rows inside this band, all of the box's columns
+        for j in band:
+            iy0, iy1, ix0, ix1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1]), boxes[j, 2], boxes[j, 3]
+            strip = log_miss_box(float(xs[j]), float(ys[j]), float(os_[j]), sensor, grid,
+                                 int(iy0), int(iy1), int(ix0), int(ix1), dtype=np.float32)
+            strips[int(j)] = strip.astype(np.float32, copy=False)
+        for tx0 in range(0, n, TILE):
+            tx1 = min(n, tx0 + TILE)
+            th, tw = ty1 - ty0, tx1 - tx0
+            hit = band[(boxes[band, 2] < tx1) & (boxes[band, 3] > tx0)]
+            if hit.size == 0:
+                miss_sum += th * tw  # nobody covers this tile: every point misses (map stays 0)
+                continue
+            if gather_buf.size < hit.size * th * tw:
+                gather_buf = np.empty(hit.size * TILE * TILE, dtype=np.float32)
+            log_miss = gather_buf[: hit.size * th * tw].reshape(hit.size, th, tw)
+            log_miss.fill(0.0)
+            for q, j in enumerate(hit):
+                iy0, iy1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1])
+                ix0, ix1 = max(tx0, boxes[j, 2]), min(tx1, boxes[j, 3])
+                log_miss[q, iy0 - ty0 : iy1 - ty0, ix0 - tx0 : ix1 - tx0] = (
+                    strips[int(j)][:, ix0 - boxes[j, 2] : ix1 - boxes[j, 2]])
+            flat = log_miss.reshape(hit.size, th * tw)
+            for k0 in range(0, n_win, k_chunk):
+                k1 = min(n_win, k0 + k_chunk)
+                acc = acc_buf[: (k1 - k0) * th * tw].reshape(k1 - k0, th * tw)
+                np.matmul(weights[hit, k0:k1].T, flat, out=acc)  # S_k(i) of eq. 7, (K_chunk, tile)
+                np.exp(acc, out=acc)  # miss probability of each point in each window
+                miss_sum[k0:k1] += acc.sum(axis=1, dtype=np.float64)
+                if map_sum is not None:
+                    map_sum[ty0:ty1, tx0:tx1] += ((k1 - k0) - acc.sum(axis=0, dtype=np.float64)).reshape(th, tw)
+    return miss_sum, map_sum
+
+
 @dataclass(frozen=True)
 class CoverageResult:
     """Output of :func:`evaluate_counts`.
@@ -504,6 +586,7 @@ def evaluate_counts(
     memory_budget_bytes: int = DEFAULT_MEMORY_BUDGET,
     packed: PackedFootprints | None = None,
     requests: np.ndarray | None = None,
+    precision: str = "float64",
 ) -> CoverageResult:
     """Effective coverage of each window from the per-window activity counts (MODEL.md, eq. 9).
 
@@ -517,6 +600,10 @@ def evaluate_counts(
         requests: optional ``(N, K)`` counts the schedule asked for (the window kernel may then
             share one baseline between windows with the same request pattern; no effect on the result).
         memory_budget_bytes: bound on the tile accumulator; windows are processed in chunks.
+        precision: ``"float64"`` (default) or ``"float32"``: the footprints and sums in float32 and
+            each tile's sums as one matrix product (:func:`_tiled_miss_sums_float32`); about twice
+            as fast at fine resolution, results within about 1e-6 of float64 (``fps`` and ``packed``,
+            float64, are not taken).
 
     Two kernels give the same numbers (tested): the tiled one (every window, tile by tile) and,
     on a grid of at most ``SPARSE_MAX_POINTS`` points, the compiled window-by-window one, which
@@ -535,6 +622,26 @@ def evaluate_counts(
     if np.any(counts < 0):
         raise ConfigError("counts must be >= 0")
     check_grid_memory(grid)
+    if precision not in PRECISIONS:
+        raise ConfigError(f"precision={precision!r} must be one of {', '.join(PRECISIONS)}")
+    if precision == "float32":
+        if fps is not None or packed is not None:
+            raise ConfigError("precision='float32' computes its own float32 footprints; fps and packed are float64")
+        if counts.max() >= FLOAT32_MAX_COUNT:
+            raise ConfigError(f"precision='float32' needs counts below 2**24 (got {int(counts.max())}); use float64")
+        miss_sum, map_sum = _tiled_miss_sums_float32(layout, counts, grid, with_map, memory_budget_bytes)
+    else:
+        miss_sum, map_sum = _float64_miss_sums(layout, counts, grid, with_map, fps, memory_budget_bytes, packed,
+                                               requests)
+    eff = 1.0 - miss_sum / grid.n_points
+    cmap = None if map_sum is None else map_sum / counts.shape[1]
+    return CoverageResult(window_effective_coverage=eff, time_coverage_map=cmap)
+
+
+def _float64_miss_sums(layout: Layout, counts: np.ndarray, grid: EvaluationGrid, with_map: bool,
+                       fps: list[Footprint] | None, memory_budget_bytes: int, packed: PackedFootprints | None,
+                       requests: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """The float64 kernels of :func:`evaluate_counts`: the window kernel where it pays, else the tiled one."""
     if fps is not None and len(fps) != layout.n_devices:
         raise ConfigError(f"fps has {len(fps)} footprints for N={layout.n_devices} devices")
     if packed is not None:
@@ -556,9 +663,7 @@ def evaluate_counts(
         map_sum = flat_map.reshape(grid.n_side, grid.n_side) if with_map else None
     else:
         miss_sum, map_sum = _tiled_miss_sums(layout, counts, grid, fps, with_map, memory_budget_bytes)
-    eff = 1.0 - miss_sum / grid.n_points
-    cmap = None if map_sum is None else map_sum / counts.shape[1]
-    return CoverageResult(window_effective_coverage=eff, time_coverage_map=cmap)
+    return miss_sum, map_sum
 
 
 def instantaneous_coverage(

@@ -137,8 +137,9 @@ def in_sector(
     which equals ``|wrap(beta - phi)| <= fov / 2`` for every fov in (0, 360] and needs no
     arctan2; a relative tolerance keeps the boundary inclusive.
     """
-    dx = np.asarray(dx_m, dtype=np.float64)
-    dy = np.asarray(dy_m, dtype=np.float64)
+    dx, dy = np.asarray(dx_m), np.asarray(dy_m)
+    if not (dx.dtype == np.float32 and dy.dtype == np.float32):  # float32 stays float32 (precision="float32")
+        dx, dy = dx.astype(np.float64, copy=False), dy.astype(np.float64, copy=False)
     r2 = dx * dx + dy * dy
     r_max = sensor.r_max_m
     inside = r2 <= (r_max * (1.0 + BOUNDARY_TOL)) ** 2

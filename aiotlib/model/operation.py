@@ -121,11 +121,15 @@ def simulate_counts(dep: "Deployment", rng: np.random.Generator, phase_mode: str
     return (counts, requests) if with_requests else counts
 
 
-def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None) -> CoverageResult:
-    """Effective coverage of a deployment: exact on its ``activity_counts``, else simulated with ``rng``."""
+def evaluate_deployment(dep: "Deployment", grid: EvaluationGrid, rng: np.random.Generator | None = None,
+                        precision: str = "float64") -> CoverageResult:
+    """Effective coverage of a deployment: exact on its ``activity_counts``, else simulated with ``rng``.
+
+    ``precision``: the kernel's arithmetic (:func:`~aiotlib.model.coverage.evaluate_counts`).
+    """
     counts = dep.activity_counts
     if counts is None:
         if rng is None:
             raise ValueError("evaluate_deployment needs rng to simulate a deployment without activity_counts")
         counts = simulate_counts(dep, rng)
-    return evaluate_counts(dep.layout, counts, grid)
+    return evaluate_counts(dep.layout, counts, grid, precision=precision)
