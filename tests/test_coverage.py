@@ -322,10 +322,13 @@ def test_float32_precision_against_the_direct_formula_and_float64(fov):
     counts = g.integers(0, 9, size=(30, 7))
     a = evaluate_counts(layout, counts, big, with_map=True)
     b = evaluate_counts(layout, counts, big, with_map=True, precision="float32")
-    c = evaluate_counts(layout, counts, big, with_map=True, precision="float32", memory_budget_bytes=4 * 128 * 128 * 2)
     np.testing.assert_allclose(b.window_effective_coverage, a.window_effective_coverage, rtol=0, atol=2e-6)
     np.testing.assert_allclose(b.time_coverage_map, a.time_coverage_map, rtol=0, atol=2e-5)
-    np.testing.assert_array_equal(b.window_effective_coverage, c.window_effective_coverage)  # chunks of 2 windows
+    # a budget of 2 float32 tiles: windows in chunks of 2, devices in groups of 2 per product (their
+    # products summed), bands cut into column chunks of one tile
+    d = evaluate_counts(layout, counts, big, with_map=True, precision="float32", memory_budget_bytes=4 * 128 * 128 * 2)
+    np.testing.assert_allclose(d.window_effective_coverage, a.window_effective_coverage, rtol=0, atol=2e-6)
+    np.testing.assert_allclose(d.time_coverage_map, a.time_coverage_map, rtol=0, atol=2e-5)
     np.testing.assert_array_equal(b.time_coverage_map, evaluate_counts(  # same call, same bits
         layout, counts, big, with_map=True, precision="float32").time_coverage_map)
     assert np.all((b.time_coverage_map >= 0) & (b.time_coverage_map <= 1))
@@ -341,6 +344,9 @@ def test_float32_precision_bad_input():
         evaluate_counts(layout, np.ones((1, 3)), grid, precision="float32", fps=footprints(layout, grid))
     with pytest.raises(ConfigError, match="below 2\\*\\*24"):
         evaluate_counts(layout, np.full((1, 3), 2**24), grid, precision="float32")
+    empty = Layout(np.zeros(0), np.zeros(0), np.zeros(0), Sensor(60.0, 3.0, 1.0))
+    assert np.all(evaluate_counts(empty, np.zeros((0, 2), dtype=int), grid, precision="float32")
+                  .window_effective_coverage == 0.0)
     # a device that never senses, and a grid no sector reaches, in float32 as in float64
     far = Layout(np.array([1.0, 3.0]), np.array([1.0, 3.0]), np.array([0.0, 0.0]), Sensor(60.0, 0.4, 1.0))
     counts = np.array([[0, 2], [0, 0]])

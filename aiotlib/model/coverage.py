@@ -356,8 +356,12 @@ def _tiled_miss_sums_float32(
     float32 product ``n^T L`` (BLAS), whose order of summation is BLAS's, not the device order.
     The miss probabilities ``exp(S)`` are summed per window in float64. Deterministic on a machine
     (BLAS splits a product over its outputs, never over the sum; 1 and 2 BLAS threads gave the
-    same bits here). Memory beyond the ``(K_chunk, tile)`` accumulator: the strips of one band,
-    about (devices meeting the band) x TILE x (box width) x 4 bytes (40 MB at h = 1 cm, N = 400).
+    same bits here).
+
+    Memory, each part within ``memory_budget_bytes``: the ``(K_chunk, tile)`` accumulator (windows
+    in chunks), ``L`` (devices in groups, their products summed), and the strips of one band (40 MB
+    at h = 1 cm, N = 400; where a band's would not fit, the band is cut into column chunks of whole
+    tiles).
     """
     n = grid.n_side
     n_dev, n_win = counts.shape
@@ -368,44 +372,71 @@ def _tiled_miss_sums_float32(
     weights = np.ascontiguousarray(counts, dtype=np.float32)  # exact: counts < FLOAT32_MAX_COUNT
     miss_sum = np.zeros(n_win, dtype=np.float64)
     map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None
-    k_chunk = max(1, min(n_win, memory_budget_bytes // (4 * TILE * TILE)))
+    tile_bytes = 4 * TILE * TILE
+    k_chunk = max(1, min(n_win, memory_budget_bytes // tile_bytes))
+    group = max(1, memory_budget_bytes // tile_bytes)  # devices per product
     acc_buf = np.empty(k_chunk * TILE * TILE, dtype=np.float32)
     gather_buf = np.empty(0, dtype=np.float32)
+    # column chunk of a band (whole tiles) such that its strips fit the budget
+    starts = np.arange(0, n, TILE)
+    rows_in = np.clip(np.minimum(starts[:, None] + TILE, boxes[None, :, 1]) - np.maximum(starts[:, None], boxes[None, :, 0]),
+                      0, None)
+    band_bytes = float((4 * rows_in * (boxes[:, 3] - boxes[:, 2]) * active).sum(axis=1).max(initial=0))
+    n_tiles_x = -(-n // TILE)
+    chunk = TILE * max(1, min(n_tiles_x, int(n_tiles_x * memory_budget_bytes // max(band_bytes, 1.0))))
     for ty0 in range(0, n, TILE):
         ty1 = min(n, ty0 + TILE)
         band = np.flatnonzero(active & (boxes[:, 0] < ty1) & (boxes[:, 1] > ty0))
-        strips = {}  # device -> its box's rows inside this band, all of the box's columns
-        for j in band:
-            iy0, iy1, ix0, ix1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1]), boxes[j, 2], boxes[j, 3]
-            strip = log_miss_box(float(xs[j]), float(ys[j]), float(os_[j]), sensor, grid,
-                                 int(iy0), int(iy1), int(ix0), int(ix1), dtype=np.float32)
-            strips[int(j)] = strip.astype(np.float32, copy=False)
-        for tx0 in range(0, n, TILE):
-            tx1 = min(n, tx0 + TILE)
-            th, tw = ty1 - ty0, tx1 - tx0
-            hit = band[(boxes[band, 2] < tx1) & (boxes[band, 3] > tx0)]
-            if hit.size == 0:
-                miss_sum += th * tw  # nobody covers this tile: every point misses (map stays 0)
-                continue
-            if gather_buf.size < hit.size * th * tw:
-                gather_buf = np.empty(hit.size * TILE * TILE, dtype=np.float32)
-            log_miss = gather_buf[: hit.size * th * tw].reshape(hit.size, th, tw)
-            log_miss.fill(0.0)
-            for q, j in enumerate(hit):
+        for c0 in range(0, n, chunk):
+            c1 = min(n, c0 + chunk)
+            sel = band[(boxes[band, 2] < c1) & (boxes[band, 3] > c0)]
+            strips = {}  # device -> (first column, its box's rows inside the band and columns inside the chunk)
+            for j in sel:
                 iy0, iy1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1])
-                ix0, ix1 = max(tx0, boxes[j, 2]), min(tx1, boxes[j, 3])
-                log_miss[q, iy0 - ty0 : iy1 - ty0, ix0 - tx0 : ix1 - tx0] = (
-                    strips[int(j)][:, ix0 - boxes[j, 2] : ix1 - boxes[j, 2]])
-            flat = log_miss.reshape(hit.size, th * tw)
-            for k0 in range(0, n_win, k_chunk):
-                k1 = min(n_win, k0 + k_chunk)
-                acc = acc_buf[: (k1 - k0) * th * tw].reshape(k1 - k0, th * tw)
-                np.matmul(weights[hit, k0:k1].T, flat, out=acc)  # S_k(i) of eq. 7, (K_chunk, tile)
-                np.exp(acc, out=acc)  # miss probability of each point in each window
-                miss_sum[k0:k1] += acc.sum(axis=1, dtype=np.float64)
-                if map_sum is not None:
-                    map_sum[ty0:ty1, tx0:tx1] += ((k1 - k0) - acc.sum(axis=0, dtype=np.float64)).reshape(th, tw)
+                ix0, ix1 = max(c0, boxes[j, 2]), min(c1, boxes[j, 3])
+                strip = log_miss_box(float(xs[j]), float(ys[j]), float(os_[j]), sensor, grid,
+                                     int(iy0), int(iy1), int(ix0), int(ix1), dtype=np.float32)
+                strips[int(j)] = (int(ix0), strip.astype(np.float32, copy=False))
+            for tx0 in range(c0, c1, TILE):
+                tx1 = min(c1, tx0 + TILE)
+                th, tw = ty1 - ty0, tx1 - tx0
+                hit = sel[(boxes[sel, 2] < tx1) & (boxes[sel, 3] > tx0)]
+                if hit.size == 0:
+                    miss_sum += th * tw  # nobody covers this tile: every point misses (map stays 0)
+                    continue
+                groups = [hit[g : g + group] for g in range(0, hit.size, group)]
+                if gather_buf.size < min(hit.size, group) * th * tw:
+                    gather_buf = np.empty(min(hit.size, group) * TILE * TILE, dtype=np.float32)
+                gathered = None
+                for k0 in range(0, n_win, k_chunk):
+                    k1 = min(n_win, k0 + k_chunk)
+                    acc = acc_buf[: (k1 - k0) * th * tw].reshape(k1 - k0, th * tw)
+                    for g, sub in enumerate(groups):
+                        if gathered is None or len(groups) > 1:
+                            gathered = _gather_pieces(gather_buf, sub, strips, boxes, ty0, ty1, tx0, tx1)
+                        if g == 0:
+                            np.matmul(weights[sub, k0:k1].T, gathered, out=acc)  # S_k(i) of eq. 7, (K_chunk, tile)
+                        else:
+                            acc += weights[sub, k0:k1].T @ gathered
+                    np.exp(acc, out=acc)  # miss probability of each point in each window
+                    miss_sum[k0:k1] += acc.sum(axis=1, dtype=np.float64)
+                    if map_sum is not None:
+                        map_sum[ty0:ty1, tx0:tx1] += ((k1 - k0) - acc.sum(axis=0, dtype=np.float64)).reshape(th, tw)
     return miss_sum, map_sum
+
+
+def _gather_pieces(buf: np.ndarray, devices: np.ndarray, strips: dict, boxes: np.ndarray,
+                   ty0: int, ty1: int, tx0: int, tx1: int) -> np.ndarray:
+    """``L`` (len(devices), tile points): each device's float32 piece of the tile, 0 elsewhere."""
+    th, tw = ty1 - ty0, tx1 - tx0
+    log_miss = buf[: devices.size * th * tw].reshape(devices.size, th, tw)
+    log_miss.fill(0.0)
+    for q, j in enumerate(devices):
+        col0, strip = strips[int(j)]
+        iy0, iy1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1])
+        ix0, ix1 = max(tx0, boxes[j, 2]), min(tx1, boxes[j, 3])
+        log_miss[q, iy0 - ty0 : iy1 - ty0, ix0 - tx0 : ix1 - tx0] = strip[:, ix0 - col0 : ix1 - col0]
+    return log_miss.reshape(devices.size, th * tw)
 
 
 @dataclass(frozen=True)
@@ -627,7 +658,7 @@ def evaluate_counts(
     if precision == "float32":
         if fps is not None or packed is not None:
             raise ConfigError("precision='float32' computes its own float32 footprints; fps and packed are float64")
-        if counts.max() >= FLOAT32_MAX_COUNT:
+        if counts.size and counts.max() >= FLOAT32_MAX_COUNT:
             raise ConfigError(f"precision='float32' needs counts below 2**24 (got {int(counts.max())}); use float64")
         miss_sum, map_sum = _tiled_miss_sums_float32(layout, counts, grid, with_map, memory_budget_bytes)
     else:
