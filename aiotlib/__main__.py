@@ -25,6 +25,7 @@ USAGE = """usage: python -m aiotlib {evaluate,optimize} ...
 
 def _evaluate(argv: list[str]) -> int:
     from aiotlib.config import evaluation_grid
+    from aiotlib.model.coverage import PRECISIONS, check_grid_memory
     from aiotlib.model.deployment import load_deployment
     from aiotlib.model.operation import evaluate_deployment
     from aiotlib.rng import derive_rng
@@ -34,7 +35,7 @@ def _evaluate(argv: list[str]) -> int:
     parser.add_argument("--resolution-m", type=float, default=None,
                         help="evaluation grid spacing h in metres (default: the file's reported resolution, else 0.05)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the simulated operation (files without activity_counts)")
-    parser.add_argument("--precision", choices=("float64", "float32"), default="float64",
+    parser.add_argument("--precision", choices=PRECISIONS, default="float64",
                         help="arithmetic of the coverage kernel: float64 (default) or float32, about twice as fast "
                              "at fine resolution, within about 1e-6 (README, Benchmarks)")
     args = parser.parse_args(argv)
@@ -45,8 +46,6 @@ def _evaluate(argv: list[str]) -> int:
     if h is None:
         h = float(dep.reported.get("resolution_m", 0.05))
     grid = evaluation_grid(dep.region_m, h, "--resolution-m")
-    from aiotlib.model.coverage import check_grid_memory
-
     check_grid_memory(grid, name="--resolution-m")
     result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"), precision=args.precision)
     out = {

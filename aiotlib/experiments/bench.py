@@ -59,13 +59,14 @@ def cpu_model() -> str:
     return platform.processor() or "unknown CPU"
 
 
-def timed(fn: Callable[[], object], repeat: int) -> list[float]:
-    times = []
+def timed(fn: Callable[[], Any], repeat: int) -> tuple[list[float], Any]:
+    """Wall times of ``repeat`` calls of ``fn`` and the last call's result (to check, not to recompute)."""
+    times, result = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fn()
+        result = fn()
         times.append(time.perf_counter() - t0)
-    return times
+    return times, result
 
 
 def dense_reference(layout: Layout, counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray:
@@ -97,28 +98,25 @@ def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
                 boxes = device_boxes(layout.x_m, layout.y_m, layout.orientation_deg, layout.sensor, grid)
                 updates = int(((boxes[:, 1] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 2])).sum()) * counts.shape[1]
                 reps = repeat if grid.n_points * n < 4e8 else 1
-                t = timed(lambda: evaluate_counts(layout, counts, grid), reps)
+                t, computed = timed(lambda: evaluate_counts(layout, counts, grid), reps)
                 row = {"n_devices": n, "fov_deg": fov, "resolution_m": h, "points": grid.n_points,
                        "median_s": statistics.median(t), "repeats": reps,
                        "point_updates_per_s": updates / statistics.median(t)}
-                ours = evaluate_counts(layout, counts, grid).window_effective_coverage  # what both checks compare
+                ours = computed.window_effective_coverage  # what the checks below compare
                 if footprint_bytes(layout, grid) <= CACHED_LIMIT_BYTES:
                     # as an optimiser calls it: the layout's footprints computed once and reused
                     fps = footprints(layout, grid)
-                    tc = timed(lambda: evaluate_counts(layout, counts, grid, fps=fps), reps)
-                    if not np.array_equal(evaluate_counts(layout, counts, grid, fps=fps).window_effective_coverage,
-                                          ours):
+                    tc, cached = timed(lambda: evaluate_counts(layout, counts, grid, fps=fps), reps)
+                    if not np.array_equal(cached.window_effective_coverage, ours):
                         raise AssertionError(f"cached footprints change the coverage (N={n}, FoV {fov}, h={h})")
                     row["cached_median_s"] = statistics.median(tc)
                     del fps
                 # the opt-in float32 arithmetic (precision="float32"), against float64 on the same input
-                t32 = timed(lambda: evaluate_counts(layout, counts, grid, precision="float32"), reps)
-                fast = evaluate_counts(layout, counts, grid, precision="float32").window_effective_coverage
+                t32, fast = timed(lambda: evaluate_counts(layout, counts, grid, precision="float32"), reps)
                 row["float32_median_s"] = statistics.median(t32)
-                row["float32_max_abs_diff"] = float(np.abs(fast - ours).max())
+                row["float32_max_abs_diff"] = float(np.abs(fast.window_effective_coverage - ours).max())
                 if grid.n_points * n * 8 * 2 <= DENSE_LIMIT_BYTES:
-                    td = timed(lambda: dense_reference(layout, counts, grid), reps)
-                    ref = dense_reference(layout, counts, grid)
+                    td, ref = timed(lambda: dense_reference(layout, counts, grid), reps)
                     row["dense_median_s"] = statistics.median(td)
                     row["dense_max_abs_diff"] = float(np.abs(ref - ours).max())
                 rows.append(row)
@@ -137,12 +135,10 @@ def method_cases(repeat: int) -> tuple[list[dict[str, Any]], dict[str, float]]:
         cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
                                    "scenario.f_max=0.1"])
         scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
-        results = []
         reps = repeat
         if name == "decay_greedy":  # compile its kernels first (cached on disk after the first run ever)
             METHODS[name](scenario, method, derive_rng(0, "warm-up"))
-        t = timed(lambda: results.append(METHODS[name](scenario, method, derive_rng(0, "bench", name))), reps)
-        res = results[-1]
+        t, res = timed(lambda: METHODS[name](scenario, method, derive_rng(0, "bench", name)), reps)
         row = {"method": name, "median_s": statistics.median(t), "repeats": reps, "paper_s": paper.get(name),
                "speedup_vs_paper": paper[name] / statistics.median(t) if name in paper else None,
                "breakdown_s": dict(getattr(res, "runtime_breakdown_s", {}))}
@@ -421,7 +417,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1])
     args = parser.parse_args(argv)
-    sim = timed(lambda: operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000,
+    sim, _ = timed(lambda: operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000,
                                                 derive_rng(0, "bench", "sim")), args.repeat)
     kernel = kernel_cases(args.repeat, sorted(args.resolutions))
     methods, _ = method_cases(args.repeat)
