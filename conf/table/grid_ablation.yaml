@@ -6,6 +6,8 @@ scenarios:
   - {fov_deg: 60.0, f_max: 0.1, density: 0.2}
   - {fov_deg: 180.0, f_max: 0.001, density: 0.2}
   - {fov_deg: 180.0, f_max: 0.1, density: 0.2}
+  - {fov_deg: 360.0, f_max: 0.001, density: 0.2}
+  - {fov_deg: 360.0, f_max: 0.01, density: 0.05}
 variants:
   default: {}
   orientation=rotating: {orientation: rotating}
