@@ -78,7 +78,7 @@ paper: $(STAMP) ## the paper profile (hours): its figures' parts in one pool (SH
 	$(PY) -m aiotlib.experiments.run_figures profile=paper 'tables=[runtime,paper_tables,claims]' \
 	  commit_results=$(COMMIT) paths.figures_dir=figures/paper
 
-table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables
+table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables|resolution_study|claims
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]
 
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)

@@ -20,6 +20,24 @@ USAGE = """usage: python -m aiotlib {evaluate,optimize} ...
       activity_counts; otherwise its duty cycles are simulated through the energy model).
   optimize [hydra overrides ...]
       e.g. method=grid scenario.fov_deg=60 scenario.f_max=0.1 scenario.n_devices=100 seed=0 output=dep.json
+      (python -m aiotlib optimize --help lists the choices)
+"""
+
+OPTIMIZE_HELP = """usage: python -m aiotlib optimize [key=value ...]
+
+Optimise one deployment, evaluate it from empty batteries and write it as a deployment file.
+Takes Hydra overrides of conf/optimize.yaml:
+
+  method=NAME           grid | lp | rl | lp_rl | decay_greedy (conf/method/NAME.yaml)
+  method.KEY=VALUE      a setting of that method, e.g. method.episodes=200
+  scenario.KEY=VALUE    conf/scenario/paper.yaml: fov_deg, f_max, n_devices, density, r_max_m, t_ev_s, ...
+  profile=NAME          quick (default) | paper | tiny: gives the evaluation resolution only
+                        (a profile's method_overrides apply to the figure sweeps, not here)
+  profile.resolution_m=H  evaluation grid spacing in metres
+  seed=S                seed of the method and of the evaluation's operation (default 0)
+  output=FILE.json      where to write the deployment (default deployment.json)
+
+Prints one JSON line: output, mean_effective_coverage, runtime_s. Bad input exits with status 2.
 """
 
 
@@ -47,7 +65,10 @@ def _evaluate(argv: list[str]) -> int:
         h = float(dep.reported.get("resolution_m", 0.05))
     grid = evaluation_grid(dep.region_m, h, "--resolution-m")
     check_grid_memory(grid, name="--resolution-m")
-    result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"), precision=args.precision)
+    try:
+        result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"), precision=args.precision)
+    except ConfigError as exc:  # about the file's content (e.g. no energy block to simulate): say which file
+        raise ConfigError(f"{args.file}: {exc}") from exc
     out = {
         "mean_effective_coverage": result.mean_effective_coverage,
         "window_effective_coverage": [float(v) for v in result.window_effective_coverage],
@@ -63,6 +84,9 @@ def _evaluate(argv: list[str]) -> int:
 def _optimize(argv: list[str]) -> int:
     from aiotlib.experiments.optimize import run_optimize
 
+    if any(arg in ("-h", "--help") for arg in argv):
+        print(OPTIMIZE_HELP)
+        return 0
     for arg in argv:
         if arg.startswith("-"):
             raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")

@@ -185,3 +185,13 @@ def test_density_sets_device_count(tmp_path):
     out = tmp_path / "d.json"
     run_optimize(["scenario.density=0.05", f"output={out}", "profile.resolution_m=0.5"])
     assert len(json.loads(out.read_text())["devices"]) == 20
+
+
+def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):
+    res = cli("optimize", "--help")
+    assert res.returncode == 0 and "method=NAME" in res.stdout and "method_overrides" in res.stdout
+    p = tmp_path / "no_energy.json"
+    p.write_text(json.dumps(small_file()))  # no activity_counts and no energy: nothing to simulate with
+    res = cli("evaluate", str(p))
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {p}:") and "energy" in lines[0]

@@ -144,3 +144,14 @@ def test_overlapping_tick_labels_are_thinned():
     ax.plot([0, 1], [0, 1])
     assert declutter_tick_labels(fig) == 0
     plt.close(fig)
+
+
+def test_each_profile_writes_its_figures_to_its_own_folder():
+    """A notebook run alone on another profile must not replace the committed quick figures."""
+    from aiotlib.config import compose
+
+    dirs = {p: compose("figures", [f"profile={p}"]).paths.figures_dir for p in ("quick", "paper", "tiny")}
+    assert dirs == {"quick": "figures", "paper": "figures/paper", "tiny": "figures/tiny"}
+    assert compose("figures", ["profile=tiny", "paths.figures_dir=/elsewhere"]).paths.figures_dir == "/elsewhere"
+    # an override of the profile's name (a profile of one's own) gets a folder of its own too
+    assert compose("figures", ["profile=tiny", "profile.name=mine"]).paths.figures_dir == "figures/mine"

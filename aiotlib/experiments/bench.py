@@ -413,9 +413,15 @@ def main(argv: list[str] | None = None) -> int:
         return sweep_times_main(argv[1:])
     if argv[:1] == ["figures-time"]:
         return figures_time_main(argv[1:])
-    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench")
-    parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1])
+    parser = argparse.ArgumentParser(
+        prog="python -m aiotlib.experiments.bench",
+        description="The benchmark suite (make bench): kernel, energy simulator and methods -> BENCHMARKS.md/json.",
+        epilog="other commands (each with its own --help): estimate (make bench-paper: a profile's sweep time "
+               "from a timed fraction), sweep-times DIR (a multirun's recorded part times; --record keeps them), "
+               "figures-time (make bench-figures: the quick profile's make figures from empty)")
+    parser.add_argument("--repeat", type=int, default=3, help="timed calls per case (median reported)")
+    parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
+                        help="kernel grid spacings h in metres")
     args = parser.parse_args(argv)
     sim, _ = timed(lambda: operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000,
                                                 derive_rng(0, "bench", "sim")), args.repeat)
