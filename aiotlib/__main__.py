@@ -59,12 +59,18 @@ def _evaluate(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.seed < 0:
         raise ConfigError(f"--seed={args.seed} must be >= 0")
-    dep = load_deployment(args.file)
-    h = args.resolution_m
-    if h is None:
-        h = float(dep.reported.get("resolution_m", 0.05))
-    grid = evaluation_grid(dep.region_m, h, "--resolution-m")
-    check_grid_memory(grid, name="--resolution-m")
+    try:
+        dep = load_deployment(args.file)
+    except (UnicodeDecodeError, RecursionError, OverflowError) as exc:  # what the JSON layer lets through
+        raise ConfigError(f"{args.file}: not a readable deployment file ({type(exc).__name__}: {exc})"[:300]) from exc
+    h, h_name = args.resolution_m, "--resolution-m"
+    if h is None:  # the resolution the file reports it was evaluated at
+        h, h_name = dep.reported.get("resolution_m", 0.05), f"{args.file}: reported.resolution_m"
+        if isinstance(h, bool) or not isinstance(h, (int, float)):
+            raise ConfigError(f"{h_name}={h!r} must be a number (or pass --resolution-m)")
+        h = float(h)
+    grid = evaluation_grid(dep.region_m, h, h_name)
+    check_grid_memory(grid, name=h_name)
     try:
         result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"), precision=args.precision)
     except ConfigError as exc:  # about the file's content (e.g. no energy block to simulate): say which file

@@ -195,3 +195,21 @@ def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):
     res = cli("evaluate", str(p))
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {p}:") and "energy" in lines[0]
+
+
+@pytest.mark.parametrize(
+    "content, needle",
+    [
+        (b"\xff\xfe{}", "UnicodeDecodeError"),
+        (b'{"region_m": ' + b"[" * 100_000 + b"]" * 100_000 + b"}", "RecursionError"),
+        (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 400).encode(), "OverflowError"),
+        (json.dumps(small_file(reported={"resolution_m": "abc"})).encode(), "reported.resolution_m"),
+        (json.dumps(small_file(reported={"resolution_m": True})).encode(), "reported.resolution_m"),
+    ],
+)
+def test_unreadable_files_give_one_line(tmp_path, content, needle):
+    p = tmp_path / "odd.json"
+    p.write_bytes(content)
+    res = cli("evaluate", str(p))
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {p}") and needle in lines[0]
