@@ -39,6 +39,12 @@ def _require(ok: bool, message: str) -> None:
         raise ConfigError(message)
 
 
+#: Upper limits of a scenario: beyond them the arrays of the model (per device, per TTI) outgrow any machine.
+MAX_DEVICES = 100_000
+MAX_WINDOW_TTI = 10**7
+MAX_HORIZON_TTI = 10**9
+
+
 def _finite(x: float) -> bool:
     return isinstance(x, (int, float)) and math.isfinite(x)
 
@@ -62,6 +68,7 @@ class ScenarioConfig:
 
     def __post_init__(self) -> None:
         _require(_finite(self.region_m) and self.region_m > 0, f"scenario.region_m={self.region_m} must be > 0")
+        _require(_finite(self.tti_s) and self.tti_s >= 1e-9, f"scenario.tti_s={self.tti_s} must be >= 1e-9 s")
         _require(
             _finite(self.fov_deg) and 0 < self.fov_deg <= 360,
             f"scenario.fov_deg={self.fov_deg} is outside the allowed range (0, 360]",
@@ -105,6 +112,14 @@ class ScenarioConfig:
         else:
             _require(self.n_devices is not None, "scenario.n_devices or scenario.density must be set")
             _require(self.n_devices >= 1, f"scenario.n_devices={self.n_devices} must be >= 1")
+        _require(self.devices <= MAX_DEVICES,
+                 f"scenario: N={self.devices} devices (density {self.density}, n_devices {self.n_devices}) is more than "
+                 f"the {MAX_DEVICES} this library handles")
+        _require(self.window_tti <= MAX_WINDOW_TTI,
+                 f"scenario.t_ev_s={self.t_ev_s} is {self.window_tti:.3g} TTIs of tti_s={self.tti_s}; at most {MAX_WINDOW_TTI}")
+        _require(self.horizon_tti <= MAX_HORIZON_TTI,
+                 f"scenario.horizon_s={self.horizon_s} is {self.horizon_tti:.3g} TTIs of tti_s={self.tti_s}; "
+                 f"at most {MAX_HORIZON_TTI}")
         # Energy model validates the rational quanta as well.
         self.energy  # noqa: B018
 
@@ -326,6 +341,11 @@ class RLMethodConfig:
             _finite(self.training_horizon_s) and self.training_horizon_s > 0,
             f"method.training_horizon_s={self.training_horizon_s} must be > 0",
         )
+        _require(self.duty_levels <= 1000, f"method.duty_levels={self.duty_levels} must be <= 1000")
+        _require(self.max_offset_steps <= 50,
+                 f"method.max_offset_steps={self.max_offset_steps} must be <= 50 ((2k+1)^2 moves per device)")
+        _require(self.batch_episodes <= self.episodes,
+                 f"method.batch_episodes={self.batch_episodes} exceeds method.episodes={self.episodes}")
         for key in ("smoothing_window", "final_window", "patience"):
             _require(getattr(self, key) >= 1, f"method.{key}={getattr(self, key)} must be >= 1")
         _require(_finite(self.tolerance) and self.tolerance > 0, f"method.tolerance={self.tolerance} must be > 0")

@@ -1,4 +1,11 @@
-"""Exceptions that carry a one-line message naming the offending parameter."""
+"""Exceptions that carry a one-line message naming the offending parameter, and the type checks
+that raise them before a bad value reaches numpy."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
 
 
 class ConfigError(ValueError):
@@ -7,3 +14,31 @@ class ConfigError(ValueError):
 
 class SolverError(RuntimeError):
     """A numerical solver returned a solution that failed verification."""
+
+
+def require_real(value: object, name: str) -> None:
+    """Raise :class:`ConfigError` naming ``name`` unless ``value`` is a real number (not a bool,
+    string, array or None). The value itself is left as it is."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{name}={value!r} must be a real number, not {type(value).__name__}")
+
+
+def require_int(value: object, name: str, minimum: int | None = None) -> None:
+    """Raise :class:`ConfigError` naming ``name`` unless ``value`` is an integer (not a bool), at least ``minimum``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise ConfigError(f"{name}={value!r} must be an integer, not {type(value).__name__}")
+    if minimum is not None and value < minimum:
+        raise ConfigError(f"{name}={value!r} must be >= {minimum}")
+
+
+def require_vector(value: object, name: str, length: int | None = None) -> np.ndarray:
+    """``np.asarray(value)`` if it is a 1-D array of finite real numbers (of ``length`` if given),
+    else :class:`ConfigError` naming ``name``. The array is not copied or converted."""
+    a = np.asarray(value)
+    if a.ndim != 1 or a.dtype.kind not in "iuf":
+        raise ConfigError(f"{name} must be a 1-D array of numbers, got shape {a.shape} and dtype {a.dtype}")
+    if length is not None and a.shape[0] != length:
+        raise ConfigError(f"{name} has {a.shape[0]} entries, expected {length}")
+    if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+        raise ConfigError(f"{name} has non-finite entries (NaN or inf)")
+    return a

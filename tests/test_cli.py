@@ -141,7 +141,7 @@ def test_nan_and_broken_json(tmp_path):
     p = tmp_path / "nan.json"
     p.write_text(json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": NaN'))
     res = cli("evaluate", str(p))
-    assert res.returncode == 2 and "NaN" in res.stderr
+    assert res.returncode == 2 and "x_m" in res.stderr and "finite" in res.stderr  # the field is named
     p.write_text("{not json")
     res = cli("evaluate", str(p))
     assert res.returncode == 2 and "not valid JSON" in res.stderr
@@ -200,9 +200,9 @@ def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):
 @pytest.mark.parametrize(
     "content, needle",
     [
-        (b"\xff\xfe{}", "UnicodeDecodeError"),
-        (b'{"region_m": ' + b"[" * 100_000 + b"]" * 100_000 + b"}", "RecursionError"),
-        (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 400).encode(), "OverflowError"),
+        (b"\xff\xfe{}", "not UTF-8"),
+        (b'{"region_m": ' + b"[" * 100_000 + b"]" * 100_000 + b"}", "nested too deeply"),
+        (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 400).encode(), "too large"),
         (json.dumps(small_file(reported={"resolution_m": "abc"})).encode(), "reported.resolution_m"),
         (json.dumps(small_file(reported={"resolution_m": True})).encode(), "reported.resolution_m"),
     ],

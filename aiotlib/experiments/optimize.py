@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 from dataclasses import dataclass, field
 
 from aiotlib.config import compose, config_hash, evaluation_grid, method_from, profile_from, resolved_dict, scenario_from
+from aiotlib.errors import ConfigError
 from aiotlib.methods import DETERMINISTIC, METHODS
 from aiotlib.model.coverage import (
     DEFAULT_MEMORY_BUDGET,
@@ -82,7 +84,17 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
     scenario = scenario_from(cfg.scenario)
     method = method_from(cfg.method, scenario.region_m)
     profile = profile_from(cfg.profile, scenario.region_m)
-    seed = int(cfg.seed)
+    seed = cfg.seed
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"seed={seed!r} must be an integer >= 0")
+    output = cfg.output
+    if not isinstance(output, str) or not output.strip():
+        raise ConfigError(f"output={output!r} must be a file name, e.g. output=deployment.json")
+    out_path = Path(output)  # relative to the working directory, as the file is written
+    if out_path.is_dir():
+        raise ConfigError(f"output={output!r} is a folder; give a file name, e.g. output={output.rstrip('/')}/deployment.json")
+    if not out_path.parent.is_dir():
+        raise ConfigError(f"output={output!r}: the folder {out_path.parent} does not exist")
     outcome = optimize_and_evaluate(scenario, method, profile.resolution_m, seed, "optimize")
     dep = outcome.deployment
     resolved = resolved_dict(cfg)

@@ -49,7 +49,7 @@ from numba import njit
 
 from aiotlib.config import DecayGreedyMethodConfig, ScenarioConfig
 from aiotlib.methods.grid import lattice_orientations, lattice_positions
-from aiotlib.methods.lp import make_candidates
+from aiotlib.methods.lp import check_model_size, make_candidates
 from aiotlib.model.coverage import sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.geometry import EvaluationGrid
@@ -63,6 +63,7 @@ def candidates(scenario: ScenarioConfig, method: DecayGreedyMethodConfig) -> tup
     """Lattice cell centres x orientations (the LP's candidate builder, with our defaults):
     ``(x_m, y_m, orientation_deg, site)``, each ``(C,)``."""
     step = scenario.fov_deg / 4.0 if method.orientation_step_deg is None else method.orientation_step_deg
+    check_model_size(scenario, method.candidate_spacing_m, step, method.optimisation_resolution_m)
     c = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, step)
     return c.x_m, c.y_m, c.orientation_deg, c.position_id
 

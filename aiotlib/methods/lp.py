@@ -39,7 +39,7 @@ import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, OptimizeWarning, linprog, milp
 
 from aiotlib.config import LPMethodConfig, ScenarioConfig
-from aiotlib.errors import SolverError
+from aiotlib.errors import ConfigError, SolverError
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.coverage import device_boxes
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, orientation_set
@@ -385,13 +385,41 @@ class LPResult:
         return out
 
 
+#: Most candidate positions of the lattice (a 1,000 x 1,000 lattice).
+MAX_POSITIONS = 10**6
+
+
+def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float, resolution_m: float) -> None:
+    """Refuse, naming the setting, a candidate lattice or coverage matrix that would not fit:
+    at most ``MAX_POSITIONS`` positions, and the matrix's expected non-zeros (candidates times the
+    optimisation-grid points in a sector, about 32 bytes each through the LP) within half the memory."""
+    from aiotlib.model.coverage import physical_memory_bytes
+
+    n_side = max(1, int(round(scenario.region_m / spacing_m)))
+    if n_side**2 > MAX_POSITIONS:
+        raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {n_side**2:.3g} candidate "
+                          f"positions; at most {MAX_POSITIONS:.0e}")
+    n_orient = orientation_set(scenario.fov_deg, float(step_deg)).size
+    per_sector = scenario.sensor.sector_area_m2 / resolution_m**2
+    need = 32.0 * n_side**2 * n_orient * per_sector
+    if need > physical_memory_bytes() / 2:
+        raise ConfigError(f"method.optimisation_resolution_m={resolution_m} with "
+                          f"{n_side**2 * n_orient} candidates needs about {need / 2**30:.1f} GiB for the coverage "
+                          f"matrix, more than half this machine's memory; use a coarser resolution or fewer candidates")
+
+
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:
     """Candidates and eq. (11) for a scenario: cost ``c_m = cost_per_device``, budget ``N c`` unless set."""
     sensor = scenario.sensor
+    budget = float(scenario.devices * method.cost_per_device if method.budget is None else method.budget)
+    if budget < method.cost_per_device:
+        raise ConfigError(f"method.budget={method.budget} is below method.cost_per_device={method.cost_per_device}: "
+                          f"no device fits")
+    step = default_orientation_step_deg(scenario.fov_deg) if method.orientation_step_deg is None else method.orientation_step_deg
+    check_model_size(scenario, method.candidate_spacing_m, step, method.optimisation_resolution_m)
     cands = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, method.orientation_step_deg)
     grid = EvaluationGrid(scenario.region_m, method.optimisation_resolution_m)
     a = coverage_matrix(cands, sensor, grid)
-    budget = float(scenario.devices * method.cost_per_device if method.budget is None else method.budget)
     model = MaxCoverageModel(
         a=a,
         cost=np.full(cands.size, float(method.cost_per_device)),

@@ -35,7 +35,8 @@ import numpy as np
 import torch
 
 from aiotlib.config import RLMethodConfig, ScenarioConfig, method_from
-from aiotlib.model.coverage import product_factors, sparse_footprints
+from aiotlib.errors import ConfigError
+from aiotlib.model.coverage import check_grid_memory, product_factors, sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.energy import simulate_periodic_counts
 from aiotlib.model.geometry import EvaluationGrid, orientation_set
@@ -252,9 +253,21 @@ def torch_threads(n: int):
         torch.set_num_threads(before)
 
 
+def check_training_horizon(scenario: ScenarioConfig, method: RLMethodConfig) -> None:
+    """An episode must hold at least one event window and a whole number of TTIs."""
+    ratio = method.training_horizon_s / scenario.tti_s
+    if abs(ratio - round(ratio)) > 1e-6 * max(1.0, ratio):
+        raise ConfigError(f"method.training_horizon_s={method.training_horizon_s} is not a whole number of TTIs "
+                          f"(tti_s={scenario.tti_s})")
+    if round(ratio) < scenario.window_tti:
+        raise ConfigError(f"method.training_horizon_s={method.training_horizon_s} is shorter than one event window "
+                          f"(scenario.t_ev_s={scenario.t_ev_s}): an episode would score nothing")
+
+
 def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator) -> RLResult:
     """Train the policy from its starting deployment and return the fixed final deployment
     (with ``method.torch_threads`` torch threads)."""
+    check_training_horizon(scenario, method)
     with torch_threads(method.torch_threads):
         return _train(scenario, method, rng)
 
@@ -265,6 +278,7 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
     space = action_space(scenario, method)
     n = start.n_devices
     grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
+    check_grid_memory(grid, name="method.training_resolution_m")
     device = torch.device("cuda" if method.device == "auto" and torch.cuda.is_available() else "cpu")
     gen = torch.Generator(device="cpu").manual_seed(int(rng.integers(2**62)))
 

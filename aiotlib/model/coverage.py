@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aiotlib.errors import ConfigError
+from aiotlib.errors import ConfigError, require_vector
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
 from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
 
@@ -50,6 +50,15 @@ class Layout:
     y_m: np.ndarray
     orientation_deg: np.ndarray
     sensor: Sensor
+
+    def __post_init__(self) -> None:
+        """1-D arrays of finite numbers, all of one length, and a :class:`Sensor` (the arrays are
+        neither copied nor converted)."""
+        if not isinstance(self.sensor, Sensor):
+            raise ConfigError(f"layout.sensor must be a Sensor, not {type(self.sensor).__name__}")
+        n = require_vector(self.x_m, "layout.x_m").shape[0]
+        require_vector(self.y_m, "layout.y_m", n)
+        require_vector(self.orientation_deg, "layout.orientation_deg", n)
 
     @property
     def n_devices(self) -> int:
@@ -607,6 +616,39 @@ def pack_footprints(fps: list[Footprint]) -> PackedFootprints:
     return PackedFootprints(boxes, offsets, flat, *product_factors(flat, offsets), *row_spans(boxes, offsets, flat))
 
 
+#: Largest activity count accepted: far above any window (10^6 TTIs is 1000 s at 1 ms), far below int64's range.
+MAX_COUNT = 2**40
+
+
+def check_counts(counts: np.ndarray, n_devices: int) -> np.ndarray:
+    """``n_j(w)`` as an array of shape ``(N, K)``, K >= 1, of whole numbers in ``[0, MAX_COUNT]``
+    (integers, or floats with integral values); else :class:`ConfigError` naming ``counts``."""
+    counts = np.asarray(counts)
+    if counts.dtype.kind not in "iuf":
+        raise ConfigError(f"counts must be integers, got dtype {counts.dtype}")
+    if counts.ndim != 2 or counts.shape[0] != n_devices:
+        raise ConfigError(f"counts must have shape (N={n_devices}, K), got {counts.shape}")
+    if counts.shape[1] == 0:
+        raise ConfigError("counts has no window (K = 0): the horizon must hold at least one event window")
+    if counts.dtype.kind == "f" and not (np.all(np.isfinite(counts)) and np.all(counts == np.floor(counts))):
+        raise ConfigError("counts must be whole numbers (no NaN, inf or fractions)")
+    if np.any(counts < 0):
+        raise ConfigError("counts must be >= 0")
+    if counts.size and counts.max() > MAX_COUNT:
+        raise ConfigError(f"counts must be at most {MAX_COUNT} (got {counts.max()})")
+    return counts
+
+
+def check_in_region(layout: Layout, region_m: float) -> None:
+    """Every device inside the region ``[0, L]^2``; else :class:`ConfigError` naming the first one outside."""
+    x, y = np.asarray(layout.x_m), np.asarray(layout.y_m)
+    outside = (x < 0) | (x > region_m) | (y < 0) | (y > region_m)
+    if np.any(outside):
+        j = int(np.flatnonzero(outside)[0])
+        raise ConfigError(f"layout: device {j} at ({float(x[j]):g}, {float(y[j]):g}) m lies outside the region "
+                          f"[0, {region_m:g}]^2 ({int(outside.sum())} devices outside)")
+
+
 def evaluate_counts(
     layout: Layout,
     counts: np.ndarray,
@@ -645,13 +687,12 @@ def evaluate_counts(
     Returns:
         A :class:`CoverageResult`.
     """
-    counts = np.asarray(counts)
-    if counts.ndim != 2 or counts.shape[0] != layout.n_devices:
-        raise ConfigError(f"counts must have shape (N={layout.n_devices}, K), got {counts.shape}")
-    if counts.shape[1] == 0:
-        raise ConfigError("counts has no window (K = 0)")
-    if np.any(counts < 0):
-        raise ConfigError("counts must be >= 0")
+    if not isinstance(layout, Layout):
+        raise ConfigError(f"layout must be a Layout, not {type(layout).__name__}")
+    if not isinstance(grid, EvaluationGrid):
+        raise ConfigError(f"grid must be an EvaluationGrid, not {type(grid).__name__}")
+    counts = check_counts(counts, layout.n_devices)
+    check_in_region(layout, grid.region_m)
     check_grid_memory(grid)
     if precision not in PRECISIONS:
         raise ConfigError(f"precision={precision!r} must be one of {', '.join(PRECISIONS)}")

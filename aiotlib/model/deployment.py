@@ -129,6 +129,8 @@ class Deployment:
 def _number(value: Any, name: str, *, integer: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{name} must be a number, got {value!r}")
+    if isinstance(value, int) and abs(value) > 2**53:  # beyond float's exact integers (and math.isfinite's range)
+        raise ConfigError(f"{name} is too large ({len(str(abs(value)))} digits)")
     if not math.isfinite(value):
         raise ConfigError(f"{name} must be finite, got {value!r}")
     if integer and float(value) != int(value):
@@ -249,13 +251,18 @@ def load_deployment(path: str | os.PathLike[str]) -> Deployment:
     """Read and validate a deployment file; errors name the file and the field."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"cannot read deployment file {p}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p} is not UTF-8 text (byte {exc.start}): not a deployment file") from None
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
+        # NaN / Infinity become float NaN / inf, which the field checks then reject by name
+        data = json.loads(text, parse_constant=_parse_constant, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{p} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+    except RecursionError:
+        raise ConfigError(f"{p} is nested too deeply to be a deployment file") from None
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
     try:
@@ -264,8 +271,17 @@ def load_deployment(path: str | os.PathLike[str]) -> Deployment:
         raise ConfigError(f"{p}: {exc}") from None
 
 
-def _reject_constant(name: str) -> float:
-    raise ConfigError(f"non-finite number {name} is not allowed")
+def _parse_constant(name: str) -> float:
+    return float(name)  # 'NaN', 'Infinity', '-Infinity'
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ConfigError(f"key {key!r} appears twice in one JSON object")
+        out[key] = value
+    return out
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
@@ -291,4 +307,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 
 def save_deployment(dep: Deployment, path: str | os.PathLike[str]) -> None:
     """Write a deployment file atomically."""
-    atomic_write_text(path, json.dumps(dep.to_dict(), indent=1, allow_nan=False) + "\n")
+    try:
+        text = json.dumps(dep.to_dict(), indent=1, allow_nan=False) + "\n"
+    except ValueError:
+        raise ConfigError(f"cannot save {path}: the deployment holds NaN or inf values") from None
+    atomic_write_text(path, text)

@@ -23,7 +23,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from aiotlib.errors import ConfigError
+from aiotlib.errors import ConfigError, require_int, require_real
 from aiotlib.model.jit import battery_trace, binomial_cdf_table, event_window_counts, periodic_window_counts
 
 #: Largest denominator used to read a float such as 0.001 as the rational 1/1000.
@@ -33,7 +33,8 @@ _MAX_DENOMINATOR = 10**6
 def _as_fraction(value: float, name: str) -> Fraction:
     frac = Fraction(value).limit_denominator(_MAX_DENOMINATOR)
     if frac <= 0:
-        raise ConfigError(f"{name}={value!r} must be > 0")
+        raise ConfigError(f"{name}={value!r} must be > 0 and at least 1e-6 (energies are kept as exact fractions "
+                          f"with denominators up to {_MAX_DENOMINATOR})")
     return frac
 
 
@@ -52,19 +53,22 @@ class EnergyModel:
     battery_capacity_e_act: float = 10.0
 
     def __post_init__(self) -> None:
+        for name in ("harvest_probability", "f_max", "battery_capacity_e_act"):
+            require_real(getattr(self, name), name)
         lam, f = self.harvest_probability, self.f_max
         if not (math.isfinite(lam) and 0.0 < lam <= 1.0):
             raise ConfigError(f"harvest_probability={lam!r} is outside the allowed range (0, 1]")
         if not (math.isfinite(f) and 0.0 < f <= 1.0):
             raise ConfigError(f"f_max={f!r} is outside the allowed range (0, 1]")
         cap = self.battery_capacity_e_act
-        if not (math.isfinite(cap) and cap >= 1.0):
-            raise ConfigError(f"battery_capacity_e_act={cap!r} must be a finite number >= 1")
+        if not (math.isfinite(cap) and 1.0 <= cap <= 1e6):
+            raise ConfigError(f"battery_capacity_e_act={cap!r} must be a finite number in [1, 1e6]")
         q_act, q_harvest = self.quanta
         cap_quanta = Fraction(cap).limit_denominator(_MAX_DENOMINATOR) * q_act
         if cap_quanta.denominator != 1:
             raise ConfigError(
-                f"battery_capacity_e_act={cap!r} is not a whole number of energy quanta (1/{q_act} E_act)"
+                f"battery_capacity_e_act={cap!r} is not a whole number of energy quanta: with these f_max and "
+                f"harvest_probability one quantum is 1/{q_act} E_act"
             )
 
     @property
@@ -102,6 +106,28 @@ class EnergyTrace:
     max_battery_quanta: np.ndarray
 
 
+def _check_memory(n_elements: float, what: str, name: str) -> None:
+    """Refuse, naming ``name``, an array of ``n_elements`` 8-byte entries (with two working copies)
+    that would need more than half this machine's memory."""
+    from aiotlib.model.coverage import physical_memory_bytes
+
+    need = 3.0 * 8.0 * float(n_elements)
+    limit = physical_memory_bytes() / 2
+    if need > limit:
+        raise ConfigError(f"{name}: {what} would need about {need / 2**30:.1f} GiB, more than half of this machine's "
+                          f"{2 * limit / 2**30:.0f} GiB; use a shorter horizon, fewer devices or fewer requests")
+
+
+def _check_rng(rng: object) -> None:
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(f"rng must be a numpy Generator (aiotlib.rng.derive_rng), not {type(rng).__name__}")
+
+
+def _check_energy(energy: object) -> None:
+    if not isinstance(energy, EnergyModel):
+        raise ConfigError(f"energy must be an EnergyModel, not {type(energy).__name__}")
+
+
 def _geometric(lam: float, shape: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
     """``Geometric(lam)`` on {1, 2, ...} by inversion, ``1 + floor(log(U) / log(1 - lam))`` with U in
     (0, 1] (``P(G > m) = (1 - lam)^m``); one uniform per draw, several times faster than
@@ -126,12 +152,18 @@ def draw_harvest_times(energy: EnergyModel, n_tti: int, n_devices: int, rng: np.
     Returns:
         int64 array of shape ``(N, H)``, ``H`` the largest number of harvests of a device in ``[0, T)``.
     """
+    _check_energy(energy)
+    require_int(n_tti, "n_tti (horizon_tti)", 0)
+    require_int(n_devices, "n_devices", 0)
+    _check_rng(rng)
     lam = float(energy.harvest_probability)
     if n_tti <= 0 or n_devices == 0:
         return np.full((n_devices, 0), n_tti, dtype=np.int64)
     mean = lam * n_tti
     if block is None:
         block = int(math.ceil(mean + 8.0 * math.sqrt(mean * (1.0 - lam)) + 16))
+    _check_memory(float(n_devices) * block, f"the harvest times of {n_devices} devices over {n_tti} TTIs",
+                  "horizon_tti")
     times = np.cumsum(_geometric(lam, (n_devices, block), rng), axis=1) - 1
     while times[:, -1].min() < n_tti:  # some device has not reached T yet: one more block for all
         times = np.concatenate([times, times[:, -1:] + np.cumsum(_geometric(lam, (n_devices, block), rng), axis=1)],
@@ -175,6 +207,7 @@ def simulate_energy(
     The loop over TTIs and devices is compiled (:func:`aiotlib.model.jit.battery_trace`,
     integer arithmetic, exact).
     """
+    _check_energy(energy)
     requests = np.asarray(requests, dtype=bool)
     if requests.ndim != 2:
         raise ConfigError(f"requests must have shape (T, N), got {requests.shape}")
@@ -182,6 +215,7 @@ def simulate_energy(
     if harvests is None:
         if rng is None:
             raise ConfigError("simulate_energy needs rng or harvests")
+        _check_rng(rng)
         harvests = draw_harvests(energy, n_tti, n_dev, rng)
     elif harvests.shape != requests.shape:
         raise ConfigError(f"harvests shape {harvests.shape} != requests shape {requests.shape}")
@@ -196,11 +230,16 @@ def simulate_energy(
     )
 
 
+#: Longest static burst accepted: the longest horizon a scenario may have (``config.MAX_HORIZON_TTI``).
+MAX_T_ON_TTI = 10**9
+
+
 def _check_schedule(duty_cycle, phase, t_on_tti: int) -> tuple[np.ndarray, np.ndarray]:
     f = np.asarray(duty_cycle, dtype=np.float64)
     ph = np.asarray(phase, dtype=np.float64)
-    if t_on_tti < 1:
-        raise ConfigError(f"t_on_tti={t_on_tti!r} must be >= 1")
+    require_int(t_on_tti, "t_on_tti", 1)
+    if t_on_tti > MAX_T_ON_TTI:
+        raise ConfigError(f"t_on_tti={t_on_tti} must be at most {MAX_T_ON_TTI} (a burst as long as the longest horizon)")
     if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
         raise ConfigError("duty_cycle must be in [0, 1]")
     if f.shape != ph.shape:
@@ -230,7 +269,9 @@ def periodic_requests(
         Bool array ``a_j(t)`` of shape ``(T, N)``.
     """
     f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
+    require_int(n_tti, "n_tti (horizon_tti)", 0)
     n_dev = f.shape[0]
+    _check_memory(float(n_tti) * n_dev / 8, f"the request matrix of {n_dev} devices over {n_tti} TTIs", "horizon_tti")
     req = np.zeros((n_tti, n_dev), dtype=bool)
     times = periodic_request_times(f, ph, n_tti, t_on_tti)
     rows, cols = np.nonzero(times < n_tti)
@@ -252,6 +293,8 @@ def periodic_request_times(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int
         return np.full((n_dev, 0), n_tti, dtype=np.int64)
     period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
     n_periods = int(np.ceil(n_tti / period.min())) + 2
+    _check_memory(float(n_dev) * n_periods * t_on_tti, f"the request times of {n_dev} devices over {n_tti} TTIs "
+                  f"(t_on_tti={t_on_tti})", "horizon_tti / t_on_tti")
     k = np.arange(n_periods, dtype=np.float64)[None, :]
     with np.errstate(invalid="ignore"):
         first = np.ceil(k * period[:, None] - ph[:, None] * period[:, None])  # (N, K) first TTI of each burst
@@ -282,14 +325,18 @@ def simulate_periodic_counts(
         int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
     """
     f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
-    if window_tti < 1:
-        raise ConfigError(f"window_tti={window_tti!r} must be >= 1")
+    require_int(n_tti, "n_tti (horizon_tti)", 0)
+    require_int(window_tti, "window_tti", 1)
+    _check_energy(energy)
+    _check_rng(rng)
     n_dev = f.shape[0]
     active = f > 0
     period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
     n_win = n_tti // window_tti
     # requests of a device: t_on per burst, bursts k = 0 .. ceil(T / P) (the first may start before 0)
     n_req = t_on_tti * (int(np.ceil(n_tti / period.min())) + 2) if active.any() and n_tti > 0 else 0
+    _check_memory(float(n_dev) * n_req, f"the uniforms of {n_dev} devices' requests over {n_tti} TTIs",
+                  "horizon_tti / t_on_tti")
     uniforms = rng.random((n_dev, n_req))
     q_act, q_h = energy.quanta
     lam = float(energy.harvest_probability)
@@ -314,8 +361,8 @@ def static_window_counts(
         int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
     """
     f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
-    if window_tti < 1:
-        raise ConfigError(f"window_tti={window_tti!r} must be >= 1")
+    require_int(n_tti, "n_tti (horizon_tti)", 0)
+    require_int(window_tti, "window_tti", 1)
     harvests = draw_harvest_times(energy, n_tti, f.shape[0], rng)
     active = f > 0
     period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
@@ -334,7 +381,11 @@ def window_counts(sensed: np.ndarray, window_tti: int) -> np.ndarray:
     Returns:
         int64 array of shape ``(N, K)`` with ``K = floor(T / W)``.
     """
+    sensed = np.asarray(sensed)
+    if sensed.ndim != 2:
+        raise ConfigError(f"sensed must have shape (T, N), got {sensed.shape}")
     n_tti, n_dev = sensed.shape
+    require_int(window_tti, "window_tti", 1)
     if window_tti < 1:
         raise ConfigError(f"window_tti={window_tti!r} must be >= 1")
     k = n_tti // window_tti

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aiotlib.errors import ConfigError
+from aiotlib.errors import ConfigError, require_real
 
 #: Relative tolerance that makes the sector boundaries inclusive despite floating-point rounding.
 BOUNDARY_TOL = 1e-9
@@ -44,6 +44,8 @@ class Sensor:
     eta_per_m: float
 
     def __post_init__(self) -> None:
+        for name in ("fov_deg", "r_max_m", "eta_per_m"):
+            require_real(getattr(self, name), f"sensor.{name}")
         if not (math.isfinite(self.fov_deg) and 0.0 < self.fov_deg <= 360.0):
             raise ConfigError(f"sensor.fov_deg={self.fov_deg!r} is outside the allowed range (0, 360]")
         if not (math.isfinite(self.r_max_m) and self.r_max_m > 0.0):
@@ -70,6 +72,8 @@ class EvaluationGrid:
     resolution_m: float
 
     def __post_init__(self) -> None:
+        require_real(self.region_m, "region_m")
+        require_real(self.resolution_m, "resolution_m")
         if not (math.isfinite(self.region_m) and self.region_m > 0):
             raise ConfigError(f"region_m={self.region_m!r} must be a finite number > 0")
         h = self.resolution_m
@@ -109,9 +113,19 @@ class EvaluationGrid:
         return int(i0[0]), int(i1[0])
 
 
+#: Most orientations an optimiser may consider per position (every 0.1 degree).
+MAX_ORIENTATIONS = 3600
+
+
 def orientation_set(fov_deg: float, step_deg: float) -> np.ndarray:
-    """``360 / step`` evenly spaced FoV centres from 0 degrees (a single one for FoV 360), degrees."""
+    """``360 / step`` evenly spaced FoV centres from 0 degrees (a single one for FoV 360), degrees.
+
+    At most ``MAX_ORIENTATIONS``; a finer step (or, with the default step FoV / 2, a tiny FoV)
+    raises :class:`ConfigError` naming ``orientation_step_deg``."""
     n = 1 if fov_deg >= 360.0 else max(1, int(round(360.0 / step_deg)))
+    if n > MAX_ORIENTATIONS:
+        raise ConfigError(f"orientation_step_deg={step_deg:g} (FoV {fov_deg:g} deg) gives {n} orientations per "
+                          f"position; at most {MAX_ORIENTATIONS} (a step of at least 0.1 deg)")
     return np.arange(n) * (360.0 / n)
 
 

@@ -1,0 +1,204 @@
+"""Bad input to the Python API and the command line: a clear, early ConfigError naming the parameter,
+never a crash, a hang or a wrong number (the cases of the bad-input review)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from aiotlib.errors import ConfigError
+from aiotlib.model.coverage import Layout, evaluate_counts
+from aiotlib.model.deployment import deployment_from_dict, load_deployment, save_deployment
+from aiotlib.model.energy import (EnergyModel, periodic_requests, simulate_energy, simulate_periodic_counts,
+                                  static_window_counts, window_counts)
+from aiotlib.model.geometry import EvaluationGrid, Sensor, orientation_set
+from aiotlib.model.operation import operate_static_schedule
+from aiotlib.rng import derive_rng
+
+SENSOR = Sensor(60.0, 3.0, 1.0)
+GRID = EvaluationGrid(20.0, 0.5)
+ENERGY = EnergyModel(0.1, 0.1, 10.0)
+
+
+def layout(x=(1.0, 5.0), y=(1.0, 5.0), o=(0.0, 90.0), sensor=SENSOR):
+    return Layout(np.asarray(x), np.asarray(y), np.asarray(o), sensor)
+
+
+@pytest.mark.parametrize(
+    "kwargs, needle",
+    [
+        ({"o": (0.0,)}, "layout.orientation_deg has 1 entries, expected 2"),  # was a segfault in the kernel
+        ({"y": (1.0,)}, "layout.y_m has 1 entries"),  # was a silently wrong coverage
+        ({"x": (1.0, 5.0, 7.0)}, "layout.y_m has 2 entries, expected 3"),
+        ({"x": [[1.0, 5.0]]}, "layout.x_m must be a 1-D array"),
+        ({"x": (np.nan, 5.0)}, "layout.x_m has non-finite"),
+        ({"o": (0.0, np.inf)}, "layout.orientation_deg has non-finite"),
+        ({"x": ("a", "b")}, "layout.x_m must be a 1-D array of numbers"),
+        ({"sensor": None}, "layout.sensor must be a Sensor"),
+    ],
+)
+def test_layout_is_checked_when_built(kwargs, needle):
+    with pytest.raises(ConfigError, match=needle.replace("(", r"\(").replace(")", r"\)")):
+        layout(**kwargs)
+
+
+def test_a_valid_layout_keeps_its_arrays():
+    x = np.array([1.0, 5.0], dtype=np.float32)
+    lay = layout(x=x)
+    assert lay.x_m is x  # neither copied nor converted (the kernels' numbers stay the same)
+
+
+@pytest.mark.parametrize(
+    "counts, needle",
+    [
+        (np.array([["a", "b"], ["c", "d"]]), "counts must be integers"),
+        (np.array([[1.5, 2.0], [1.0, 1.0]]), "whole numbers"),
+        (np.array([[np.nan, 2.0], [1.0, 1.0]]), "whole numbers"),
+        (np.array([[True, False], [True, True]]), "counts must be integers"),
+        (np.array([[2**62, 1], [1, 1]], dtype=np.int64), "at most"),
+        (np.array([[2**64 - 1, 1], [1, 1]], dtype=np.uint64), "at most"),
+        (np.zeros((2, 0), dtype=np.int64), "no window"),
+        (np.array([[-1, 1], [1, 1]]), ">= 0"),
+    ],
+)
+def test_counts_are_checked(counts, needle):
+    with pytest.raises(ConfigError, match=needle):
+        evaluate_counts(layout(), counts, GRID)
+
+
+def test_float_counts_with_whole_values_give_the_integer_result():
+    counts = np.array([[3, 0], [1, 2]])
+    a = evaluate_counts(layout(), counts, GRID).window_effective_coverage
+    b = evaluate_counts(layout(), counts.astype(np.float64), GRID).window_effective_coverage
+    np.testing.assert_array_equal(a, b)
+
+
+def test_evaluate_counts_checks_its_arguments():
+    counts = np.ones((2, 3), dtype=np.int64)
+    with pytest.raises(ConfigError, match="grid must be an EvaluationGrid"):
+        evaluate_counts(layout(), counts, None)
+    with pytest.raises(ConfigError, match="layout must be a Layout"):
+        evaluate_counts(None, counts, GRID)
+    with pytest.raises(ConfigError, match=r"device 1 at \(25, 5\) m lies outside the region"):
+        evaluate_counts(layout(x=(1.0, 25.0)), counts, GRID)
+    # on the boundary is inside
+    evaluate_counts(layout(x=(0.0, 20.0), y=(20.0, 0.0)), counts, GRID)
+
+
+@pytest.mark.parametrize(
+    "build, needle",
+    [
+        (lambda: Sensor("60", 3.0, 1.0), "sensor.fov_deg='60' must be a real number"),
+        (lambda: Sensor(True, 3.0, 1.0), "sensor.fov_deg=True must be a real number"),
+        (lambda: Sensor(None, 3.0, 1.0), "sensor.fov_deg=None"),
+        (lambda: Sensor(np.array([60.0]), 3.0, 1.0), "sensor.fov_deg=array"),
+        (lambda: EvaluationGrid(20.0, "0.5"), "resolution_m='0.5' must be a real number"),
+        (lambda: EnergyModel("0.1", 0.1), "harvest_probability='0.1' must be a real number"),
+        (lambda: EnergyModel(0.1, 0.1, 1e300), r"battery_capacity_e_act=1e\+300 must be a finite number in \[1, 1e6\]"),
+        (lambda: EnergyModel(0.1, 1e-9), "at least 1e-6"),
+        (lambda: orientation_set(60.0, 1e-3), "orientation_step_deg=0.001"),
+    ],
+)
+def test_model_building_blocks_name_bad_values(build, needle):
+    with pytest.raises(ConfigError, match=needle):
+        build()
+
+
+def test_energy_functions_name_bad_values():
+    rng = derive_rng(0, "validation")
+    with pytest.raises(ConfigError, match="n_tti"):
+        periodic_requests(np.full(3, 0.1), np.zeros(3), -1)
+    with pytest.raises(ConfigError, match="n_tti"):
+        operate_static_schedule(np.full(3, 0.1), ENERGY, -5, rng)
+    with pytest.raises(ConfigError, match="t_on_tti=1.5 must be an integer"):
+        periodic_requests(np.full(3, 0.1), np.zeros(3), 100, t_on_tti=1.5)
+    with pytest.raises(ConfigError, match="sensed must have shape"):
+        window_counts(np.ones(10, dtype=bool), 2)
+    req = periodic_requests(np.full(3, 0.1), np.zeros(3), 100)
+    with pytest.raises(ConfigError, match="energy must be an EnergyModel"):
+        simulate_energy(req, None, rng)
+    with pytest.raises(ConfigError, match="rng must be a numpy Generator"):
+        simulate_energy(req, ENERGY, 0)
+    with pytest.raises(ConfigError, match="horizon_tti"):  # a request matrix of 10^12 entries
+        periodic_requests(np.full(1000, 0.1), np.zeros(1000), 10**9)
+    for simulate in (simulate_periodic_counts, static_window_counts):
+        with pytest.raises(ConfigError, match="t_on_tti=1000000000000000 must be at most"):  # was a hang
+            simulate(np.full(3, 0.5), np.zeros(3), 1000, 10, ENERGY, rng, t_on_tti=10**15)
+    with pytest.raises(ConfigError, match="horizon_tti / t_on_tti"):  # 10^8 requests per device
+        simulate_periodic_counts(np.full(100, 1.0), np.zeros(100), 10**9, 10, ENERGY, rng, t_on_tti=10**8)
+
+
+def small_file(**extra):
+    data = {"region_m": [4, 4], "sensor": {"fov_deg": 90, "r_max_m": 1.5, "eta_per_m": 1}, "window_tti": 10,
+            "devices": [{"x_m": 1.0, "y_m": 1.0, "orientation_deg": 45, "duty_cycle": 0.1}],
+            "energy": {"harvest_probability": 0.1, "f_max": 0.1}}
+    data.update(extra)
+    return data
+
+
+@pytest.mark.parametrize(
+    "text, needle",
+    [
+        (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": NaN'), r"devices\[0\].x_m must be finite"),
+        (json.dumps(small_file()).replace('"orientation_deg": 45', '"orientation_deg": Infinity'),
+         r"devices\[0\].orientation_deg must be finite"),
+        (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": 1.0, "x_m": 2.0'), "'x_m' appears twice"),
+        (json.dumps(small_file()).replace('"window_tti": 10', '"window_tti": ' + "9" * 400), "window_tti is too large"),
+        ('{"region_m": ' + "[" * 100_000 + "]" * 100_000 + "}", "nested too deeply"),
+    ],
+)
+def test_deployment_files_name_the_field(tmp_path, text, needle):
+    p = tmp_path / "bad.json"
+    p.write_text(text)
+    with pytest.raises(ConfigError, match=needle):
+        load_deployment(p)
+
+
+def test_non_utf8_file_and_nan_save(tmp_path):
+    p = tmp_path / "bin.json"
+    p.write_bytes(b"\xff\xfe{}")
+    with pytest.raises(ConfigError, match="not UTF-8"):
+        load_deployment(p)
+    dep = deployment_from_dict(small_file())
+    object.__setattr__(dep, "reported", {"mean_effective_coverage": float("nan")})
+    with pytest.raises(ConfigError, match="NaN or inf"):
+        save_deployment(dep, tmp_path / "out.json")
+    assert not (tmp_path / "out.json").exists()
+
+
+def cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "aiotlib", *args], capture_output=True, text=True, cwd=cwd)
+
+
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("seed=-1", "seed=-1 must be an integer >= 0"),
+        ("seed=1.5", "seed=1.5 must be an integer >= 0"),
+        ("seed=abc", "seed='abc'"),
+        ("output=null", "output=None must be a file name"),
+        ("output=sub", "is a folder"),
+        ("output=nowhere/dep.json", "does not exist"),
+        ("scenario.n_devices=100000000", "more than the 100000"),
+        ("scenario.horizon_s=1e9", "at most 1000000000"),
+        ("scenario.tti_s=1e-300", "tti_s=1e-300 must be >= 1e-9"),
+        ("method=lp method.budget=0.5", "no device fits"),
+        ("method=lp scenario.fov_deg=0.001", "orientations per position"),
+        ("method=lp method.candidate_spacing_m=0.001", "candidate positions"),
+        ("method=decay_greedy method.optimisation_resolution_m=0.001", "coverage matrix"),
+        ("method=rl method.training_horizon_s=0.5", "shorter than one event window"),
+        ("method=rl method.training_horizon_s=1.0005", "not a whole number of TTIs"),
+        ("method=rl method.training_resolution_m=0.0005", "method.training_resolution_m"),
+        ("method=rl method.max_offset_steps=100000", "max_offset_steps=100000 must be <= 50"),
+        ("method=rl method.batch_episodes=64 method.episodes=4", "batch_episodes=64 exceeds"),
+    ],
+)
+def test_optimize_rejects_bad_settings_before_work(tmp_path, override, needle):
+    (tmp_path / "sub").mkdir()
+    res = cli("optimize", "profile=tiny", "scenario.n_devices=5", *override.split(), cwd=tmp_path)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], lines
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]  # nothing written
