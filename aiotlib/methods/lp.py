@@ -393,7 +393,7 @@ def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float
     """Refuse, naming the setting, a candidate lattice or coverage matrix that would not fit:
     at most ``MAX_POSITIONS`` positions, and the matrix's expected non-zeros (candidates times the
     optimisation-grid points in a sector, about 32 bytes each through the LP) within half the memory."""
-    from aiotlib.model.coverage import physical_memory_bytes
+    from aiotlib.model.coverage import check_memory
 
     n_side = max(1, int(round(scenario.region_m / spacing_m)))
     if n_side**2 > MAX_POSITIONS:
@@ -401,11 +401,9 @@ def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float
                           f"positions; at most {MAX_POSITIONS:.0e}")
     n_orient = orientation_set(scenario.fov_deg, float(step_deg)).size
     per_sector = scenario.sensor.sector_area_m2 / resolution_m**2
-    need = 32.0 * n_side**2 * n_orient * per_sector
-    if need > physical_memory_bytes() / 2:
-        raise ConfigError(f"method.optimisation_resolution_m={resolution_m} with "
-                          f"{n_side**2 * n_orient} candidates needs about {need / 2**30:.1f} GiB for the coverage "
-                          f"matrix, more than half this machine's memory; use a coarser resolution or fewer candidates")
+    check_memory(32.0 * n_side**2 * n_orient * per_sector,
+                 f"method.optimisation_resolution_m={resolution_m} with {n_side**2 * n_orient} candidates: the "
+                 f"coverage matrix", "use a coarser resolution or fewer candidates")
 
 
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:

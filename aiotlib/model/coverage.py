@@ -159,15 +159,18 @@ def check_grid_memory(grid: EvaluationGrid, budget_bytes: int | None = None, nam
     The kernels need at least two float64 arrays of P points (the accumulator of one window and a
     temporary); anything beyond half of the physical memory is refused up front.
     """
-    need = 2 * 8 * grid.n_points
+    check_memory(2 * 8 * grid.n_points, f"{name}={grid.resolution_m!r} gives {grid.n_points:,} evaluation points",
+                 f"use a coarser {name}", budget_bytes)
+
+
+def check_memory(need_bytes: float, what: str, advice: str, budget_bytes: int | None = None) -> None:
+    """Raise :class:`ConfigError` ("<what> and needs X GiB, more than the Y GiB allowed on this
+    machine; <advice>") where ``need_bytes`` exceed ``budget_bytes`` (default: half the physical memory)."""
     if budget_bytes is None:
         budget_bytes = physical_memory_bytes() // 2
-    if need > budget_bytes:
-        raise ConfigError(
-            f"{name}={grid.resolution_m!r} gives {grid.n_points:,} evaluation points and needs "
-            f"{need / 2**30:.1f} GiB, more than the {budget_bytes / 2**30:.1f} GiB allowed on this machine; "
-            f"use a coarser {name}"
-        )
+    if need_bytes > budget_bytes:
+        raise ConfigError(f"{what} and needs {need_bytes / 2**30:.1f} GiB, more than the {budget_bytes / 2**30:.1f} GiB "
+                          f"allowed on this machine; {advice}")
 
 
 def physical_memory_bytes() -> int:

@@ -109,13 +109,10 @@ class EnergyTrace:
 def _check_memory(n_elements: float, what: str, name: str) -> None:
     """Refuse, naming ``name``, an array of ``n_elements`` 8-byte entries (with two working copies)
     that would need more than half this machine's memory."""
-    from aiotlib.model.coverage import physical_memory_bytes
+    from aiotlib.model.coverage import check_memory
 
-    need = 3.0 * 8.0 * float(n_elements)
-    limit = physical_memory_bytes() / 2
-    if need > limit:
-        raise ConfigError(f"{name}: {what} would need about {need / 2**30:.1f} GiB, more than half of this machine's "
-                          f"{2 * limit / 2**30:.0f} GiB; use a shorter horizon, fewer devices or fewer requests")
+    check_memory(3.0 * 8.0 * float(n_elements), f"{name}: {what}",
+                 "use a shorter horizon, fewer devices or fewer requests")
 
 
 def _check_rng(rng: object) -> None:
@@ -386,8 +383,6 @@ def window_counts(sensed: np.ndarray, window_tti: int) -> np.ndarray:
         raise ConfigError(f"sensed must have shape (T, N), got {sensed.shape}")
     n_tti, n_dev = sensed.shape
     require_int(window_tti, "window_tti", 1)
-    if window_tti < 1:
-        raise ConfigError(f"window_tti={window_tti!r} must be >= 1")
     k = n_tti // window_tti
     if k == 0:
         raise ConfigError(f"horizon of {n_tti} TTIs holds no full window of window_tti={window_tti}")
