@@ -76,7 +76,7 @@ sweep: $(STAMP) ## one figure in SHARDS shards, JOBS at once, then its notebook:
 paper: $(STAMP) ## the paper profile (hours): its figures' parts in one pool (SHARDS shards each, JOBS at once), then all figures and tables -> figures/paper (COMMIT=true: to data/committed)
 	$(call sweep_jobs,$(PAPER_SWEPT),$(SHARDS),paper) $(SWEEP_ARGS)
 	$(PY) -m aiotlib.experiments.run_figures profile=paper 'tables=[runtime,paper_tables,claims]' \
-	  commit_results=$(COMMIT) paths.figures_dir=figures/paper
+	  commit_results=$(COMMIT)
 
 table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables|resolution_study|claims
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]
