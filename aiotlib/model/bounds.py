@@ -308,7 +308,9 @@ def decay_aware_upper_bound(
     Bounds the mean effective coverage of every schedule of ``n_devices`` devices operated through
     eq. (4) from empty batteries (``initial_battery_e_act`` for another start), in expectation.
     With ``resolution_m = h`` it bounds coverage measured on the cell centres of a grid of spacing
-    ``h`` (``G_h``); ``None`` gives the continuous bound (area integral, eq. 9) of the figures.
+    ``h`` (``G_h``), the variant the figures draw (``monte_carlo.decay_bound_row`` passes the
+    profile's resolution); ``None`` gives the continuous bound (area integral, eq. 9), which the
+    grid-aware one can exceed slightly on a coarse grid.
     """
     n = _check_positive_int(n_devices, "n_devices", 0)
     sensor = _check_sensor(sensor)

@@ -408,7 +408,7 @@ def _tiled_miss_sums_float32(
                 ix0, ix1 = max(c0, boxes[j, 2]), min(c1, boxes[j, 3])
                 strip = log_miss_box(float(xs[j]), float(ys[j]), float(os_[j]), sensor, grid,
                                      int(iy0), int(iy1), int(ix0), int(ix1), dtype=np.float32)
-                strips[int(j)] = (int(ix0), strip.astype(np.float32, copy=False))
+                strips[int(j)] = (int(ix0), strip)
             for tx0 in range(c0, c1, TILE):
                 tx1 = min(c1, tx0 + TILE)
                 th, tw = ty1 - ty0, tx1 - tx0
