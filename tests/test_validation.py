@@ -202,3 +202,22 @@ def test_optimize_rejects_bad_settings_before_work(tmp_path, override, needle):
     assert res.returncode == 2, res.stderr[-2000:]
     assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], lines
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]  # nothing written
+
+
+def test_readme_limits_table_matches_the_code():
+    """The README's "Limits" table quotes the constants the checks use."""
+    from pathlib import Path
+
+    from aiotlib import config
+    from aiotlib.methods import lp
+    from aiotlib.model import coverage, energy, geometry
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    table = readme.split("**Limits.**", 1)[1].split("\n\n", 2)[1]
+    assert config.MAX_DEVICES == 100_000 and "| devices `N` | at most 100,000 | `config.MAX_DEVICES` |" in table
+    assert config.MAX_WINDOW_TTI == 10**7 and "at most 10⁷ TTIs | `config.MAX_WINDOW_TTI`" in table
+    assert config.MAX_HORIZON_TTI == 10**9 and "at most 10⁹ TTIs | `config.MAX_HORIZON_TTI`" in table
+    assert energy.MAX_T_ON_TTI == 10**9 and "at most 10⁹ | `energy.MAX_T_ON_TTI`" in table
+    assert geometry.MAX_ORIENTATIONS == 3600 and "at most 3,600 | `geometry.MAX_ORIENTATIONS`" in table
+    assert lp.MAX_POSITIONS == 10**6 and "at most 10⁶, and the coverage matrix" in table
+    assert coverage.MAX_COUNT == 2**40 and "[0, 2⁴⁰] | `coverage.MAX_COUNT`" in table
