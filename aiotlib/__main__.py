@@ -61,7 +61,10 @@ def _evaluate(argv: list[str]) -> int:
         raise ConfigError(f"--seed={args.seed} must be >= 0")
     try:
         dep = load_deployment(args.file)
-    except (UnicodeDecodeError, RecursionError, OverflowError) as exc:  # what the JSON layer lets through
+    except ConfigError:
+        raise
+    except (ValueError, RecursionError, OverflowError) as exc:  # what the loader still lets through, e.g.
+        # Python's 4,300-digit limit on integer literals (a plain ValueError raised inside json.loads)
         raise ConfigError(f"{args.file}: not a readable deployment file ({type(exc).__name__}: {exc})"[:300]) from exc
     h, h_name = args.resolution_m, "--resolution-m"
     if h is None:  # the resolution the file reports it was evaluated at

@@ -203,6 +203,7 @@ def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):
         (b"\xff\xfe{}", "not UTF-8"),
         (b'{"region_m": ' + b"[" * 100_000 + b"]" * 100_000 + b"}", "nested too deeply"),
         (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 400).encode(), "too large"),
+        (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 5000).encode(), "4300 digits"),
         (json.dumps(small_file(reported={"resolution_m": "abc"})).encode(), "reported.resolution_m"),
         (json.dumps(small_file(reported={"resolution_m": True})).encode(), "reported.resolution_m"),
     ],
