@@ -43,6 +43,9 @@ def _require(ok: bool, message: str) -> None:
 MAX_DEVICES = 100_000
 MAX_WINDOW_TTI = 10**7
 MAX_HORIZON_TTI = 10**9
+#: Upper limits of the RL method: duty-cycle levels per device, and the move range k ((2k+1)^2 moves per device).
+MAX_DUTY_LEVELS = 1000
+MAX_OFFSET_STEPS = 50
 
 
 def _finite(x: float) -> bool:
@@ -234,10 +237,7 @@ class LPMethodConfig:
 
     def check_region(self, region_m: float) -> None:
         evaluation_grid(region_m, self.optimisation_resolution_m, "method.optimisation_resolution_m")
-        _require(
-            self.candidate_spacing_m <= region_m,
-            f"method.candidate_spacing_m={self.candidate_spacing_m} exceeds the region ({region_m} m)",
-        )
+        check_candidate_spacing(region_m, self.candidate_spacing_m)
 
 
 SCHEDULES = ("deferred", "energy_greedy", "static")
@@ -286,8 +286,7 @@ class DecayGreedyMethodConfig:
         evaluation_grid(region_m, self.optimisation_resolution_m, "method.optimisation_resolution_m")
         if self.selection_resolution_m is not None:
             evaluation_grid(region_m, self.selection_resolution_m, "method.selection_resolution_m")
-        _require(self.candidate_spacing_m <= region_m,
-                 f"method.candidate_spacing_m={self.candidate_spacing_m} exceeds the region ({region_m} m)")
+        check_candidate_spacing(region_m, self.candidate_spacing_m)
 
 
 DEVICES = ("cpu", "auto")
@@ -341,9 +340,11 @@ class RLMethodConfig:
             _finite(self.training_horizon_s) and self.training_horizon_s > 0,
             f"method.training_horizon_s={self.training_horizon_s} must be > 0",
         )
-        _require(self.duty_levels <= 1000, f"method.duty_levels={self.duty_levels} must be <= 1000")
-        _require(self.max_offset_steps <= 50,
-                 f"method.max_offset_steps={self.max_offset_steps} must be <= 50 ((2k+1)^2 moves per device)")
+        _require(self.duty_levels <= MAX_DUTY_LEVELS,
+                 f"method.duty_levels={self.duty_levels} must be <= {MAX_DUTY_LEVELS}")
+        _require(self.max_offset_steps <= MAX_OFFSET_STEPS,
+                 f"method.max_offset_steps={self.max_offset_steps} must be <= {MAX_OFFSET_STEPS} "
+                 f"((2k+1)^2 moves per device)")
         _require(self.batch_episodes <= self.episodes,
                  f"method.batch_episodes={self.batch_episodes} exceeds method.episodes={self.episodes}")
         for key in ("smoothing_window", "final_window", "patience"):
@@ -405,6 +406,17 @@ def profile_method(methods: Any, profile: Any, name: str, region_m: float) -> An
         raise ConfigError(f"method {name!r} has no config under methods (add '- method@methods.{name}: {name}')")
     overrides = (profile.get("method_overrides") or {}).get(name, {})
     return method_from(OmegaConf.merge(methods[name], overrides), region_m)
+
+
+def check_candidate_spacing(region_m: float, spacing_m: float, name: str = "method.candidate_spacing_m") -> None:
+    """Refuse a candidate spacing larger than the region or not dividing it (``L / spacing`` an
+    integer, as for the evaluation grid), naming the two nearest spacings that do."""
+    _require(spacing_m <= region_m, f"{name}={spacing_m} exceeds the region ({region_m} m)")
+    n = region_m / spacing_m
+    if abs(n - round(n)) > 1e-9 * max(1.0, n):
+        lo, hi = max(1, math.floor(n)), math.ceil(n)
+        raise ConfigError(f"{name}={spacing_m} does not divide the region ({region_m} m into {n:.6g} cells); "
+                          f"use {region_m / hi:.6g} ({hi} cells) or {region_m / lo:.6g} ({lo} cells)")
 
 
 def evaluation_grid(region_m: float, resolution_m: float, name: str) -> EvaluationGrid:

@@ -4,6 +4,7 @@ that raise them before a bad value reaches numpy."""
 from __future__ import annotations
 
 import numbers
+import os
 
 import numpy as np
 
@@ -42,3 +43,30 @@ def require_vector(value: object, name: str, length: int | None = None) -> np.nd
     if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
         raise ConfigError(f"{name} has non-finite entries (NaN or inf)")
     return a
+
+
+def require_instance(value: object, cls: type, name: str, what: str | None = None) -> None:
+    """Raise :class:`ConfigError` ("<name> must be a <what>, not <type>") unless ``value`` is an
+    instance of ``cls``; ``what`` defaults to the class name."""
+    if not isinstance(value, cls):
+        label = cls.__name__ if what is None else what
+        article = "an" if label[:1].lower() in "aeiou" else "a"
+        raise ConfigError(f"{name} must be {article} {label}, not {type(value).__name__}")
+
+
+def physical_memory_bytes() -> int:
+    """Physical memory of this machine, bytes (falls back to 8 GiB where unknown)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 8 * 2**30
+
+
+def check_memory(need_bytes: float, what: str, advice: str, budget_bytes: int | None = None) -> None:
+    """Raise :class:`ConfigError` ("<what> and needs X GiB, more than the Y GiB allowed on this
+    machine; <advice>") where ``need_bytes`` exceed ``budget_bytes`` (default: half the physical memory)."""
+    if budget_bytes is None:
+        budget_bytes = physical_memory_bytes() // 2
+    if need_bytes > budget_bytes:
+        raise ConfigError(f"{what} and needs {need_bytes / 2**30:.1f} GiB, more than the {budget_bytes / 2**30:.1f} GiB "
+                          f"allowed on this machine; {advice}")

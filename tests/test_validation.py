@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from aiotlib.errors import ConfigError
-from aiotlib.model.coverage import Layout, evaluate_counts
+from aiotlib.methods.lp import make_candidates
+from aiotlib.model.coverage import Footprint, Layout, evaluate_counts, footprints, pack_footprints
 from aiotlib.model.deployment import deployment_from_dict, load_deployment, save_deployment
 from aiotlib.model.energy import (EnergyModel, periodic_requests, simulate_energy, simulate_periodic_counts,
                                   static_window_counts, window_counts)
@@ -87,6 +88,34 @@ def test_evaluate_counts_checks_its_arguments():
     evaluate_counts(layout(x=(0.0, 20.0), y=(20.0, 0.0)), counts, GRID)
 
 
+def test_precomputed_footprints_must_belong_to_the_layout_and_grid():
+    lay, counts = layout(), np.array([[3, 0, 1], [1, 2, 2]])
+    want = evaluate_counts(lay, counts, GRID).window_effective_coverage
+    fps = footprints(lay, GRID)
+    np.testing.assert_array_equal(evaluate_counts(lay, counts, GRID, fps=fps).window_effective_coverage, want)
+    np.testing.assert_array_equal(
+        evaluate_counts(lay, counts, GRID, packed=pack_footprints(fps)).window_effective_coverage, want)
+    other_grid = footprints(lay, EvaluationGrid(20.0, 0.25))  # was a silently wrong coverage
+    other_layout = footprints(layout(x=(2.0, 5.0)), GRID)
+    for bad in (other_grid, other_layout):
+        with pytest.raises(ConfigError, match="fps does not belong to this layout on this grid"):
+            evaluate_counts(lay, counts, GRID, fps=bad)
+        with pytest.raises(ConfigError, match="packed does not belong to this layout on this grid"):
+            evaluate_counts(lay, counts, GRID, packed=pack_footprints(bad))
+    with pytest.raises(ConfigError, match="fps has 1 footprints for N=2"):
+        evaluate_counts(lay, counts, GRID, fps=fps[:1])
+    torn = [fps[0], Footprint(fps[1].iy0, fps[1].iy1, fps[1].ix0, fps[1].ix1, fps[1].log_miss[:-1])]
+    with pytest.raises(ConfigError, match="does not have its box's shape"):
+        evaluate_counts(lay, counts, GRID, fps=torn)
+
+
+def test_candidate_spacing_must_divide_the_region():
+    with pytest.raises(ConfigError, match=r"spacing_m=0.3 does not divide the region \(20.0 m into 66.6667 cells\); "
+                                          r"use 0.298507 \(67 cells\) or 0.30303 \(66 cells\)"):
+        make_candidates(20.0, 0.3, 60.0, None)
+    assert make_candidates(20.0, 0.4, 60.0, None).size == 50 * 50 * 12
+
+
 @pytest.mark.parametrize(
     "build, needle",
     [
@@ -147,6 +176,8 @@ def small_file(**extra):
         (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": 1.0, "x_m": 2.0'), "'x_m' appears twice"),
         (json.dumps(small_file()).replace('"window_tti": 10', '"window_tti": ' + "9" * 400), "window_tti is too large"),
         ('{"region_m": ' + "[" * 100_000 + "]" * 100_000 + "}", "nested too deeply"),
+        # Python's integer-literal limit, a plain ValueError inside json.loads
+        (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 5000), "not a deployment file: .*4300 digits"),
     ],
 )
 def test_deployment_files_name_the_field(tmp_path, text, needle):
@@ -175,8 +206,8 @@ def cli(*args, cwd):
 @pytest.mark.parametrize(
     "override, needle",
     [
-        ("seed=-1", "seed=-1 must be an integer >= 0"),
-        ("seed=1.5", "seed=1.5 must be an integer >= 0"),
+        ("seed=-1", "seed=-1 must be >= 0"),
+        ("seed=1.5", "seed=1.5 must be an integer, not float"),
         ("seed=abc", "seed='abc'"),
         ("output=null", "output=None must be a file name"),
         ("output=sub", "is a folder"),
@@ -187,6 +218,8 @@ def cli(*args, cwd):
         ("method=lp method.budget=0.5", "no device fits"),
         ("method=lp scenario.fov_deg=0.001", "orientations per position"),
         ("method=lp method.candidate_spacing_m=0.001", "candidate positions"),
+        ("method=lp method.candidate_spacing_m=0.3", "method.candidate_spacing_m=0.3 does not divide the region"),
+        ("method=decay_greedy method.candidate_spacing_m=3", "method.candidate_spacing_m=3.0 does not divide"),
         ("method=decay_greedy method.optimisation_resolution_m=0.001", "coverage matrix"),
         ("method=rl method.training_horizon_s=0.5", "shorter than one event window"),
         ("method=rl method.training_horizon_s=1.0005", "not a whole number of TTIs"),
@@ -216,6 +249,8 @@ def test_readme_limits_table_matches_the_code():
     table = readme.split("**Limits.**", 1)[1].split("\n\n", 2)[1]
     assert config.MAX_DEVICES == 100_000 and "| devices `N` | at most 100,000 | `config.MAX_DEVICES` |" in table
     assert config.MAX_WINDOW_TTI == 10**7 and "at most 10⁷ TTIs | `config.MAX_WINDOW_TTI`" in table
+    assert (config.MAX_DUTY_LEVELS, config.MAX_OFFSET_STEPS) == (1000, 50)
+    assert "at most 1,000 and 50 | `config.MAX_DUTY_LEVELS`, `config.MAX_OFFSET_STEPS`" in table
     assert config.MAX_HORIZON_TTI == 10**9 and "at most 10⁹ TTIs | `config.MAX_HORIZON_TTI`" in table
     assert energy.MAX_T_ON_TTI == 10**9 and "at most 10⁹ | `energy.MAX_T_ON_TTI`" in table
     assert geometry.MAX_ORIENTATIONS == 3600 and "at most 3,600 | `geometry.MAX_ORIENTATIONS`" in table

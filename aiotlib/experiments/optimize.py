@@ -8,7 +8,7 @@ from pathlib import Path
 from dataclasses import dataclass, field
 
 from aiotlib.config import compose, config_hash, evaluation_grid, method_from, profile_from, resolved_dict, scenario_from
-from aiotlib.errors import ConfigError
+from aiotlib.errors import ConfigError, require_int
 from aiotlib.methods import DETERMINISTIC, METHODS
 from aiotlib.model.coverage import (
     DEFAULT_MEMORY_BUDGET,
@@ -85,8 +85,7 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
     method = method_from(cfg.method, scenario.region_m)
     profile = profile_from(cfg.profile, scenario.region_m)
     seed = cfg.seed
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"seed={seed!r} must be an integer >= 0")
+    require_int(seed, "seed", 0)
     output = cfg.output
     if not isinstance(output, str) or not output.strip():
         raise ConfigError(f"output={output!r} must be a file name, e.g. output=deployment.json")

@@ -38,8 +38,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, OptimizeWarning, linprog, milp
 
-from aiotlib.config import LPMethodConfig, ScenarioConfig
-from aiotlib.errors import ConfigError, SolverError
+from aiotlib.config import LPMethodConfig, ScenarioConfig, check_candidate_spacing
+from aiotlib.errors import ConfigError, SolverError, check_memory
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.coverage import device_boxes
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, orientation_set
@@ -72,7 +72,8 @@ def default_orientation_step_deg(fov_deg: float) -> float:
 
 
 def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg: float | None) -> Candidates:
-    """Cell-centre lattice of spacing ``spacing_m`` times the orientation set."""
+    """Cell-centre lattice of spacing ``spacing_m`` (which must divide ``region_m``) times the orientation set."""
+    check_candidate_spacing(region_m, spacing_m, "spacing_m")
     n = max(1, int(round(region_m / spacing_m)))
     axis = (np.arange(n) + 0.5) * (region_m / n)
     orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg))
@@ -393,8 +394,6 @@ def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float
     """Refuse, naming the setting, a candidate lattice or coverage matrix that would not fit:
     at most ``MAX_POSITIONS`` positions, and the matrix's expected non-zeros (candidates times the
     optimisation-grid points in a sector, about 32 bytes each through the LP) within half the memory."""
-    from aiotlib.model.coverage import check_memory
-
     n_side = max(1, int(round(scenario.region_m / spacing_m)))
     if n_side**2 > MAX_POSITIONS:
         raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {n_side**2:.3g} candidate "

@@ -18,13 +18,12 @@ cache. It never builds a points x devices matrix.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
-from aiotlib.errors import ConfigError, require_vector
+from aiotlib.errors import ConfigError, check_memory, require_instance, require_vector
 from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
 from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
 
@@ -54,8 +53,7 @@ class Layout:
     def __post_init__(self) -> None:
         """1-D arrays of finite numbers, all of one length, and a :class:`Sensor` (the arrays are
         neither copied nor converted)."""
-        if not isinstance(self.sensor, Sensor):
-            raise ConfigError(f"layout.sensor must be a Sensor, not {type(self.sensor).__name__}")
+        require_instance(self.sensor, Sensor, "layout.sensor")
         n = require_vector(self.x_m, "layout.x_m").shape[0]
         require_vector(self.y_m, "layout.y_m", n)
         require_vector(self.orientation_deg, "layout.orientation_deg", n)
@@ -161,24 +159,6 @@ def check_grid_memory(grid: EvaluationGrid, budget_bytes: int | None = None, nam
     """
     check_memory(2 * 8 * grid.n_points, f"{name}={grid.resolution_m!r} gives {grid.n_points:,} evaluation points",
                  f"use a coarser {name}", budget_bytes)
-
-
-def check_memory(need_bytes: float, what: str, advice: str, budget_bytes: int | None = None) -> None:
-    """Raise :class:`ConfigError` ("<what> and needs X GiB, more than the Y GiB allowed on this
-    machine; <advice>") where ``need_bytes`` exceed ``budget_bytes`` (default: half the physical memory)."""
-    if budget_bytes is None:
-        budget_bytes = physical_memory_bytes() // 2
-    if need_bytes > budget_bytes:
-        raise ConfigError(f"{what} and needs {need_bytes / 2**30:.1f} GiB, more than the {budget_bytes / 2**30:.1f} GiB "
-                          f"allowed on this machine; {advice}")
-
-
-def physical_memory_bytes() -> int:
-    """Physical memory of this machine, bytes (falls back to 8 GiB where unknown)."""
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):
-        return 8 * 2**30
 
 
 @dataclass(frozen=True)
@@ -690,10 +670,8 @@ def evaluate_counts(
     Returns:
         A :class:`CoverageResult`.
     """
-    if not isinstance(layout, Layout):
-        raise ConfigError(f"layout must be a Layout, not {type(layout).__name__}")
-    if not isinstance(grid, EvaluationGrid):
-        raise ConfigError(f"grid must be an EvaluationGrid, not {type(grid).__name__}")
+    require_instance(layout, Layout, "layout")
+    require_instance(grid, EvaluationGrid, "grid")
     counts = check_counts(counts, layout.n_devices)
     check_in_region(layout, grid.region_m)
     check_grid_memory(grid)
@@ -713,21 +691,43 @@ def evaluate_counts(
     return CoverageResult(window_effective_coverage=eff, time_coverage_map=cmap)
 
 
+def check_footprints_match(fps: list[Footprint] | PackedFootprints, boxes: np.ndarray, grid: EvaluationGrid) -> None:
+    """Raise :class:`ConfigError` unless precomputed footprints (a :func:`footprints` list or
+    :func:`pack_footprints`) belong to the layout whose sector boxes on ``grid`` are ``boxes``
+    (int64 (N, 4), :func:`device_boxes`): same number of devices, same boxes, arrays of the boxes' sizes.
+    Footprints of another layout or another grid would otherwise give a wrong coverage silently."""
+    n = boxes.shape[0]
+    area = (boxes[:, 1] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 2])
+    if isinstance(fps, PackedFootprints):
+        name, given = "packed", np.asarray(fps.boxes)
+        sizes = np.diff(fps.offsets) if fps.offsets.shape == (given.shape[0] + 1,) else None
+    else:
+        name = "fps"
+        given = np.array([(fp.iy0, fp.iy1, fp.ix0, fp.ix1) for fp in fps], dtype=np.int64).reshape(-1, 4)
+        sizes = np.array([fp.log_miss.size for fp in fps], dtype=np.int64)
+        if any(fp.log_miss.shape != (fp.iy1 - fp.iy0, fp.ix1 - fp.ix0) for fp in fps):
+            sizes = None
+    if given.shape[0] != n:
+        raise ConfigError(f"{name} has {given.shape[0]} footprints for N={n} devices")
+    if not np.array_equal(given, boxes):
+        raise ConfigError(f"{name} does not belong to this layout on this grid (h={grid.resolution_m:g} m): its "
+                          f"sector boxes differ from the layout's; compute it with footprints(layout, grid)")
+    if sizes is None or not np.array_equal(sizes, area):
+        raise ConfigError(f"{name}: a footprint's array does not have its box's shape")
+
+
 def _float64_miss_sums(layout: Layout, counts: np.ndarray, grid: EvaluationGrid, with_map: bool,
                        fps: list[Footprint] | None, memory_budget_bytes: int, packed: PackedFootprints | None,
                        requests: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
     """The float64 kernels of :func:`evaluate_counts`: the window kernel where it pays, else the tiled one."""
-    if fps is not None and len(fps) != layout.n_devices:
-        raise ConfigError(f"fps has {len(fps)} footprints for N={layout.n_devices} devices")
+    bx = device_boxes(np.asarray(layout.x_m, dtype=np.float64), np.asarray(layout.y_m, dtype=np.float64),
+                      np.asarray(layout.orientation_deg, dtype=np.float64), layout.sensor, grid)
+    if fps is not None:
+        check_footprints_match(fps, bx, grid)
     if packed is not None:
-        sizes = np.diff(packed.offsets)
-    else:
-        bx = device_boxes(np.asarray(layout.x_m, dtype=np.float64), np.asarray(layout.y_m, dtype=np.float64),
-                          np.asarray(layout.orientation_deg, dtype=np.float64), layout.sensor, grid)
-        sizes = (bx[:, 1] - bx[:, 0]) * (bx[:, 3] - bx[:, 2])
+        check_footprints_match(packed, bx, grid)
+    sizes = (bx[:, 1] - bx[:, 0]) * (bx[:, 3] - bx[:, 2])
     baseline = window_baseline(counts, grid, requests, sizes)
-    if packed is not None and packed.boxes.shape[0] != layout.n_devices:
-        raise ConfigError(f"packed has {packed.boxes.shape[0]} footprints for N={layout.n_devices} devices")
     if baseline is not None and (packed is not None or (
             deviating_fraction(counts, baseline) <= WINDOW_MAX_DEVIATING
             and (fps is not None or footprint_bytes(layout, grid) <= memory_budget_bytes))):

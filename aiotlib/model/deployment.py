@@ -265,6 +265,8 @@ def load_deployment(path: str | os.PathLike[str]) -> Deployment:
         raise ConfigError(f"{p} is nested too deeply to be a deployment file") from None
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
+    except ValueError as exc:  # e.g. Python's 4,300-digit limit on integer literals
+        raise ConfigError(f"{p} is not a deployment file: {str(exc).split(';')[0]}") from None
     try:
         return deployment_from_dict(data)
     except ConfigError as exc:

@@ -23,7 +23,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from aiotlib.errors import ConfigError, require_int, require_real
+from aiotlib.errors import ConfigError, check_memory, require_instance, require_int, require_real
 from aiotlib.model.jit import battery_trace, binomial_cdf_table, event_window_counts, periodic_window_counts
 
 #: Largest denominator used to read a float such as 0.001 as the rational 1/1000.
@@ -109,20 +109,16 @@ class EnergyTrace:
 def _check_memory(n_elements: float, what: str, name: str) -> None:
     """Refuse, naming ``name``, an array of ``n_elements`` 8-byte entries (with two working copies)
     that would need more than half this machine's memory."""
-    from aiotlib.model.coverage import check_memory
-
     check_memory(3.0 * 8.0 * float(n_elements), f"{name}: {what}",
                  "use a shorter horizon, fewer devices or fewer requests")
 
 
 def _check_rng(rng: object) -> None:
-    if not isinstance(rng, np.random.Generator):
-        raise ConfigError(f"rng must be a numpy Generator (aiotlib.rng.derive_rng), not {type(rng).__name__}")
+    require_instance(rng, np.random.Generator, "rng", "numpy Generator (aiotlib.rng.derive_rng)")
 
 
 def _check_energy(energy: object) -> None:
-    if not isinstance(energy, EnergyModel):
-        raise ConfigError(f"energy must be an EnergyModel, not {type(energy).__name__}")
+    require_instance(energy, EnergyModel, "energy")
 
 
 def _geometric(lam: float, shape: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
