@@ -63,8 +63,8 @@ def _evaluate(argv: list[str]) -> int:
         dep = load_deployment(args.file)
     except ConfigError:
         raise
-    except (ValueError, RecursionError, OverflowError) as exc:  # what the loader still lets through, e.g.
-        # Python's 4,300-digit limit on integer literals (a plain ValueError raised inside json.loads)
+    except (ValueError, RecursionError, OverflowError) as exc:  # a safety net: the loader itself turns
+        # malformed files (bad JSON, deep nesting, 4,300-digit integers, non-UTF-8) into ConfigErrors
         raise ConfigError(f"{args.file}: not a readable deployment file ({type(exc).__name__}: {exc})"[:300]) from exc
     h, h_name = args.resolution_m, "--resolution-m"
     if h is None:  # the resolution the file reports it was evaluated at
