@@ -142,3 +142,20 @@ def test_figures_time_runs_the_driver_from_an_empty_results_folder(tmp_path):
     assert "not the current" in "\n".join(figures_markdown({**rec, "code_version": "0" * 16}))
     with pytest.raises(RuntimeError, match="failed"):
         time_figures("tiny", tmp_path / "figs", ("figures=[no_such_figure]",))
+
+
+def test_readme_committed_table_matches_the_committed_folders():
+    """The README's "Committed now" table names every committed folder with the code version in its
+    meta.json, and calls it current only where that is this checkout's code version."""
+    import re
+
+    from aiotlib.experiments.store import code_version
+
+    readme = (REPO_DIR / "README.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| `(\w+)` \| `(paper-[0-9a-f]{16})` \| `([0-9a-f]{16})`( \(current\))? \|$", readme, re.M)
+    committed = {p.parent.name: p.name for p in (REPO_DIR / "data" / "committed").glob("*/paper-*")}
+    assert {fig: folder for fig, folder, _, _ in rows} == committed
+    for fig, folder, version, current in rows:
+        meta = json.loads((REPO_DIR / "data" / "committed" / fig / folder / "meta.json").read_text())
+        assert meta["code_version"] == version, fig
+        assert bool(current) == (version == code_version()), (fig, version, code_version())
