@@ -23,7 +23,7 @@ from omegaconf.errors import OmegaConfBaseException
 from aiotlib.errors import ConfigError
 from aiotlib.model.coverage import check_grid_memory
 from aiotlib.model.energy import EnergyModel
-from aiotlib.model.geometry import EvaluationGrid, Sensor
+from aiotlib.model.geometry import EvaluationGrid, Sensor, whole_cells
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 REPO_DIR = PACKAGE_DIR.parent
@@ -412,11 +412,7 @@ def check_candidate_spacing(region_m: float, spacing_m: float, name: str = "meth
     """Refuse a candidate spacing larger than the region or not dividing it (``L / spacing`` an
     integer, as for the evaluation grid), naming the two nearest spacings that do."""
     _require(spacing_m <= region_m, f"{name}={spacing_m} exceeds the region ({region_m} m)")
-    n = region_m / spacing_m
-    if abs(n - round(n)) > 1e-9 * max(1.0, n):
-        lo, hi = max(1, math.floor(n)), math.ceil(n)
-        raise ConfigError(f"{name}={spacing_m} does not divide the region ({region_m} m into {n:.6g} cells); "
-                          f"use {region_m / hi:.6g} ({hi} cells) or {region_m / lo:.6g} ({lo} cells)")
+    whole_cells(region_m, spacing_m, name)
 
 
 def evaluation_grid(region_m: float, resolution_m: float, name: str) -> EvaluationGrid:

@@ -14,6 +14,7 @@ from aiotlib.model.geometry import (
     detection_probability,
     in_sector,
     sector_bounding_box,
+    whole_cells,
     wrap_angle_deg,
 )
 
@@ -122,8 +123,13 @@ def test_grid_points_and_errors():
     g = EvaluationGrid(20.0, 0.5)
     assert g.n_side == 40 and g.n_points == 1600
     assert g.axis_m()[0] == 0.25 and g.axis_m()[-1] == 19.75
-    with pytest.raises(ConfigError, match="does not divide"):
+    with pytest.raises(ConfigError, match=r"resolution_m=0.3 does not divide the region \(20.0 m into 66.6667 cells\); "
+                                          r"use 0.298507 \(67 cells\) or 0.30303 \(66 cells\)"):
         EvaluationGrid(20.0, 0.3)
+    assert whole_cells(20.0, 0.1, "h") == 200  # 20 / 0.1 = 199.99999999999997 in floating point
+    with pytest.raises(ConfigError, match=r"h=30.0 does not divide the region \(20.0 m into 0.666667 cells\); "
+                                          r"use 20 \(1 cell\)$"):
+        whole_cells(20.0, 30.0, "h")
     with pytest.raises(ConfigError, match="resolution_m"):
         EvaluationGrid(20.0, -1.0)
     i0, i1 = g.index_range(1.0, 2.0)

@@ -1,6 +1,7 @@
 """Bad input to the Python API and the command line: a clear, early ConfigError naming the parameter,
 never a crash, a hang or a wrong number (the cases of the bad-input review)."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -107,6 +108,12 @@ def test_precomputed_footprints_must_belong_to_the_layout_and_grid():
     torn = [fps[0], Footprint(fps[1].iy0, fps[1].iy1, fps[1].ix0, fps[1].ix1, fps[1].log_miss[:-1])]
     with pytest.raises(ConfigError, match="does not have its box's shape"):
         evaluate_counts(lay, counts, GRID, fps=torn)
+    good = pack_footprints(fps)
+    short = dataclasses.replace(good, log_miss=good.log_miss[:-1])  # the last segment runs off the array
+    shifted = dataclasses.replace(good, offsets=good.offsets + 1)  # same areas, one point off
+    for bad in (short, shifted):
+        with pytest.raises(ConfigError, match="packed: a footprint's array does not have its box's shape"):
+            evaluate_counts(lay, counts, GRID, packed=bad)
 
 
 def test_candidate_spacing_must_divide_the_region():

@@ -697,22 +697,25 @@ def check_footprints_match(fps: list[Footprint] | PackedFootprints, boxes: np.nd
     (int64 (N, 4), :func:`device_boxes`): same number of devices, same boxes, arrays of the boxes' sizes.
     Footprints of another layout or another grid would otherwise give a wrong coverage silently."""
     n = boxes.shape[0]
-    area = (boxes[:, 1] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 2])
-    if isinstance(fps, PackedFootprints):
-        name, given = "packed", np.asarray(fps.boxes)
-        sizes = np.diff(fps.offsets) if fps.offsets.shape == (given.shape[0] + 1,) else None
+    packed = isinstance(fps, PackedFootprints)
+    name = "packed" if packed else "fps"
+    if packed:
+        given = np.asarray(fps.boxes)
     else:
-        name = "fps"
         given = np.array([(fp.iy0, fp.iy1, fp.ix0, fp.ix1) for fp in fps], dtype=np.int64).reshape(-1, 4)
-        sizes = np.array([fp.log_miss.size for fp in fps], dtype=np.int64)
-        if any(fp.log_miss.shape != (fp.iy1 - fp.iy0, fp.ix1 - fp.ix0) for fp in fps):
-            sizes = None
     if given.shape[0] != n:
         raise ConfigError(f"{name} has {given.shape[0]} footprints for N={n} devices")
     if not np.array_equal(given, boxes):
         raise ConfigError(f"{name} does not belong to this layout on this grid (h={grid.resolution_m:g} m): its "
                           f"sector boxes differ from the layout's; compute it with footprints(layout, grid)")
-    if sizes is None or not np.array_equal(sizes, area):
+    if packed:  # the flat array's segments must be the boxes' areas, and tile the whole array
+        area = (boxes[:, 1] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 2])
+        offsets = np.asarray(fps.offsets)
+        shaped = (offsets.shape == (n + 1,) and offsets[0] == 0 and offsets[-1] == np.size(fps.log_miss)
+                  and np.array_equal(np.diff(offsets), area))
+    else:  # each array must have its own box's shape (the boxes being the layout's, checked above)
+        shaped = all(fp.log_miss.shape == (fp.iy1 - fp.iy0, fp.ix1 - fp.ix0) for fp in fps)
+    if not shaped:
         raise ConfigError(f"{name}: a footprint's array does not have its box's shape")
 
 

@@ -59,6 +59,22 @@ class Sensor:
         return 0.5 * math.radians(self.fov_deg) * self.r_max_m**2
 
 
+def whole_cells(region_m: float, step_m: float, name: str) -> int:
+    """Number of cells ``L / step`` of spacing ``step_m`` (metres, > 0) along a side ``region_m``
+    (metres), which must be an integer (to within 1e-9 relative).
+
+    Raises:
+        ConfigError: naming ``name``, with the two nearest spacings that do divide the region,
+            e.g. "0.3 ... use 0.298507 (67 cells) or 0.30303 (66 cells)".
+    """
+    n = region_m / step_m
+    if abs(n - round(n)) > 1e-9 * max(1.0, n):
+        nearest = dict.fromkeys((math.ceil(n), max(1, math.floor(n))))  # one entry where n < 1
+        use = " or ".join(f"{region_m / k:.6g} ({k} cell{'s' if k > 1 else ''})" for k in nearest)
+        raise ConfigError(f"{name}={step_m!r} does not divide the region ({region_m} m into {n:.6g} cells); use {use}")
+    return int(round(n))
+
+
 @dataclass(frozen=True)
 class EvaluationGrid:
     """Square grid of evaluation points over ``[0, L]^2`` with spacing ``h``.
@@ -79,12 +95,7 @@ class EvaluationGrid:
         h = self.resolution_m
         if not (math.isfinite(h) and 0 < h <= self.region_m):
             raise ConfigError(f"resolution_m={h!r} must be in (0, region_m={self.region_m}]")
-        n = self.region_m / h
-        if abs(n - round(n)) > 1e-9 * max(1.0, n):
-            raise ConfigError(
-                f"resolution_m={h!r} does not divide region_m={self.region_m!r} "
-                f"(region_m / resolution_m = {n:.6g} is not an integer)"
-            )
+        whole_cells(self.region_m, h, "resolution_m")
 
     @property
     def n_side(self) -> int:
