@@ -125,7 +125,7 @@ def plot_density_panels(
 
 def plot_reward_curve(episode_returns, smoothing_window: int = 16, convergence_episode: int | None = None,
                       label: str = "", ax=None):
-    """Episode returns (light), their moving average (eq. 14's smoothed reward) and the convergence episode."""
+    """Episode returns (light), their moving average (eq. 16's smoothed reward) and the convergence episode."""
     import numpy as np
 
     from aiotlib.methods.rl import smooth

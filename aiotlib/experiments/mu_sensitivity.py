@@ -1,4 +1,4 @@
-"""Paper Fig. "sens_cov": mean effective coverage vs the reward weight mu (eq. 10), RL and LP+RL.
+"""Paper Fig. "sens_cov": mean effective coverage vs the reward weight mu (eq. 11), RL and LP+RL.
 
 N = 100, FoV 60 deg, f_max = 0.1 (``conf/figure/mu_sensitivity.yaml``). One *part* is one
 (method, mu): the method's :func:`training_runs` policies (``profile.training_runs``, raised to
@@ -85,7 +85,7 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(f"{where}.mu must list at least one reward weight")
     for mu in mus:
         if not (isinstance(mu, (int, float)) and not isinstance(mu, bool) and math.isfinite(mu) and mu > 0):
-            raise ConfigError(f"{where}.mu has {mu}; every reward weight must be > 0 (eq. 10)")
+            raise ConfigError(f"{where}.mu has {mu}; every reward weight must be > 0 (eq. 11)")
     if len(set(mus)) != len(mus):
         raise ConfigError(f"{where}.mu={mus} repeats a value")
     if not list(fig.methods):
@@ -195,7 +195,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         ax.xaxis.set_major_formatter(StrMethodFormatter("{x:g}"))
         ax.xaxis.set_minor_locator(NullLocator())
         ax.set_xlim(mus[0] / 1.4, mus[-1] * 1.4)
-        ax.set_xlabel(r"Reward weight $\mu$ (eq. 10)")
+        ax.set_xlabel(r"Reward weight $\mu$ (eq. 11)")
         ax.set_ylabel("Mean effective coverage")
         lo = float(np.nanmin([*(summary["mean"] - summary["std"]), *references(df)["mean"]]))
         hi = float(np.nanmax([*(summary["mean"] + summary["std"]), *references(df)["mean"]]))

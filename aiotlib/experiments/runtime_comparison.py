@@ -2,7 +2,7 @@
 
 At the representative scenario (N = 100, FoV 60 deg, f_max = 0.1) every method is run
 ``repeats`` times (each repeat its own seed) and timed end to end, as the paper reports it: the
-optimisation only, never the evaluation. For RL and LP+RL the per-episode returns, the eq. (14)
+optimisation only, never the evaluation. For RL and LP+RL the per-episode returns, the eq. (16)
 convergence episode and the wall time at which it is reached are kept too. One part per method;
 rows of the tidy table::
 
@@ -171,7 +171,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
             conv = df[(df.kind == "runtime") & (df.method == name) & (df.repeat == 0)].iloc[0]
             if conv.convergence_episode >= 0:
                 bx.axvline(conv.convergence_time_s, color=st["color"], linestyle=":", linewidth=0.8)
-                bx.annotate(f"eq. (14): ep. {int(conv.convergence_episode)}", (conv.convergence_time_s, r.min()),
+                bx.annotate(f"eq. (16): ep. {int(conv.convergence_episode)}", (conv.convergence_time_s, r.min()),
                             rotation=90, fontsize=RC["legend.fontsize"] - 1.5, color=st["color"], va="bottom",
                             ha="right")
         bx.set_xlabel("Wall time since start (s), including the starting method")

@@ -8,7 +8,7 @@ Read top to bottom:
 2. **Coverage matrix** ``a_{i,m} = 1`` iff candidate ``m`` senses optimisation-grid point ``i``
    (eqs. 1-3: inside the sector and range), built sparse (``scipy.sparse.csc_array``), touching only
    each sector's bounding box, memory proportional to the non-zeros.
-3. **Max-coverage MILP (eq. 11)**: ``max (1/P) sum_i u_i`` s.t. ``u_i <= sum_m a_{i,m} x_m``,
+3. **Max-coverage MILP (eq. 13)**: ``max (1/P) sum_i u_i`` s.t. ``u_i <= sum_m a_{i,m} x_m``,
    ``sum_m c_m x_m <= C_budget``, ``x, u`` binary (optionally at most one configuration per
    position). Its LP relaxation gives the priority scores ``x*`` of Algorithm 1; the exact MILP
    (with a time limit, reporting the optimality gap) is an option.
@@ -17,7 +17,7 @@ Read top to bottom:
    depend on the candidate order), until no candidate fits the budget. Marginal gains of max
    coverage are submodular, so lazy evaluation (CELF) returns the same selection as re-evaluating
    every candidate each round; the tests check this against the plain loop.
-5. **Duty cycles (eq. 13)**: ``max sum_j alpha_j f_j`` s.t. ``0 <= f_j <= f_max``,
+5. **Duty cycles (eq. 14)**: ``max sum_j alpha_j f_j`` s.t. ``0 <= f_j <= f_max``,
    ``sum_j f_j <= K_avg``, ``alpha_j = sum_i a_{i,j}``: the continuous knapsack, solved greedily by
    ``alpha`` (the tests check it against ``linprog``).
 
@@ -115,13 +115,13 @@ def coverage_matrix(cands: Candidates, sensor: Sensor, grid: EvaluationGrid) -> 
 
 
 # ----------------------------------------------------------------------------------------------
-# 3. The max-coverage model (eq. 11), its relaxation and the exact MILP
+# 3. The max-coverage model (eq. 13), its relaxation and the exact MILP
 # ----------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class MaxCoverageModel:
-    """Plain data of eq. (11): matrix ``a`` (P x M), costs ``c`` (M,), budget, optional groups."""
+    """Plain data of eq. (13): matrix ``a`` (P x M), costs ``c`` (M,), budget, optional groups."""
 
     a: sp.csc_array
     cost: np.ndarray
@@ -153,7 +153,7 @@ class MaxCoverageModel:
 
 @dataclass(frozen=True)
 class RelaxationResult:
-    """LP relaxation of eq. (11): scores ``x*`` (M,), ``u*`` (P,), objective (fraction of points)."""
+    """LP relaxation of eq. (13): scores ``x*`` (M,), ``u*`` (P,), objective (fraction of points)."""
 
     x: np.ndarray
     u: np.ndarray
@@ -163,7 +163,7 @@ class RelaxationResult:
 
 @dataclass(frozen=True)
 class MILPResult:
-    """Exact eq. (11): selected indices, objective, HiGHS dual bound and relative gap."""
+    """Exact eq. (13): selected indices, objective, HiGHS dual bound and relative gap."""
 
     selected: np.ndarray
     objective: float
@@ -206,7 +206,7 @@ def _verify(model: MaxCoverageModel, z: np.ndarray, fun: float, what: str, tol: 
 
 
 def solve_relaxation(model: MaxCoverageModel, method: str = "highs-ipm", crossover: bool = True) -> RelaxationResult:
-    """LP relaxation of eq. (11) (``x, u`` in [0, 1]) with HiGHS; verified before returning.
+    """LP relaxation of eq. (13) (``x, u`` in [0, 1]) with HiGHS; verified before returning.
 
     ``crossover=False`` (``highs-ipm`` only) stops at the interior-point optimum instead of
     crossing over to an optimal vertex: the same objective (within the IPM tolerance, checked by
@@ -231,7 +231,7 @@ def solve_relaxation(model: MaxCoverageModel, method: str = "highs-ipm", crossov
 
 
 def solve_milp(model: MaxCoverageModel, time_limit_s: float = 60.0, mip_rel_gap: float = 1e-4) -> MILPResult:
-    """Exact eq. (11) with HiGHS branch and bound (``x`` integral; ``u`` is then integral at the optimum)."""
+    """Exact eq. (13) with HiGHS branch and bound (``x`` integral; ``u`` is then integral at the optimum)."""
     t0 = time.perf_counter()
     obj, a_ub, b_ub = _lp_matrices(model)
     m = model.n_candidates
@@ -340,7 +340,7 @@ def greedy_select(model: MaxCoverageModel, tie_rank: np.ndarray, lazy: bool = Tr
 
 
 # ----------------------------------------------------------------------------------------------
-# 5. Duty cycles: the continuous knapsack of eq. (13)
+# 5. Duty cycles: the continuous knapsack of eq. (14)
 # ----------------------------------------------------------------------------------------------
 
 
@@ -406,7 +406,7 @@ def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float
 
 
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:
-    """Candidates and eq. (11) for a scenario: cost ``c_m = cost_per_device``, budget ``N c`` unless set."""
+    """Candidates and eq. (13) for a scenario: cost ``c_m = cost_per_device``, budget ``N c`` unless set."""
     sensor = scenario.sensor
     budget = float(scenario.devices * method.cost_per_device if method.budget is None else method.budget)
     if budget < method.cost_per_device:
@@ -422,7 +422,7 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
         cost=np.full(cands.size, float(method.cost_per_device)),
         budget=budget,
         groups=cands.position_id if method.one_per_position else None,
-        name=f"eq.11[FoV={scenario.fov_deg:g}, N={scenario.devices}, M={cands.size}, P={grid.n_points}]",
+        name=f"eq.13[FoV={scenario.fov_deg:g}, N={scenario.devices}, M={cands.size}, P={grid.n_points}]",
     )
     return cands, model
 

@@ -13,15 +13,15 @@ One readable file, top to bottom (cleanrl style):
 * **Environment.** An episode samples one configuration, operates it for ``training_horizon_s``
   with the paper's model (static pattern at the sampled duty cycles, random phases, Bernoulli
   harvests, batteries from empty, no sensing without energy) and scores each event window ``w``
-  with eq. (10) on the coarse training grid: ``r_w = (1 - mean_j n_j(w) / W) + mu EffCov(w)``, the
+  with eq. (11) on the coarse training grid: ``r_w = (1 - mean_j n_j(w) / W) + mu EffCov(w)``, the
   energy term being the mean fraction of TTIs devices spent asleep. The return is
-  ``G = sum_w gamma^w r_w`` (eq. 11).
+  ``G = sum_w gamma^w r_w`` (eq. 12).
 * **Learning.** ``batch_episodes`` episodes per step are simulated at once (one vectorised
   energy simulation of all their devices); REINFORCE with the batch-mean return as baseline:
   loss ``= -mean_b (G_b - mean G) sum log pi(a_b)``, gradients by autograd, ``torch.optim.Adam``.
 * **Result.** After training the deployment is fixed to the policy's most likely action and the
   learned duty cycles are applied in operation (Sec. IV-D); the per-episode returns give the
-  reward curve, and eq. (14) gives the convergence episode.
+  reward curve, and eq. (16) gives the convergence episode.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from aiotlib.model.jit import batched_sparse_coverage
 from aiotlib.model.operation import draw_phases
 
 # ----------------------------------------------------------------------------------------------
-# Convergence (paper eq. 14)
+# Convergence (paper eq. 16)
 # ----------------------------------------------------------------------------------------------
 
 
@@ -81,7 +81,7 @@ def convergence_episode(
 
 
 def plateaued(returns: np.ndarray, method: RLMethodConfig) -> bool:
-    """Online form of eq. (14): the last ``patience`` smoothed returns are within ``tolerance`` of
+    """Online form of eq. (16): the last ``patience`` smoothed returns are within ``tolerance`` of
     the mean smoothed return over the latest ``final_window`` episodes."""
     if returns.size < method.final_window + method.patience:
         return False
@@ -197,7 +197,7 @@ def run_episodes(
     slots = bank.slots(moves, orients)
     eff = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, bank.miss, bank.inverse, bank.deepest,
                                   counts, bank.grid.n_points)  # (B, K)
-    energy_term = 1.0 - counts.mean(axis=1) / w  # eq. (10), first term, per window: (B, K)
+    energy_term = 1.0 - counts.mean(axis=1) / w  # eq. (11), first term, per window: (B, K)
     discount = method.gamma ** np.arange(counts.shape[2])
     returns = ((energy_term + method.mu * eff) * discount).sum(axis=1)
     return returns, eff.mean(axis=1)

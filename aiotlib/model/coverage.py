@@ -1,4 +1,4 @@
-"""Coverage metrics (paper eqs. 6-9) and the paper's upper bound, on a sparse sector kernel.
+"""Coverage metrics (paper eqs. 7-9) and the paper's upper bound, on a sparse sector kernel.
 
 For a deployment of N devices and ``n_j(w)``, the number of TTIs device j sensed in window w,
 the probability that an event at point i lasting the whole window is detected is
@@ -344,7 +344,7 @@ def _tiled_miss_sums_float32(
     Same sums, other arithmetic: per band of ``TILE`` grid rows, each device's strip of
     ``log(1 - p_j(i))`` (eqs. 1-3) is computed in float32 (numpy's vectorised float32 ``exp`` and
     ``log1p``, twice the lanes of float64); per tile, the pieces of the J devices that meet it are
-    gathered into a dense ``L`` (J, tile points) and ``S_k(i) = sum_j n_j(k) L_j(i)`` (eq. 7) is the
+    gathered into a dense ``L`` (J, tile points) and ``S_k(i) = sum_j n_j(k) L_j(i)`` (EffCov's exponent) is the
     float32 product ``n^T L`` (BLAS), whose order of summation is BLAS's, not the device order.
     The miss probabilities ``exp(S)`` are summed per window in float64. Deterministic on a machine
     (BLAS splits a product over its outputs, never over the sum; 1 and 2 BLAS threads gave the
@@ -407,7 +407,7 @@ def _tiled_miss_sums_float32(
                         if gathered is None or len(groups) > 1:
                             gathered = _gather_pieces(gather_buf, sub, strips, boxes, ty0, ty1, tx0, tx1)
                         if g == 0:
-                            np.matmul(weights[sub, k0:k1].T, gathered, out=acc)  # S_k(i) of eq. 7, (K_chunk, tile)
+                            np.matmul(weights[sub, k0:k1].T, gathered, out=acc)  # S_k(i), EffCov's exponent, (K_chunk, tile)
                         else:
                             acc += weights[sub, k0:k1].T @ gathered
                     np.exp(acc, out=acc)  # miss probability of each point in each window
@@ -644,7 +644,7 @@ def evaluate_counts(
     requests: np.ndarray | None = None,
     precision: str = "float64",
 ) -> CoverageResult:
-    """Effective coverage of each window from the per-window activity counts (MODEL.md, eq. 9).
+    """Effective coverage of each window from the per-window activity counts (MODEL.md; eq. 9's Cov(t) is the case W = 1).
 
     Args:
         layout: positions and orientations of the N devices.

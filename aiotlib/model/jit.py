@@ -184,7 +184,7 @@ def batched_sparse_coverage(
 ) -> np.ndarray:
     """``EffCov_b(w)`` of B configurations at once from a bank of sparse footprints.
 
-    Loop form of :func:`aiotlib.model.coverage.effective_coverage_sparse` (eq. 7 with eq. 6):
+    Loop form of :func:`aiotlib.model.coverage.effective_coverage_sparse` (EffCov of :mod:`aiotlib.model.coverage`):
     ``S_b,w(i) = sum_j n_bj(w) log(1 - p_{s_bj}(i))``, ``EffCov = 1 - mean_i exp(S(i))``; device j
     of configuration b uses footprint ``s_bj = slots[b, j]``, whose entries are
     ``index[ptr[s]:ptr[s+1]]`` (flat point indices) and ``log_miss[...]``, with ``miss = exp(log_miss)``,
@@ -431,9 +431,9 @@ def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, r0: int, r1: int, c0
     ``[r0, r1) x [c0, c1)`` of ``log_miss``, for every window k with ``n(k) != 0``.
 
     The inner step of the tiled kernel (:func:`aiotlib.model.coverage._tiled_miss_sums`): one
-    device's piece of ``log(1 - p)`` (eq. 6; ``log_miss`` C-contiguous, its whole box, so rows are
+    device's piece of ``log(1 - p)`` (eq. 3's ``p``; ``log_miss`` C-contiguous, its whole box, so rows are
     contiguous and the loop vectorises) added into a tile's accumulator ``acc`` (K, tile_y, tile_x)
-    of ``S_k(i)``, weighted by its counts ``counts`` (K,) (eq. 7). Each entry is ``acc + (n * v)``,
+    of ``S_k(i)``, weighted by its counts ``counts`` (K,) (EffCov's exponent). Each entry is ``acc + (n * v)``,
     a product rounded and then a sum (numba contracts nothing into an FMA without fastmath): the
     same bits as numpy's ``tmp = v * n; acc += tmp``. Only the non-zero span of each row (inside the
     sector) is visited; ``acc + 0 * n`` would change no bit.
@@ -644,7 +644,7 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
     window over the devices whose count *differs from a baseline* only.
 
     Same quantity as the tiled numpy kernel of :func:`aiotlib.model.coverage.evaluate_counts`
-    (eq. 7 with eq. 6, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``). Window k has the baseline counts
+    (EffCov's exponent, ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``). Window k has the baseline counts
     ``b_j = base[group[k], j]`` (G baselines; see :func:`aiotlib.model.coverage.window_baseline`:
     each device's modal count, G = 1, or the counts the schedule requested, one baseline per
     distinct request pattern), and

@@ -1,4 +1,4 @@
-# Paper Fig. "sens_cov": mean effective coverage vs the reward weight mu of eq. (10), RL and LP+RL.
+# Paper Fig. "sens_cov": mean effective coverage vs the reward weight mu of eq. (11), RL and LP+RL.
 name: mu_sensitivity
 notebook: mu_sensitivity.ipynb
 # The paper does not list its mu values; ours span a factor 32 around the default mu = 1

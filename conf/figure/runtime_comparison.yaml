@@ -1,5 +1,5 @@
 # Paper Fig. "complexity" (Sec. V-D): runtime per scenario of the four methods, and the
-# convergence of RL and LP+RL (eq. 14), measured on this machine at the representative scenario.
+# convergence of RL and LP+RL (eq. 16), measured on this machine at the representative scenario.
 name: runtime_comparison
 notebook: runtime_comparison.ipynb
 scenario: {n_devices: 100, fov_deg: 60.0, f_max: 0.1, density: null}   # the paper's representative scenario

@@ -5,8 +5,8 @@ orientation_step_deg: null      # null: FoV / 2 (60 deg -> 12 orientations, 180 
 optimisation_resolution_m: 0.5  # coarse grid of the P points of a_{i,m} (1,600 points; 0.25 m makes the IPM 10-20x slower, README)
 cost_per_device: 1.0            # c_m, the same for every candidate configuration
 budget: null                    # C_budget; null: N * cost_per_device (N devices)
-one_per_position: false         # eq. (11) as written allows co-located configurations; true adds the grouping constraint
-exact_milp: false               # true: solve eq. (11) exactly (HiGHS B&B) instead of Algorithm 1
+one_per_position: false         # eq. (13) as written allows co-located configurations; true adds the grouping constraint
+exact_milp: false               # true: solve eq. (13) exactly (HiGHS B&B) instead of Algorithm 1
 milp_time_limit_s: 60.0         # time limit of the exact MILP; the optimality gap is reported
 lp_solver: highs-ipm            # linprog method for the relaxation
 lp_crossover: true              # false (highs-ipm only): stop at the interior-point optimum, no crossover to a vertex:

@@ -1,10 +1,10 @@
 # Shared settings of the RL method and the LP+RL hybrid (paper Secs. IV-B, IV-D). The paper gives
 # the algorithm, not these numbers; each is ours (README "RL and LP+RL").
-mu: 1.0                      # reward weight of coverage, eq. (10)
-gamma: 0.99                  # discount over the event windows of an episode, eq. (11)
+mu: 1.0                      # reward weight of coverage, eq. (11)
+gamma: 0.99                  # discount over the event windows of an episode, eq. (12)
 episodes: 960                # at most this many episodes (early_stop may end sooner)
 batch_episodes: 16           # episodes simulated together per gradient step (baseline = their mean return)
-early_stop: false            # true: stop once eq. (14) holds on the latest final_window; with 1 % it fires at once (README)
+early_stop: false            # true: stop once eq. (16) holds on the latest final_window; with 1 % it fires at once (README)
 learning_rate: 0.3            # Adam on the logits
 move_step_m: 0.5             # position move step
 max_offset_steps: 2          # offsets in {-2..2} x {-2..2} steps from the start (25 moves)
@@ -13,10 +13,10 @@ duty_levels: 5               # duty cycle in f_max * {0, 1/4, 1/2, 3/4, 1}
 init_logit: 4.0              # logit bonus of the starting configuration (grid or LP): local exploration
 training_resolution_m: 0.5   # coarse grid used during training; the result is evaluated on the profile's
 training_horizon_s: 3.0      # simulated time per episode (from empty batteries)
-smoothing_window: 16         # eq. (14): moving average of the episode returns
-final_window: 32             # eq. (14): r_ref = mean smoothed return over the last episodes
-patience: 10                 # eq. (14): consecutive episodes within tolerance
-tolerance: 0.01              # eq. (14): 1 %
+smoothing_window: 16         # eq. (16): moving average of the episode returns
+final_window: 32             # eq. (16): r_ref = mean smoothed return over the last episodes
+patience: 10                 # eq. (16): consecutive episodes within tolerance
+tolerance: 0.01              # eq. (16): 1 %
 t_on_tti: 1                  # static pattern of the deployed devices, as for grid and LP
 phase: random
 device: cpu                  # cpu | auto (CUDA for the policy when present; the environment is numpy)
