@@ -116,8 +116,8 @@ class ScenarioConfig:
             _require(self.n_devices is not None, "scenario.n_devices or scenario.density must be set")
             _require(self.n_devices >= 1, f"scenario.n_devices={self.n_devices} must be >= 1")
         _require(self.devices <= MAX_DEVICES,
-                 f"scenario: N={self.devices} devices (density {self.density}, n_devices {self.n_devices}) is more than "
-                 f"the {MAX_DEVICES} this library handles")
+                 f"scenario: N={self.devices:{',' if self.devices < 10**12 else '.3g'}} devices (" + (f"density {self.density:g}" if self.density is not None
+                 else f"n_devices {self.n_devices}") + f") is more than the {MAX_DEVICES} this library handles")
         _require(self.window_tti <= MAX_WINDOW_TTI,
                  f"scenario.t_ev_s={self.t_ev_s} is {self.window_tti:.3g} TTIs of tti_s={self.tti_s}; at most {MAX_WINDOW_TTI}")
         _require(self.horizon_tti <= MAX_HORIZON_TTI,
@@ -322,7 +322,7 @@ class RLMethodConfig:
 
     def __post_init__(self) -> None:
         _require(self.name in ("rl", "lp_rl"), f"method.name={self.name!r} must be rl or lp_rl for this schema")
-        _require(_finite(self.mu) and self.mu > 0, f"method.mu={self.mu} must be > 0 (eq. 10)")
+        _require(_finite(self.mu) and self.mu > 0, f"method.mu={self.mu} must be > 0 (eq. 11)")
         _require(_finite(self.gamma) and 0 < self.gamma <= 1, f"method.gamma={self.gamma} is outside the allowed range (0, 1]")
         _require(self.episodes >= 1, f"method.episodes={self.episodes} must be >= 1")
         _require(self.batch_episodes >= 2, f"method.batch_episodes={self.batch_episodes} must be >= 2 (baseline)")
@@ -387,7 +387,13 @@ class ProfileConfig:
     densities: list[float] = field(default_factory=list)
     method_overrides: dict[str, Any] = field(default_factory=dict)
 
+    def validate_resolution(self, region_m: float) -> None:
+        """The evaluation grid: ``resolution_m`` divides the region and fits in memory."""
+        grid = evaluation_grid(region_m, self.resolution_m, "profile.resolution_m")
+        check_grid_memory(grid, name="profile.resolution_m")
+
     def validate(self, region_m: float) -> None:
+        """Everything a figure sweep uses: runs, overrides, densities, the evaluation grid."""
         _require(self.mc_runs >= 1, f"profile.mc_runs={self.mc_runs} must be >= 1")
         _require(self.training_runs >= 1, f"profile.training_runs={self.training_runs} must be >= 1")
         for name in self.method_overrides:
@@ -396,8 +402,7 @@ class ProfileConfig:
         for d in self.densities:
             _require(_finite(d) and d > 0, f"profile.densities has {d}; every density must be > 0 (devices per m^2)")
             _require(round(d * region_m**2) >= 1, f"profile.densities has {d}, which gives no device on the region")
-        grid = evaluation_grid(region_m, self.resolution_m, "profile.resolution_m")
-        check_grid_memory(grid, name="profile.resolution_m")
+        self.validate_resolution(region_m)
 
 
 def profile_method(methods: Any, profile: Any, name: str, region_m: float) -> Any:
@@ -457,23 +462,69 @@ def method_from(node: Any, region_m: float | None = None) -> Any:
     return method
 
 
-def profile_from(node: Any, region_m: float) -> ProfileConfig:
+def profile_from(node: Any, region_m: float, sweep: bool = True) -> ProfileConfig:
+    """The profile's dataclass, checked for a figure sweep, or (``sweep=False``, as ``optimize``
+    uses it) for its evaluation resolution only."""
     prof = _to_dataclass(ProfileConfig, node, "profile")
-    prof.validate(region_m)
+    prof.validate(region_m) if sweep else prof.validate_resolution(region_m)
     return prof
 
 
-def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
-    """Compose ``conf/<config_name>.yaml`` with Hydra overrides (``version_base="1.3"``)."""
+def _hydra_compose(config_name: str, overrides: list[str]) -> DictConfig:
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        return hydra_compose(config_name=config_name, overrides=overrides)
+
+
+def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
+    """Compose ``conf/<config_name>.yaml`` with Hydra overrides (``version_base="1.3"``).
+
+    Raises:
+        ConfigError: one line (:func:`hydra_error_message`); for a key that does not exist, the
+            keys that do at that level.
+    """
     from hydra.errors import HydraException
 
+    overrides = list(overrides or [])
     try:
-        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-            return hydra_compose(config_name=config_name, overrides=list(overrides or []))
+        return _hydra_compose(config_name, overrides)
     except (HydraException, OmegaConfBaseException) as exc:
-        raise ConfigError(str(exc).splitlines()[0]) from None
+        message = hydra_error_message(exc)
+        key = getattr(exc.__cause__, "full_key", None)
+        if "is not in struct" in str(exc.__cause__) and key:  # a typo in a key: list the real ones
+            parent = key.rsplit(".", 1)[0] if "." in key else ""
+            def names_key(override: str) -> bool:
+                name = override.split("=", 1)[0].lstrip("+~")
+                return name == key or name.startswith(key + ".")
+
+            try:
+                cfg = _hydra_compose(config_name, [o for o in overrides if not names_key(o)])
+                node = OmegaConf.select(cfg, parent) if parent else cfg
+            except Exception:  # only a better message was at stake
+                node = None
+            if isinstance(node, DictConfig):
+                where = parent or f"the {config_name} config"
+                message = f"{key} is not a key of {where}; its keys: {', '.join(sorted(map(str, node.keys())))}"
+        raise ConfigError(message) from None
+
+
+def hydra_error_message(exc: BaseException) -> str:
+    """One line from a Hydra/OmegaConf error: its first line, the cause's where that says more, and
+    the available options of a config group (``method=nope``)."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    message = lines[0] if lines else type(exc).__name__
+    if len(lines) > 1 and not lines[1].startswith(("See ", "Available options", "Config search path")):
+        message += f": {lines[1]}"  # e.g. the parser's "missing EQUAL at '<EOF>'"
+    cause = exc.__cause__
+    if cause is not None and str(cause).strip():
+        message += f" ({str(cause).splitlines()[0].strip()})"
+    if any(line.startswith("Available options") for line in lines):
+        start = next(i for i, line in enumerate(lines) if line.startswith("Available options"))
+        options = [line for line in lines[start + 1:] if ":" not in line and "=" not in line]
+        message += f"; available: {', '.join(options)}"
+    return message
 
 
 def resolved_dict(cfg: DictConfig) -> dict[str, Any]:

@@ -12,6 +12,7 @@ from aiotlib.errors import ConfigError
 from aiotlib.experiments.optimize import run_optimize
 from aiotlib.model.coverage import evaluate_counts
 from aiotlib.model.deployment import deployment_from_dict, load_deployment
+from aiotlib.model.energy import EnergyModel, simulate_energy
 
 
 def cli(*args, cwd=None):
@@ -79,6 +80,18 @@ def test_optimize_is_deterministic(optimized, tmp_path):
     assert json.loads(other.read_text())["activity_counts"] != a["activity_counts"]
 
 
+def test_activity_counts_up_to_the_energy_bound_are_accepted():
+    energy = {"harvest_probability": 0.5, "f_max": 0.1, "battery_capacity_e_act": 1}
+    dep = deployment_from_dict(small_file(activity_counts=[[3, 0], [1, 3]], energy=energy, horizon_tti=20))
+    assert dep.activity_counts.max() == 3
+    # the bound is a hard one: a greedy device (asks in every TTI) never senses more, from a full battery
+    # or from empty (harvests drawn TTI by TTI)
+    model = EnergyModel(**energy)
+    trace = simulate_energy(np.ones((10_000, 50), dtype=bool), model, np.random.default_rng(0))
+    per_window = trace.sensed.reshape(1000, 10, 50).sum(axis=1)
+    assert 0 < per_window.max() <= 3
+
+
 def test_evaluate_counts_exactly_and_simulates_without(tmp_path):
     data = small_file(activity_counts=[[1, 0, 2], [0, 3, 1]])
     p = tmp_path / "c.json"
@@ -117,6 +130,12 @@ def test_evaluate_counts_exactly_and_simulates_without(tmp_path):
         (lambda d: d.update(activity_counts=[[1, 2], [3]]), "activity_counts[1]"),
         (lambda d: d.update(activity_counts=[[1, 2], [3, 11]]), "activity_counts[1][1]"),
         (lambda d: d.update(activity_counts=[[1, 2.5], [3, 1]]), "activity_counts[0][1]"),
+        (lambda d: d.update(activity_counts=[[1], [3, 1]]), "activity_counts[1] has 2 windows, but activity_counts[0] has 1"),
+        (lambda d: d.update(activity_counts=[[1, 2], [3, 1]], horizon_tti=30), "horizon_tti=30 holds 3 windows"),
+        # lambda = 0.5, f_max = 0.1: E_H = 0.2 E_act; a full battery of 1 E_act plus 10 harvests pays for 3 TTIs
+        (lambda d: d.update(activity_counts=[[1, 2], [4, 1]], energy={"harvest_probability": 0.5, "f_max": 0.1,
+                                                                     "battery_capacity_e_act": 1}),
+         "activity_counts[1][0]=4 is outside [0, 3] (a full battery"),
         (lambda d: d.update(region_m=[4, 5]), "region_m"),
         (lambda d: d.update(energy={"harvest_probability": 0.1, "f_max": 0.05}), "duty_cycle"),
         (lambda d: d.update(energy={"harvest_probability": 0.1, "f_max": 1.5}), "f_max"),
@@ -169,7 +188,10 @@ def test_nan_and_broken_json(tmp_path):
         ("profile.resolution_m=0.0001", "GiB"),
         ("method.lattice=hexagonal", "method.lattice"),
         ("method.duty_cycle_fraction=2", "method.duty_cycle_fraction"),
-        ("method=nonexistent", "method"),
+        ("method=nonexistent", "Could not find 'method/nonexistent'; available: decay_greedy, grid, lp, lp_rl, rl"),
+        ("scenario.fov=60", "scenario.fov is not a key of scenario; its keys: battery_capacity_e_act, density,"),
+        ("sed=0", "sed is not a key of the optimize config; its keys: method, output, profile, scenario, seed"),
+        ("scenario.fov_deg", "Error parsing override 'scenario.fov_deg': missing EQUAL"),
         ("scenario.fov_deg=wide", "scenario.fov_deg"),
     ],
 )
@@ -185,6 +207,17 @@ def test_density_sets_device_count(tmp_path):
     out = tmp_path / "d.json"
     run_optimize(["scenario.density=0.05", f"output={out}", "profile.resolution_m=0.5"])
     assert len(json.loads(out.read_text())["devices"]) == 20
+
+
+def test_optimize_checks_only_the_profile_resolution(tmp_path):
+    # a 5 m region gives quick's smallest density (0.01 /m^2) no device, and mc_runs is a sweep's
+    # setting: neither is optimize's business (the profile gives it only the evaluation resolution)
+    out = tmp_path / "small.json"
+    run_optimize(["scenario.region_m=5", "scenario.n_devices=4", "profile.mc_runs=0", "profile.resolution_m=0.5",
+                  f"output={out}"])
+    assert len(json.loads(out.read_text())["devices"]) == 4
+    with pytest.raises(ConfigError, match="profile.resolution_m=0.3 does not divide the region"):
+        run_optimize(["scenario.region_m=5", "profile.resolution_m=0.3", f"output={out}"])
 
 
 def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):

@@ -96,6 +96,14 @@ def test_bad_stale_option_names_the_parameter(tmp_path):
         exp.load_or_compute(compose("figures", [*SMALL, *paths(tmp_path), "stale_results=maybe"]), progress=False)
 
 
+@pytest.mark.parametrize("value, shown", [("no", "'no'"), ("off", "'off'"), ("maybe", "'maybe'"), ("1", "1")])
+def test_commit_option_is_true_or_false(tmp_path, value, shown):
+    from aiotlib.experiments.run_figures import run
+
+    with pytest.raises(ConfigError, match=f"commit_results={shown} must be true or false"):
+        run([*paths(tmp_path), "figures=[]", "tables=[]", f"commit_results={value}"], execute_notebooks=False)
+
+
 def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     from aiotlib.experiments.bench import estimate_markdown, estimate_profile
 

@@ -219,7 +219,8 @@ def cli(*args, cwd):
         ("output=null", "output=None must be a file name"),
         ("output=sub", "is a folder"),
         ("output=nowhere/dep.json", "does not exist"),
-        ("scenario.n_devices=100000000", "more than the 100000"),
+        ("scenario.n_devices=100000000", "N=100,000,000 devices (n_devices 100000000) is more than the 100000"),
+        ("scenario.density=1e300", "N=4e+302 devices (density 1e+300) is more than the 100000"),  # not 300 digits
         ("scenario.horizon_s=1e9", "at most 1000000000"),
         ("scenario.tti_s=1e-300", "tti_s=1e-300 must be >= 1e-9"),
         ("method=lp method.budget=0.5", "no device fits"),

@@ -163,7 +163,7 @@ def runtime_claims(results: pd.DataFrame, table: DictConfig, paper_s: dict[str, 
             ratio = conv["rl"] / conv["lp_rl"]
             need_ratio = 10.0 * (1.0 - float(table.convergence_ratio_tolerance))
             out.append(Claim(
-                "The LP initialisation makes the hybrid converge (eq. 14) about 10x faster than RL",
+                "The LP initialisation makes the hybrid converge (eq. 16) about 10x faster than RL",
                 "abstract; Sec. V-D", "about 10x",
                 f"RL converges at episode {ep['rl']:.0f} ({conv['rl']:.2f} s), LP+RL at episode {ep['lp_rl']:.0f} "
                 f"({conv['lp_rl']:.2f} s): {ratio:.2f}x", f"time ratio >= {need_ratio:.1f}", verdict(ratio >= need_ratio)))
@@ -334,7 +334,7 @@ def ours_claims(coverage: pd.DataFrame, runtime: pd.DataFrame, table: DictConfig
             continue
         frac, n = fraction_where(means, lambda r: best_within_error(r, OURS, paper))
         gain = means[("mean", OURS)] - means[[("mean", m) for m in paper]].max(axis=1)
-        misses = [f"{_scenario_label(means.index.names, idx)}: {signed(gain[idx], 4)}"
+        misses = [f"{_scenario_label(means.index.names, idx)}: {signed(gain[idx], 3)}"  # as the smallest gain
                   for idx, row in means.iterrows() if not best_within_error(row, OURS, paper)]
         out.append(Claim(
             "Ours (decay-aware greedy with the deferred schedule) is at least the best of the paper's four methods "

@@ -83,7 +83,7 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
     cfg = compose("optimize", overrides)
     scenario = scenario_from(cfg.scenario)
     method = method_from(cfg.method, scenario.region_m)
-    profile = profile_from(cfg.profile, scenario.region_m)
+    profile = profile_from(cfg.profile, scenario.region_m, sweep=False)  # only its resolution is used
     seed = cfg.seed
     require_int(seed, "seed", 0)
     output = cfg.output

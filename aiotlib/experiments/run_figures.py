@@ -51,6 +51,8 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     if unknown:
         raise ConfigError(f"tables={unknown} not known; allowed: {sorted(TABLES)}")
     check_stale_option(cfg)
+    if not isinstance(cfg.commit_results, bool):  # "no" or "off" would otherwise count as true
+        raise ConfigError(f"commit_results={cfg.commit_results!r} must be true or false")
     for name in names:
         FIGURES[name].validate(cfg)
     for name in tables:

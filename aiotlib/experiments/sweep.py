@@ -44,7 +44,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 
-from aiotlib.config import compose, conf_dir, resolve_path
+from aiotlib.config import compose, conf_dir, hydra_error_message, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import _committed, results_store
 from aiotlib.experiments.run_figures import FIGURES
@@ -85,7 +85,7 @@ def job_overrides(overrides: list[str]) -> list[list[str]]:
     try:
         parsed = OverridesParser.create().parse_overrides(overrides)
     except HydraException as exc:
-        raise ConfigError(str(exc).splitlines()[0]) from None
+        raise ConfigError(hydra_error_message(exc)) from None
     return [job for batch in BasicSweeper.split_arguments(parsed, max_batch_size=None) for job in batch]
 
 

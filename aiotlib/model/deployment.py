@@ -196,6 +196,18 @@ def deployment_from_dict(data: Any) -> Deployment:
         raw = data["activity_counts"]
         if not isinstance(raw, list) or len(raw) != n:
             raise ConfigError(f"activity_counts must be a list of N={n} rows (one per device)")
+        # at most W sensing TTIs per window, and (with an energy block) at most what a full battery
+        # plus a harvest in every TTI can pay for: E_max + W E_H / E_act = E_max + W f_max / lambda
+        # (eq. 5); a hard bound, since a window's activity is not bounded by the mean rate f_max
+        most, why = int(window), f" (window_tti={int(window)})"
+        if energy is not None:
+            per_harvest = energy.harvest_e_act
+            q_act, q_harvest = energy.quanta  # exact: E_H / E_act = q_harvest / q_act
+            paid = (energy.capacity_quanta + int(window) * q_harvest) // q_act
+            if paid < most:
+                most, why = paid, (f" (a full battery, energy.battery_capacity_e_act={energy.battery_capacity_e_act:g}, "
+                                   f"plus a harvest of f_max / harvest_probability = {per_harvest:g} E_act in every "
+                                   f"one of the window's {int(window)} TTIs)")
         k = None
         for j, row in enumerate(raw):
             if not isinstance(row, list) or not row:
@@ -203,17 +215,21 @@ def deployment_from_dict(data: Any) -> Deployment:
             if k is None:
                 k = len(row)
             elif len(row) != k:
-                raise ConfigError(f"activity_counts[{j}] has {len(row)} windows, expected K={k}")
+                raise ConfigError(f"activity_counts[{j}] has {len(row)} windows, but activity_counts[0] has {k}: "
+                                  f"every row needs the same number K of windows")
             for w, c in enumerate(row):
                 v = _number(c, f"activity_counts[{j}][{w}]", integer=True)
-                if not 0 <= v <= window:
-                    raise ConfigError(f"activity_counts[{j}][{w}]={int(v)} is outside [0, window_tti={int(window)}]")
+                if not 0 <= v <= most:
+                    raise ConfigError(f"activity_counts[{j}][{w}]={int(v)} is outside [0, {most}]{why}")
         counts = np.asarray(raw, dtype=np.int64)
     horizon = None
     if "horizon_tti" in data:
         horizon = int(_number(data["horizon_tti"], "horizon_tti", integer=True))
         if horizon < window:
             raise ConfigError(f"horizon_tti={horizon} is shorter than one window (window_tti={int(window)})")
+        if counts is not None and counts.shape[1] != horizon // window:
+            raise ConfigError(f"activity_counts has K={counts.shape[1]} windows, but horizon_tti={horizon} holds "
+                              f"{horizon // int(window)} windows of window_tti={int(window)}")
     t_on = 1
     policy = "static"
     if "schedule" in data:
