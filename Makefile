@@ -37,7 +37,7 @@ $(STAMP): environment.lock pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "Python (aiot-coverage)" >/dev/null
-	@if $(PY) -m pip list 2>/dev/null | grep -qi '^nvidia-'; then echo "error: CUDA (nvidia-*) wheels were installed; see README 'CPU-only torch'" >&2; exit 1; fi
+	@if $(PY) -m pip list 2>/dev/null | grep -qi '^nvidia-'; then echo "error: CUDA (nvidia-*) wheels were installed; see README 'CPU-only PyTorch'" >&2; exit 1; fi
 	@touch $(STAMP)
 
 env: $(STAMP) ## create or refresh the virtual environment only

@@ -41,6 +41,13 @@ Prints one JSON line: output, mean_effective_coverage, runtime_s. Bad input exit
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as a ConfigError: one line on stderr, like every other bad input."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise ConfigError(f"{message} (see {self.prog} --help)")
+
+
 def _evaluate(argv: list[str]) -> int:
     from aiotlib.config import evaluation_grid
     from aiotlib.model.coverage import PRECISIONS, check_grid_memory
@@ -48,7 +55,7 @@ def _evaluate(argv: list[str]) -> int:
     from aiotlib.model.operation import evaluate_deployment
     from aiotlib.rng import derive_rng
 
-    parser = argparse.ArgumentParser(prog="python -m aiotlib evaluate")
+    parser = _Parser(prog="python -m aiotlib evaluate")
     parser.add_argument("file", help="deployment JSON file")
     parser.add_argument("--resolution-m", type=float, default=None,
                         help="evaluation grid spacing h in metres (default: the file's reported resolution, else 0.05)")
@@ -66,14 +73,19 @@ def _evaluate(argv: list[str]) -> int:
     except (ValueError, RecursionError, OverflowError) as exc:  # a safety net: the loader itself turns
         # malformed files (bad JSON, deep nesting, 4,300-digit integers, non-UTF-8) into ConfigErrors
         raise ConfigError(f"{args.file}: not a readable deployment file ({type(exc).__name__}: {exc})"[:300]) from exc
-    h, h_name = args.resolution_m, "--resolution-m"
-    if h is None:  # the resolution the file reports it was evaluated at
-        h, h_name = dep.reported.get("resolution_m", 0.05), f"{args.file}: reported.resolution_m"
+    h, from_file = args.resolution_m, args.resolution_m is None
+    if from_file:  # the resolution the file reports it was evaluated at
+        h = dep.reported.get("resolution_m", 0.05)
         if isinstance(h, bool) or not isinstance(h, (int, float)):
-            raise ConfigError(f"{h_name}={h!r} must be a number (or pass --resolution-m)")
+            raise ConfigError(f"{args.file}: reported.resolution_m={h!r} must be a number (or pass --resolution-m)")
         h = float(h)
-    grid = evaluation_grid(dep.region_m, h, h_name)
-    check_grid_memory(grid, name=h_name)
+    try:
+        grid = evaluation_grid(dep.region_m, h, "reported.resolution_m" if from_file else "--resolution-m")
+        check_grid_memory(grid, name="reported.resolution_m" if from_file else "--resolution-m")
+    except ConfigError as exc:
+        if from_file:
+            raise ConfigError(f"{args.file}: {exc} (or pass --resolution-m)") from None
+        raise
     try:
         result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"), precision=args.precision)
     except ConfigError as exc:  # about the file's content (e.g. no energy block to simulate): say which file

@@ -209,6 +209,28 @@ def test_density_sets_device_count(tmp_path):
     assert len(json.loads(out.read_text())["devices"]) == 20
 
 
+@pytest.mark.parametrize("args, needle", [
+    (["--resolution-m", "abc"], "argument --resolution-m: invalid float value: 'abc'"),
+    (["--seed", "1.5"], "argument --seed: invalid int value: '1.5'"),
+    (["--bogus"], "unrecognized arguments: --bogus"),
+])
+def test_evaluate_argument_errors_are_one_line(tmp_path, args, needle):
+    p = tmp_path / "c.json"
+    p.write_text(json.dumps(small_file(activity_counts=[[1, 0], [0, 3]])))
+    res = cli("evaluate", str(p), *args)
+    assert res.returncode == 2 and res.stderr.strip().splitlines() == [
+        f"error: {needle} (see python -m aiotlib evaluate --help)"], res.stderr
+
+
+def test_a_bad_resolution_from_the_file_names_the_file(tmp_path):
+    p = tmp_path / "fine.json"
+    p.write_text(json.dumps(small_file(activity_counts=[[1, 0], [0, 3]], reported={"resolution_m": 1e-5})))
+    res = cli("evaluate", str(p))
+    (line,) = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and line.startswith(f"error: {p}: reported.resolution_m=1e-05 gives")
+    assert line.endswith("use a coarser reported.resolution_m (or pass --resolution-m)")
+
+
 def test_optimize_checks_only_the_profile_resolution(tmp_path):
     # a 5 m region gives quick's smallest density (0.01 /m^2) no device, and mc_runs is a sweep's
     # setting: neither is optimize's business (the profile gives it only the evaluation resolution)
