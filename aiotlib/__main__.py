@@ -79,9 +79,10 @@ def _evaluate(argv: list[str]) -> int:
         if isinstance(h, bool) or not isinstance(h, (int, float)):
             raise ConfigError(f"{args.file}: reported.resolution_m={h!r} must be a number (or pass --resolution-m)")
         h = float(h)
+    h_name = "reported.resolution_m" if from_file else "--resolution-m"
     try:
-        grid = evaluation_grid(dep.region_m, h, "reported.resolution_m" if from_file else "--resolution-m")
-        check_grid_memory(grid, name="reported.resolution_m" if from_file else "--resolution-m")
+        grid = evaluation_grid(dep.region_m, h, h_name)
+        check_grid_memory(grid, name=h_name)
     except ConfigError as exc:
         if from_file:
             raise ConfigError(f"{args.file}: {exc} (or pass --resolution-m)") from None
