@@ -50,7 +50,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _evaluate(argv: list[str]) -> int:
     from aiotlib.config import evaluation_grid
-    from aiotlib.model.coverage import PRECISIONS, check_grid_memory
+    from aiotlib.model.coverage import PRECISIONS
     from aiotlib.model.deployment import load_deployment
     from aiotlib.model.operation import evaluate_deployment
     from aiotlib.rng import derive_rng
@@ -81,8 +81,7 @@ def _evaluate(argv: list[str]) -> int:
         h = float(h)
     h_name = "reported.resolution_m" if from_file else "--resolution-m"
     try:
-        grid = evaluation_grid(dep.region_m, h, h_name)
-        check_grid_memory(grid, name=h_name)
+        grid = evaluation_grid(dep.region_m, h, h_name, check_memory=True)
     except ConfigError as exc:
         if from_file:
             raise ConfigError(f"{args.file}: {exc} (or pass --resolution-m)") from None

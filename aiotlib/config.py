@@ -115,9 +115,10 @@ class ScenarioConfig:
         else:
             _require(self.n_devices is not None, "scenario.n_devices or scenario.density must be set")
             _require(self.n_devices >= 1, f"scenario.n_devices={self.n_devices} must be >= 1")
-        _require(self.devices <= MAX_DEVICES,
-                 f"scenario: N={self.devices:{',' if self.devices < 10**12 else '.3g'}} devices (" + (f"density {self.density:g}" if self.density is not None
-                 else f"n_devices {self.n_devices}") + f") is more than the {MAX_DEVICES} this library handles")
+        if self.devices > MAX_DEVICES:
+            count = f"{self.devices:,}" if self.devices < 10**12 else f"{self.devices:.3g}"
+            source = f"density {self.density:g}" if self.density is not None else f"n_devices {self.n_devices}"
+            raise ConfigError(f"scenario: N={count} devices ({source}) is more than the {MAX_DEVICES} this library handles")
         _require(self.window_tti <= MAX_WINDOW_TTI,
                  f"scenario.t_ev_s={self.t_ev_s} is {self.window_tti:.3g} TTIs of tti_s={self.tti_s}; at most {MAX_WINDOW_TTI}")
         _require(self.horizon_tti <= MAX_HORIZON_TTI,
@@ -389,8 +390,7 @@ class ProfileConfig:
 
     def validate_resolution(self, region_m: float) -> None:
         """The evaluation grid: ``resolution_m`` divides the region and fits in memory."""
-        grid = evaluation_grid(region_m, self.resolution_m, "profile.resolution_m")
-        check_grid_memory(grid, name="profile.resolution_m")
+        evaluation_grid(region_m, self.resolution_m, "profile.resolution_m", check_memory=True)
 
     def validate(self, region_m: float) -> None:
         """Everything a figure sweep uses: runs, overrides, densities, the evaluation grid."""
@@ -413,19 +413,27 @@ def profile_method(methods: Any, profile: Any, name: str, region_m: float) -> An
     return method_from(OmegaConf.merge(methods[name], overrides), region_m)
 
 
-def check_candidate_spacing(region_m: float, spacing_m: float, name: str = "method.candidate_spacing_m") -> None:
+def check_candidate_spacing(region_m: float, spacing_m: float, name: str = "method.candidate_spacing_m") -> int:
     """Refuse a candidate spacing larger than the region or not dividing it (``L / spacing`` an
-    integer, as for the evaluation grid), naming the two nearest spacings that do."""
+    integer, as for the evaluation grid), naming the two nearest spacings that do.
+
+    Returns:
+        The lattice's side, ``L / spacing`` positions.
+    """
     _require(spacing_m <= region_m, f"{name}={spacing_m} exceeds the region ({region_m} m)")
-    whole_cells(region_m, spacing_m, name)
+    return whole_cells(region_m, spacing_m, name)
 
 
-def evaluation_grid(region_m: float, resolution_m: float, name: str) -> EvaluationGrid:
-    """An :class:`EvaluationGrid`, with errors that name the config parameter."""
+def evaluation_grid(region_m: float, resolution_m: float, name: str, check_memory: bool = False) -> EvaluationGrid:
+    """An :class:`EvaluationGrid`, with errors that name the config parameter; with
+    ``check_memory``, also refused where one window of it would not fit (:func:`check_grid_memory`)."""
     try:
-        return EvaluationGrid(region_m, resolution_m)
+        grid = EvaluationGrid(region_m, resolution_m)
     except ConfigError as exc:
         raise ConfigError(str(exc).replace("resolution_m=", f"{name}=", 1)) from None
+    if check_memory:
+        check_grid_memory(grid, name=name)
+    return grid
 
 
 @dataclass
@@ -494,20 +502,27 @@ def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
         message = hydra_error_message(exc)
         key = getattr(exc.__cause__, "full_key", None)
         if "is not in struct" in str(exc.__cause__) and key:  # a typo in a key: list the real ones
-            parent = key.rsplit(".", 1)[0] if "." in key else ""
-            def names_key(override: str) -> bool:
-                name = override.split("=", 1)[0].lstrip("+~")
-                return name == key or name.startswith(key + ".")
-
-            try:
-                cfg = _hydra_compose(config_name, [o for o in overrides if not names_key(o)])
-                node = OmegaConf.select(cfg, parent) if parent else cfg
-            except Exception:  # only a better message was at stake
-                node = None
-            if isinstance(node, DictConfig):
-                where = parent or f"the {config_name} config"
-                message = f"{key} is not a key of {where}; its keys: {', '.join(sorted(map(str, node.keys())))}"
+            keys = _keys_beside(config_name, overrides, key)
+            if keys is not None:
+                parent = key.rsplit(".", 1)[0] if "." in key else f"the {config_name} config"
+                message = f"{key} is not a key of {parent}; its keys: {', '.join(keys)}"
         raise ConfigError(message) from None
+
+
+def _keys_beside(config_name: str, overrides: list[str], key: str) -> list[str] | None:
+    """The keys at the level of ``key`` (a dotted key that does not exist), sorted: the config
+    composed without the overrides that name ``key``; None where that does not compose."""
+    def names_key(override: str) -> bool:
+        name = override.split("=", 1)[0].lstrip("+~")
+        return name == key or name.startswith(key + ".")
+
+    parent = key.rsplit(".", 1)[0] if "." in key else ""
+    try:
+        cfg = _hydra_compose(config_name, [o for o in overrides if not names_key(o)])
+        node = OmegaConf.select(cfg, parent) if parent else cfg
+    except Exception:  # only a better message is at stake
+        return None
+    return sorted(map(str, node.keys())) if isinstance(node, DictConfig) else None
 
 
 def hydra_error_message(exc: BaseException) -> str:

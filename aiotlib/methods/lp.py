@@ -42,7 +42,7 @@ from aiotlib.config import LPMethodConfig, ScenarioConfig, check_candidate_spaci
 from aiotlib.errors import ConfigError, SolverError, check_memory
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.coverage import device_boxes
-from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, orientation_set, whole_cells
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, orientation_set
 
 # ----------------------------------------------------------------------------------------------
 # 1-2. Candidates and the sparse coverage matrix
@@ -73,8 +73,7 @@ def default_orientation_step_deg(fov_deg: float) -> float:
 
 def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg: float | None) -> Candidates:
     """Cell-centre lattice of spacing ``spacing_m`` (which must divide ``region_m``) times the orientation set."""
-    check_candidate_spacing(region_m, spacing_m, "spacing_m")
-    n = whole_cells(region_m, spacing_m, "spacing_m")
+    n = check_candidate_spacing(region_m, spacing_m, "spacing_m")
     axis = (np.arange(n) + 0.5) * (region_m / n)
     orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg))
     n_orient = orients.size
@@ -394,7 +393,7 @@ def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float
     """Refuse, naming the setting, a candidate lattice or coverage matrix that would not fit:
     at most ``MAX_POSITIONS`` positions, and the matrix's expected non-zeros (candidates times the
     optimisation-grid points in a sector, about 32 bytes each through the LP) within half the memory."""
-    n_side = whole_cells(scenario.region_m, spacing_m, "method.candidate_spacing_m")
+    n_side = check_candidate_spacing(scenario.region_m, spacing_m)
     if n_side**2 > MAX_POSITIONS:
         raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {n_side**2:.3g} candidate "
                           f"positions; at most {MAX_POSITIONS:.0e}")

@@ -34,9 +34,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from aiotlib.config import RLMethodConfig, ScenarioConfig, method_from
+from aiotlib.config import RLMethodConfig, ScenarioConfig, evaluation_grid, method_from
 from aiotlib.errors import ConfigError
-from aiotlib.model.coverage import check_grid_memory, product_factors, sparse_footprints
+from aiotlib.model.coverage import product_factors, sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.energy import simulate_periodic_counts
 from aiotlib.model.geometry import EvaluationGrid, orientation_set
@@ -277,8 +277,8 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
     start, init_runtime = starting_deployment(scenario, method, rng)
     space = action_space(scenario, method)
     n = start.n_devices
-    grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
-    check_grid_memory(grid, name="method.training_resolution_m")
+    grid = evaluation_grid(scenario.region_m, method.training_resolution_m, "method.training_resolution_m",
+                           check_memory=True)
     device = torch.device("cuda" if method.device == "auto" and torch.cuda.is_available() else "cpu")
     gen = torch.Generator(device="cpu").manual_seed(int(rng.integers(2**62)))
 

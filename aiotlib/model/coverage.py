@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aiotlib.errors import ConfigError, check_memory, require_instance, require_vector
-from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, sector_bounding_boxes
+from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance
 from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
@@ -108,17 +108,15 @@ def log_miss_box(
     h = grid.resolution_m
     dx = ((np.arange(ix0, ix1, dtype=np.float64) + 0.5) * h - x_m).astype(dtype, copy=False)[None, :]
     dy = ((np.arange(iy0, iy1, dtype=np.float64) + 0.5) * h - y_m).astype(dtype, copy=False)[:, None]
-    mask = in_sector(dx, dy, orientation_deg, sensor)
-    r = _log_miss(dx, dy, sensor.eta_per_m)
+    mask, r = sector_distance(dx, dy, orientation_deg, sensor)
+    _log_miss(r, sensor.eta_per_m)
     r *= mask
     return r
 
 
-def _log_miss(dx: np.ndarray, dy: np.ndarray, eta_per_m: float) -> np.ndarray:
-    """``max(log(1 - exp(-eta r)), LOG_FLOOR)`` with ``r = |(dx, dy)|``, in place on one new array
+def _log_miss(r: np.ndarray, eta_per_m: float) -> np.ndarray:
+    """``max(log(1 - exp(-eta r)), LOG_FLOOR)`` of the distances ``r`` (metres), in place
     (r -> -eta r -> exp -> negate -> log1p); every footprint builder uses this one sequence."""
-    r = dx * dx + dy * dy
-    np.sqrt(r, out=r)
     r *= -eta_per_m
     np.exp(r, out=r)
     np.negative(r, out=r)
@@ -219,8 +217,9 @@ def sparse_footprints(
             dy = ((iy.astype(np.float64) + 0.5) * h - y[sel, None])[:, :, None]
             dx = ((ix.astype(np.float64) + 0.5) * h - x[sel, None])[:, None, :]
             inside = (iy < bb[:, 1, None])[:, :, None] & (ix < bb[:, 3, None])[:, None, :]
-            inside &= in_sector(dx, dy, float(angle), sensor)
-            r = _log_miss(dx, dy, sensor.eta_per_m)
+            sector, r = sector_distance(dx, dy, float(angle), sensor)
+            inside &= sector
+            _log_miss(r, sensor.eta_per_m)
             keep = inside & (r != 0.0)
             m_idx, ry, rx = np.nonzero(keep)
             flat = (iy[m_idx, ry] * n_side + ix[m_idx, rx]).astype(np.int64)

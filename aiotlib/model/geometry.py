@@ -162,20 +162,45 @@ def in_sector(
     which equals ``|wrap(beta - phi)| <= fov / 2`` for every fov in (0, 360] and needs no
     arctan2; a relative tolerance keeps the boundary inclusive.
     """
-    dx, dy = np.asarray(dx_m), np.asarray(dy_m)
-    if not (dx.dtype == np.float32 and dy.dtype == np.float32):  # float32 stays float32 (precision="float32")
-        dx, dy = dx.astype(np.float64, copy=False), dy.astype(np.float64, copy=False)
-    r2 = dx * dx + dy * dy
-    r_max = sensor.r_max_m
-    inside = r2 <= (r_max * (1.0 + BOUNDARY_TOL)) ** 2
+    dx, dy = _float_offsets(dx_m, dy_m)
     if sensor.fov_deg >= 360.0:
-        return inside
-    phi = math.radians(orientation_deg)
-    ux, uy = math.cos(phi), math.sin(phi)
-    half = math.radians(sensor.fov_deg) / 2.0
-    r = np.sqrt(r2)
-    dot = dx * ux + dy * uy
-    return inside & (dot >= r * (math.cos(half) - BOUNDARY_TOL))
+        return dx * dx + dy * dy <= _range_limit_sq(sensor)
+    return sector_distance(dx, dy, orientation_deg, sensor)[0]
+
+
+def sector_distance(
+    dx_m: np.ndarray, dy_m: np.ndarray, orientation_deg: float, sensor: Sensor
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`in_sector` and the distance ``r = sqrt(dx^2 + dy^2)`` (metres) of the same points,
+    computed together (one ``dx^2 + dy^2``, one square root; the footprints need both).
+
+    Returns:
+        ``(inside, r)``: a boolean and a new float array (float32 for float32 offsets, else
+        float64), both of the broadcast shape; ``inside`` is exactly :func:`in_sector`'s.
+    """
+    dx, dy = _float_offsets(dx_m, dy_m)
+    r = np.asarray(dx * dx + dy * dy)  # an array even for scalar offsets (sqrt below is in place)
+    inside = r <= _range_limit_sq(sensor)
+    np.sqrt(r, out=r)
+    if sensor.fov_deg < 360.0:
+        phi = math.radians(orientation_deg)
+        ux, uy = math.cos(phi), math.sin(phi)
+        half = math.radians(sensor.fov_deg) / 2.0
+        inside &= dx * ux + dy * uy >= r * (math.cos(half) - BOUNDARY_TOL)
+    return inside, r
+
+
+def _float_offsets(dx_m: np.ndarray, dy_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The offsets as float64 arrays, or as they are when both are float32 (``precision="float32"``)."""
+    dx, dy = np.asarray(dx_m), np.asarray(dy_m)
+    if not (dx.dtype == np.float32 and dy.dtype == np.float32):
+        dx, dy = dx.astype(np.float64, copy=False), dy.astype(np.float64, copy=False)
+    return dx, dy
+
+
+def _range_limit_sq(sensor: Sensor) -> float:
+    """``(r_max (1 + BOUNDARY_TOL))^2``: the squared range test, inclusive at ``r_max``."""
+    return (sensor.r_max_m * (1.0 + BOUNDARY_TOL)) ** 2
 
 
 def detection_probability(
