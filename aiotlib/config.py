@@ -188,6 +188,10 @@ class GridMethodConfig:
 LP_SOLVERS = ("highs-ipm", "highs-ds", "highs")
 
 
+#: Algorithm 1's second tie-break key, after x* (:func:`aiotlib.methods.lp.tie_keys`).
+TIE_BREAKS = ("coordinates", "random")
+
+
 @dataclass
 class LPMethodConfig:
     """The LP method (paper Sec. IV-C); see ``conf/method/lp.yaml`` for the defaults and their reasons."""
@@ -203,6 +207,7 @@ class LPMethodConfig:
     milp_time_limit_s: float = MISSING
     lp_solver: str = MISSING
     lp_crossover: bool = MISSING
+    tie_break: str = MISSING
     k_avg_fraction: float = MISSING
     t_on_tti: int = MISSING
     phase: str = MISSING
@@ -229,6 +234,7 @@ class LPMethodConfig:
         _require(self.lp_solver in LP_SOLVERS, f"method.lp_solver={self.lp_solver!r} must be one of {list(LP_SOLVERS)}")
         _require(self.lp_crossover or self.lp_solver == "highs-ipm",
                  f"method.lp_crossover=false needs method.lp_solver=highs-ipm (got {self.lp_solver!r})")
+        _require(self.tie_break in TIE_BREAKS, f"method.tie_break={self.tie_break!r} must be one of {list(TIE_BREAKS)}")
         _require(
             _finite(self.k_avg_fraction) and self.k_avg_fraction > 0,
             f"method.k_avg_fraction={self.k_avg_fraction} must be > 0",

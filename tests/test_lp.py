@@ -144,6 +144,52 @@ def test_selection_does_not_depend_on_candidate_order():
     assert {(pc.x_m[m], pc.y_m[m], pc.orientation_deg[m]) for m in psel} == chosen
 
 
+def test_coordinate_tie_break_ranks_by_score_then_x_y_orientation():
+    """Hand-made ties: the ranks are those of sorting by (-x*, x, y, orientation)."""
+    cands = make_candidates(2.0, 1.0, 180.0, None)  # 4 sites x 4 orientations
+    scores = np.zeros(cands.size)
+    scores[[5, 9]] = 0.5  # two equal scores ahead of the zeros
+    scores[3] = 0.5 + 4e-10  # solver noise below 1e-9: ties with 5 and 9
+    rank = tie_keys(cands, scores)
+    expect = sorted(range(cands.size), key=lambda m: (-round(scores[m], 9), cands.x_m[m], cands.y_m[m],
+                                                      cands.orientation_deg[m]))
+    assert [int(m) for m in np.argsort(rank)] == expect
+    assert set(np.argsort(rank)[:3]) == {3, 5, 9}
+
+
+def test_random_tie_break_is_seeded_only_breaks_ties_and_ignores_candidate_order():
+    cands = make_candidates(4.0, 1.0, 90.0, None)
+    scores = np.random.default_rng(0).choice([0.0, 0.25, 1.0], cands.size)
+    rank = tie_keys(cands, scores, np.random.default_rng(7))
+    assert sorted(rank) == list(range(cands.size))
+    # x* still comes first: every higher score ranks before every lower one
+    for hi, lo in ((1.0, 0.25), (0.25, 0.0)):
+        assert rank[scores == hi].max() < rank[scores == lo].min()
+    np.testing.assert_array_equal(tie_keys(cands, scores, np.random.default_rng(7)), rank)  # same seed
+    assert not np.array_equal(tie_keys(cands, scores, np.random.default_rng(8)), rank)  # another seed
+    coordinate = tie_keys(cands, scores)
+    assert not np.array_equal(coordinate, rank)
+    order = np.random.default_rng(1).permutation(cands.size)  # the same configurations in another order
+    np.testing.assert_array_equal(tie_keys(cands.permuted(order), scores[order], np.random.default_rng(7)), rank[order])
+
+
+def test_lp_tie_break_option_reaches_algorithm_1():
+    """``method.tie_break=random`` draws from the method's generator; ``coordinates`` ignores it."""
+    from aiotlib.methods import DETERMINISTIC
+
+    base = ["scenario.region_m=6", "scenario.n_devices=12", "scenario.fov_deg=90"]
+    layouts = {}
+    for tie, seed in (("coordinates", 0), ("coordinates", 1), ("random", 0), ("random", 0), ("random", 1)):
+        scenario, method = lp_configs(*base, f"method.tie_break={tie}")
+        assert DETERMINISTIC["lp"](method) == (tie == "coordinates")
+        dep = optimize_lp(scenario, method, np.random.default_rng(seed)).deployment
+        layouts.setdefault(tie, []).append(np.stack([dep.x_m, dep.y_m, dep.orientation_deg]))
+    coord, rand = layouts["coordinates"], layouts["random"]
+    np.testing.assert_array_equal(coord[0], coord[1])
+    np.testing.assert_array_equal(rand[0], rand[1])
+    assert not np.array_equal(rand[0], rand[2]) and not np.array_equal(rand[0], coord[0])
+
+
 def test_verification_catches_a_wrong_solution():
     model = random_model(0)
     obj, a_ub, b_ub = _lp_matrices(model)
@@ -162,10 +208,15 @@ def lp_configs(*overrides):
     return scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
 
 
-def test_optimize_lp_deterministic_and_energy_neutral():
+def test_optimize_lp_seeded_and_energy_neutral():
+    from aiotlib.errors import ConfigError
+
     scenario, method = lp_configs("method.k_avg_fraction=0.5")
-    a = optimize_lp(scenario, method, None)
-    b = optimize_lp(scenario, method, None)
+    assert method.tie_break == "random"  # the default draws the second tie-break key
+    a = optimize_lp(scenario, method, np.random.default_rng(3))
+    b = optimize_lp(scenario, method, np.random.default_rng(3))
+    with pytest.raises(ConfigError, match="method.tie_break=random"):
+        optimize_lp(scenario, method, None)
     for key in ("x_m", "y_m", "orientation_deg", "duty_cycle"):
         np.testing.assert_array_equal(getattr(a.deployment, key), getattr(b.deployment, key))
     d = a.deployment
@@ -178,8 +229,8 @@ def test_optimize_lp_deterministic_and_energy_neutral():
 def test_exact_milp_option_reports_gap_and_is_not_worse_than_greedy():
     scenario, method = lp_configs("method.exact_milp=true", "method.milp_time_limit_s=20",
                                   "scenario.n_devices=4", "method.candidate_spacing_m=4.0")
-    greedy = optimize_lp(*lp_configs("scenario.n_devices=4", "method.candidate_spacing_m=4.0"), None)
-    exact = optimize_lp(scenario, method, None)
+    greedy = optimize_lp(*lp_configs("scenario.n_devices=4", "method.candidate_spacing_m=4.0"), np.random.default_rng(0))
+    exact = optimize_lp(scenario, method, np.random.default_rng(0))
     assert exact.milp is not None and exact.milp.gap >= 0
     assert exact.greedy_objective >= greedy.greedy_objective - 1e-12
     assert exact.milp.dual_bound >= exact.milp.objective - 1e-9
@@ -206,6 +257,8 @@ def test_lp_config_errors():
         lp_configs("method.orientation_step_deg=0")
     with pytest.raises(ConfigError, match="method.lp_crossover"):
         lp_configs("method.lp_solver=highs-ds", "method.lp_crossover=false")
+    with pytest.raises(ConfigError, match=r"method.tie_break='first' must be one of \['coordinates', 'random'\]"):
+        lp_configs("method.tie_break=first")
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -229,5 +282,5 @@ def test_cost_per_device_scales_the_budget():
     scenario, method = lp_configs("method.cost_per_device=2.5")
     _, model = build_model(scenario, method)
     assert np.all(model.cost == 2.5) and model.budget == pytest.approx(2.5 * scenario.devices)
-    res = optimize_lp(scenario, method, None)
+    res = optimize_lp(scenario, method, np.random.default_rng(0))
     assert res.deployment.n_devices == scenario.devices

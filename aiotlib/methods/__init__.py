@@ -23,7 +23,7 @@ METHODS = {"grid": optimize_grid, "lp": optimize_lp, "rl": optimize_rl, "lp_rl":
 #: that Monte Carlo runs of one scenario may share a single optimisation.
 DETERMINISTIC = {
     "grid": lambda cfg: cfg.orientation != "random",
-    "lp": lambda cfg: True,
+    "lp": lambda cfg: cfg.tie_break == "coordinates",
     "rl": lambda cfg: False,
     "lp_rl": lambda cfg: False,
     "decay_greedy": lambda cfg: True,

@@ -13,8 +13,9 @@ Read top to bottom:
    position). Its LP relaxation gives the priority scores ``x*`` of Algorithm 1; the exact MILP
    (with a time limit, reporting the optimality gap) is an option.
 4. **Algorithm 1**: greedy by marginal gain (newly covered points) per unit cost, ties broken by
-   the relaxed score ``x*`` (then by the configuration's coordinates, so the result does not
-   depend on the candidate order), until no candidate fits the budget. Marginal gains of max
+   the relaxed score ``x*``, then by a second key of ours (``method.tie_break``: the configuration's
+   coordinates, or a random order), neither depending on the candidate order, until no candidate
+   fits the budget. Marginal gains of max
    coverage are submodular, so lazy evaluation (CELF) returns the same selection as re-evaluating
    every candidate each round; the tests check this against the plain loop.
 5. **Duty cycles (eq. 14)**: ``max sum_j alpha_j f_j`` s.t. ``0 <= f_j <= f_max``,
@@ -264,12 +265,19 @@ def solve_milp(model: MaxCoverageModel, time_limit_s: float = 60.0, mip_rel_gap:
 # ----------------------------------------------------------------------------------------------
 
 
-def tie_keys(cands: Candidates, scores: np.ndarray) -> np.ndarray:
-    """Rank of each candidate under the tie-break (higher x*, then lower x, y, orientation).
+def tie_keys(cands: Candidates, scores: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Rank of each candidate under Algorithm 1's tie-break: higher ``x*`` first, then a second key.
 
-    ``x*`` is rounded to 1e-9 so that solver noise does not decide a tie.
+    The second key is ours (the paper breaks ties by ``x*`` and says no more), ``method.tie_break``:
+    with ``rng=None`` (``coordinates``) the lower x, y, orientation; with a generator (``random``) a
+    random order of the configurations, drawn along their coordinate order, so that neither key
+    depends on the order of the candidate arrays. ``x*`` is rounded to 1e-9 so that solver noise
+    does not decide a tie. Returns int64 ranks (M,), a permutation of ``0 .. M-1``.
     """
-    order = np.lexsort((cands.orientation_deg, cands.y_m, cands.x_m, -np.round(scores, 9)))
+    coordinate_order = np.lexsort((cands.orientation_deg, cands.y_m, cands.x_m))
+    second = np.empty(cands.size, dtype=np.int64)
+    second[coordinate_order] = np.arange(cands.size) if rng is None else rng.permutation(cands.size)
+    order = np.lexsort((second, -np.round(scores, 9)))
     rank = np.empty(cands.size, dtype=np.int64)
     rank[order] = np.arange(cands.size)
     return rank
@@ -429,8 +437,11 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
 def optimize_lp(scenario: ScenarioConfig, method: LPMethodConfig, rng: np.random.Generator) -> LPResult:
     """The LP method end to end: matrix, relaxation, Algorithm 1 (or the exact MILP), duty cycles.
 
-    ``rng`` is unused (the method is deterministic); it is accepted for a uniform interface.
+    ``rng`` draws Algorithm 1's second tie-break key where ``method.tie_break`` is ``random`` (the
+    default); with ``coordinates`` it is unused and the method is deterministic.
     """
+    if method.tie_break == "random" and rng is None:
+        raise ConfigError("method.tie_break=random draws from the method's generator; pass one (or use coordinates)")
     times: dict[str, float] = {}
     t0 = time.perf_counter()
     cands, model = build_model(scenario, method)
@@ -444,7 +455,8 @@ def optimize_lp(scenario: ScenarioConfig, method: LPMethodConfig, rng: np.random
         selected = milp_result.selected
         times["milp_s"] = milp_result.runtime_s
     else:
-        selected = greedy_select(model, tie_keys(cands, relax.x), lazy=True)
+        ties = rng if method.tie_break == "random" else None
+        selected = greedy_select(model, tie_keys(cands, relax.x, ties), lazy=True)
         times["greedy_s"] = time.perf_counter() - t1
     objective = model.coverage_of(selected)
     if objective > relax.objective + 1e-6:

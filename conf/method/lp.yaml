@@ -12,6 +12,10 @@ lp_solver: highs-ipm            # linprog method for the relaxation
 lp_crossover: true              # false (highs-ipm only): stop at the interior-point optimum, no crossover to a vertex:
                                 # 0.2 s instead of 0.75 s at N = 100, FoV 60, but the greedy's coverage moves by up to
                                 # +-0.1 (mean -0.01), because x* only orders ties; README "LP method"
+tie_break: random               # Algorithm 1's ties after x* (the paper says no more): random (an order drawn from
+                                # the run's training seed, so the LP method is optimised profile.training_runs times)
+                                # or coordinates (lowest x, y, orientation: deterministic, but it packs the devices
+                                # that add no binary coverage at the low-x edge); README "LP method"
 k_avg_fraction: 1.0             # K_avg = k_avg_fraction * N * f_max (the fleet's energy-neutral activity)
 t_on_tti: 1                     # static pattern of the deployed devices, as for the grid
 phase: random
