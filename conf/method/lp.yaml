@@ -10,8 +10,9 @@ exact_milp: false               # true: solve eq. (13) exactly (HiGHS B&B) inste
 milp_time_limit_s: 60.0         # time limit of the exact MILP; the optimality gap is reported
 lp_solver: highs-ipm            # linprog method for the relaxation
 lp_crossover: true              # false (highs-ipm only): stop at the interior-point optimum, no crossover to a vertex:
-                                # 0.2 s instead of 0.75 s at N = 100, FoV 60, but the greedy's coverage moves by up to
-                                # +-0.1 (mean -0.01), because x* only orders ties; README "LP method"
+                                # 0.2 s instead of 0.75 s at N = 100, FoV 60, but x* then spreads over the optimal face
+                                # and the greedy's coverage falls (81 quick scenarios, random tie-break: mean -0.021,
+                                # down to -0.124); README "LP method"
 tie_break: random               # Algorithm 1's ties after x* (the paper says no more): random (an order drawn from
                                 # the run's training seed, so the LP method is optimised profile.training_runs times)
                                 # or coordinates (lowest x, y, orientation: deterministic, but it packs the devices
