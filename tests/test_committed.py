@@ -147,6 +147,7 @@ def test_figures_time_runs_the_driver_from_an_empty_results_folder(tmp_path):
     assert (sorted(repo_store.rglob("*")) if repo_store.exists() else []) == before  # computed elsewhere
     text = "\n".join(figures_markdown(rec))
     assert "PROFILE=tiny" in text and "with the current code" in text
+    assert rec["reference"]["calls"] == 30 and f"median {rec['reference']['median_s'] * 1e3:.0f} ms" in text
     assert "not the current" in "\n".join(figures_markdown({**rec, "code_version": "0" * 16}))
     with pytest.raises(RuntimeError, match="failed"):
         time_figures("tiny", tmp_path / "figs", ("figures=[no_such_figure]",))
@@ -167,3 +168,20 @@ def test_readme_committed_table_matches_the_committed_folders():
         meta = json.loads((REPO_DIR / "data" / "committed" / fig / folder / "meta.json").read_text())
         assert meta["code_version"] == version, fig
         assert bool(current) == (version == code_version()), (fig, version, code_version())
+
+
+def test_machine_reference_is_recorded_and_rendered():
+    """The machine reference: timed (min <= median), merged as min of mins / larger median, shown in
+    ``BENCHMARKS.md``'s methods section, and said to be missing for a run that did not record it."""
+    from aiotlib.experiments.bench import machine_reference, merge_references, write_markdown
+
+    a, b = machine_reference(calls=3), {"min_s": 1e-9, "median_s": 10.0, "calls": 2, "points": 5}
+    assert 0 < a["min_s"] <= a["median_s"] and a["calls"] == 3
+    merged = merge_references(a, b)
+    assert merged == {"min_s": 1e-9, "median_s": 10.0, "calls": 5, "points": a["points"]}
+    with pytest.raises(ValueError, match="calls=0"):
+        machine_reference(calls=0)
+    data = json.loads((REPO_DIR / "BENCHMARKS.json").read_text())
+    with_ref = write_markdown({**data, "reference": {"min_s": 0.0412, "median_s": 0.0655, "calls": 30, "points": 4_000_000}})
+    assert "min 41 ms, median 66 ms over 30 calls" in with_ref and "at the start and at the end" in with_ref
+    assert "not recorded with this timing" in write_markdown({k: v for k, v in data.items() if k != "reference"})

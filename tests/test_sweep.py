@@ -198,15 +198,19 @@ def test_one_multirun_computes_several_figures_and_the_driver_only_assembles(tmp
     record = json.loads((tmp_path / bench.SWEEP_RECORD).read_text())
     assert record["sweep_dir"] == sweep_dir.relative_to(tmp_path).as_posix() and record["parts"] == n_parts
     assert record["code_version"] == code_version() and record["total_wall_s"] == 90.0
+    assert 0 < record["reference"]["min_s"] <= record["reference"]["median_s"]  # the machine reference, timed then
     text = "\n".join(bench.sweep_markdown(record))
     assert "`quick` profile: measured" in text and "1.5 min" in text and "with the current code" in text
+    assert f"min {record['reference']['min_s'] * 1e3:.0f} ms" in text and "after the sweep" in text
+    assert "not recorded with this timing" in "\n".join(bench.sweep_markdown({**record, "reference": None}))
     assert "coverage_vs_density" in text and "instantaneous_trace" in text
     assert "not the current" in "\n".join(bench.sweep_markdown({**record, "code_version": "0" * 16}))
     # after a make bench, a new record is re-rendered into BENCHMARKS.md at once, the rest kept
     (tmp_path / "BENCHMARKS.json").write_text((REPO_DIR / "BENCHMARKS.json").read_text())
     assert bench_main(["sweep-times", str(sweep_dir), "--record", "--profile", "quick", "--total-wall-s", "90"]) == 0
     rendered = (tmp_path / "BENCHMARKS.md").read_text()
-    assert text in rendered and "## Methods on the representative scenario" in rendered
+    again = json.loads((tmp_path / bench.SWEEP_RECORD).read_text())  # its machine reference timed anew
+    assert "\n".join(bench.sweep_markdown(again)) in rendered and "## Methods on the representative scenario" in rendered
     with pytest.raises(SystemExit):  # a wall time must be positive
         bench_main(["sweep-times", str(sweep_dir), "--record", "--total-wall-s", "-1"])
 

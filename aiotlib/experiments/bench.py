@@ -69,6 +69,45 @@ def timed(fn: Callable[[], Any], repeat: int) -> tuple[list[float], Any]:
     return times, result
 
 
+#: The machine reference workload: ``log1p(-exp(-r))`` (the footprints' arithmetic, eqs. 2-3) of this
+#: many doubles, timed ``REFERENCE_CALLS`` times with every timing that is recorded.
+REFERENCE_POINTS = 4_000_000
+REFERENCE_CALLS = 15
+
+
+def machine_reference(calls: int = REFERENCE_CALLS) -> dict[str, Any]:
+    """Min and median wall time (s) of a fixed numpy workload on this machine, now.
+
+    The same code on the same shared VM has run up to three times slower on one day than on
+    another; a record that carries this reference says which kind of day it was measured on. A
+    higher ``min_s`` than another record's means a slower CPU; a ``median_s`` well above its own
+    ``min_s`` means the CPU was throttled or shared during the calls.
+    """
+    if calls < 1:
+        raise ValueError(f"calls={calls} must be >= 1")
+    r = np.linspace(0.01, 3.0, REFERENCE_POINTS)
+    t, _ = timed(lambda: np.log1p(-np.exp(-r)), calls)
+    return {"min_s": min(t), "median_s": statistics.median(t), "calls": calls, "points": REFERENCE_POINTS}
+
+
+def merge_references(*refs: dict[str, Any]) -> dict[str, Any]:
+    """One reference from several taken in the same run (before and after it): the min of the mins,
+    the larger median, the calls added."""
+    return {"min_s": min(r["min_s"] for r in refs), "median_s": max(r["median_s"] for r in refs),
+            "calls": sum(r["calls"] for r in refs), "points": refs[0]["points"]}
+
+
+def reference_line(ref: dict[str, Any] | None) -> str:
+    """The sentence of ``BENCHMARKS.md`` that gives a record's machine reference."""
+    if ref is None:
+        return ("Machine reference: not recorded with this timing (a record older than the reference), so "
+                "it cannot be told whether the VM was slow that day.")
+    return (f"Machine reference, timed with this record: `log1p(-exp(-r))` of {ref['points']:,} doubles, "
+            f"min {ref['min_s'] * 1e3:.0f} ms, median {ref['median_s'] * 1e3:.0f} ms over {ref['calls']} calls "
+            "(compare it between records before comparing their times; a median well above the min: the "
+            "CPU was throttled or shared).")
+
+
 def dense_reference(layout: Layout, counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray:
     """EffCov per window from a dense P x N matrix of log(1 - p): the simple baseline."""
     axis = grid.axis_m()
@@ -187,6 +226,8 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         "`decay_greedy` is this project's method (not in the paper).",
         "",
+        reference_line(data.get("reference")) + " It was timed at the start and at the end of the run.",
+        "",
         "| method | ours (s) | paper (s) | paper / ours | where the time goes (s) |",
         "|---|---|---|---|---|",
     ]
@@ -269,6 +310,8 @@ def figures_markdown(record: dict[str, Any]) -> list[str]:
         f"Every figure, table and notebook of the `{record['profile']}` profile from an empty results folder "
         f"(nothing cached), one process: **{record['wall_s'] / 60:.1f} min** wall.",
         "",
+        reference_line(record.get("reference")),
+        "",
         code_line(record.get("code_version"), "Measured", "`make bench-figures`"),
     ]
     return lines
@@ -281,6 +324,7 @@ def time_figures(profile: str, figures_dir: Path | None = None, overrides: tuple
     import subprocess
     import tempfile
 
+    reference = machine_reference()
     with tempfile.TemporaryDirectory(prefix="aiot-figures-time-") as tmp:
         out = Path(tmp) / "figures" if figures_dir is None else figures_dir
         cmd = [sys.executable, "-m", "aiotlib.experiments.run_figures", f"profile={profile}",
@@ -290,7 +334,8 @@ def time_figures(profile: str, figures_dir: Path | None = None, overrides: tuple
         wall = time.perf_counter() - t0
     if done.returncode != 0:
         raise RuntimeError(f"run_figures profile={profile} failed (exit {done.returncode}); nothing recorded")
-    return {"profile": profile, "wall_s": wall, "code_version": code_version(), "overrides": list(overrides)}
+    return {"profile": profile, "wall_s": wall, "code_version": code_version(), "overrides": list(overrides),
+            "reference": merge_references(reference, machine_reference())}
 
 
 def figures_time_main(argv: list[str]) -> int:
@@ -328,8 +373,9 @@ def sweep_markdown(record: dict[str, Any]) -> list[str]:
     for figure, seconds in sorted(record["sum_by_figure_s"].items(), key=lambda kv: -kv[1]):
         wall = f"{walls[figure] / 60:.1f}" if figure in walls else "—"
         lines.append(f"| {figure} | {wall} | {seconds / 60:.1f} |")
-    lines += ["", code_line(record.get("code_version"), "Measured",
-                            "the sweep and `bench sweep-times DIR --record`")]
+    lines += ["", reference_line(record.get("reference")) + (" It was timed when the record was kept, after the sweep."
+                                                             if record.get("reference") else ""),
+              "", code_line(record.get("code_version"), "Measured", "the sweep and `bench sweep-times DIR --record`")]
     return lines
 
 
@@ -423,16 +469,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
                         help="kernel grid spacings h in metres")
     args = parser.parse_args(argv)
+    before = machine_reference()
     sim, _ = timed(lambda: operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000,
                                                 derive_rng(0, "bench", "sim")), args.repeat)
     kernel = kernel_cases(args.repeat, sorted(args.resolutions))
     methods, _ = method_cases(args.repeat)
+    reference = merge_references(before, machine_reference())
     import os
 
     data = {
         "machine": {"machine": platform.machine(), "processor": cpu_model(), "cores": os.cpu_count(),
                     "python": platform.python_version(), "numpy": np.__version__,
                     "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS", "OpenBLAS default (all cores)")},
+        "reference": reference,
         "simulator_median_s": statistics.median(sim),
         "kernel": kernel,
         "methods": methods,
@@ -505,7 +554,8 @@ def sweep_times_main(argv: list[str]) -> int:
         if sweep_dir.is_relative_to(REPO_DIR.resolve()):  # no path of this machine in the record
             sweep_dir = sweep_dir.relative_to(REPO_DIR.resolve())
         record = {**summary, "sweep_dir": sweep_dir.as_posix(), "profile": args.profile,
-                  "code_version": code_version(), "total_wall_s": args.total_wall_s, "command": args.command}
+                  "code_version": code_version(), "total_wall_s": args.total_wall_s, "command": args.command,
+                  "reference": machine_reference()}
         print(keep_record(SWEEP_RECORD, record))
     return 0
 
