@@ -185,3 +185,13 @@ def test_machine_reference_is_recorded_and_rendered():
     with_ref = write_markdown({**data, "reference": {"min_s": 0.0412, "median_s": 0.0655, "calls": 30, "points": 4_000_000}})
     assert "min 41 ms, median 66 ms over 30 calls" in with_ref and "at the start and at the end" in with_ref
     assert "not recorded with this timing" in write_markdown({k: v for k, v in data.items() if k != "reference"})
+
+
+def test_bench_reference_command_prints_one_json_line(capsys):
+    from aiotlib.experiments.bench import main as bench_main
+
+    assert bench_main(["reference", "--calls", "2"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["calls"] == 2 and 0 < out["min_s"] <= out["median_s"]
+    with pytest.raises(SystemExit):
+        bench_main(["reference", "--calls", "0"])

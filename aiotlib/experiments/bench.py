@@ -459,12 +459,15 @@ def main(argv: list[str] | None = None) -> int:
         return sweep_times_main(argv[1:])
     if argv[:1] == ["figures-time"]:
         return figures_time_main(argv[1:])
+    if argv[:1] == ["reference"]:
+        return reference_main(argv[1:])
     parser = argparse.ArgumentParser(
         prog="python -m aiotlib.experiments.bench",
         description="The benchmark suite (make bench): kernel, energy simulator and methods -> BENCHMARKS.md/json.",
         epilog="other commands (each with its own --help): estimate (make bench-paper: a profile's sweep time "
                "from a timed fraction), sweep-times DIR (a multirun's recorded part times; --record keeps them), "
-               "figures-time (make bench-figures: the quick profile's make figures from empty)")
+               "figures-time (make bench-figures: the quick profile's make figures from empty), "
+               "reference (the machine reference alone, a few seconds: is the VM slow today?)")
     parser.add_argument("--repeat", type=int, default=3, help="timed calls per case (median reported)")
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
                         help="kernel grid spacings h in metres")
@@ -491,6 +494,18 @@ def main(argv: list[str] | None = None) -> int:
     text = write_markdown(data)
     atomic_write_text(REPO_DIR / "BENCHMARKS.md", text)
     print(text)
+    return 0
+
+
+def reference_main(argv: list[str]) -> int:
+    """``bench reference [--calls C]``: time the machine reference alone and print it as one JSON line
+    (records nothing): before a long timing or sweep, compare it with the one in ``BENCHMARKS.md``."""
+    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench reference")
+    parser.add_argument("--calls", type=int, default=REFERENCE_CALLS, help="timed calls (min and median reported)")
+    args = parser.parse_args(argv)
+    if args.calls < 1:
+        parser.error(f"--calls={args.calls} must be >= 1")
+    print(json.dumps(machine_reference(args.calls)))
     return 0
 
 
