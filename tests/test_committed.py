@@ -148,6 +148,7 @@ def test_figures_time_runs_the_driver_from_an_empty_results_folder(tmp_path):
     text = "\n".join(figures_markdown(rec))
     assert "PROFILE=tiny" in text and "with the current code" in text
     assert rec["reference"]["calls"] == 30 and f"median {rec['reference']['median_s'] * 1e3:.0f} ms" in text
+    assert "before and after the run" in text
     assert "not the current" in "\n".join(figures_markdown({**rec, "code_version": "0" * 16}))
     with pytest.raises(RuntimeError, match="failed"):
         time_figures("tiny", tmp_path / "figs", ("figures=[no_such_figure]",))
@@ -184,7 +185,8 @@ def test_machine_reference_is_recorded_and_rendered():
     data = json.loads((REPO_DIR / "BENCHMARKS.json").read_text())
     with_ref = write_markdown({**data, "reference": {"min_s": 0.0412, "median_s": 0.0655, "calls": 30, "points": 4_000_000}})
     assert "min 41 ms, median 66 ms over 30 calls" in with_ref and "at the start and at the end" in with_ref
-    assert "not recorded with this timing" in write_markdown({k: v for k, v in data.items() if k != "reference"})
+    without = write_markdown({k: v for k, v in data.items() if k != "reference"})
+    assert "not recorded with this timing" in without and "at the start and at the end" not in without
 
 
 def test_bench_reference_command_prints_one_json_line(capsys):

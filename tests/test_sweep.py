@@ -202,7 +202,8 @@ def test_one_multirun_computes_several_figures_and_the_driver_only_assembles(tmp
     text = "\n".join(bench.sweep_markdown(record))
     assert "`quick` profile: measured" in text and "1.5 min" in text and "with the current code" in text
     assert f"min {record['reference']['min_s'] * 1e3:.0f} ms" in text and "after the sweep" in text
-    assert "not recorded with this timing" in "\n".join(bench.sweep_markdown({**record, "reference": None}))
+    older = "\n".join(bench.sweep_markdown({**record, "reference": None}))
+    assert "not recorded with this timing" in older and "after the sweep" not in older
     assert "coverage_vs_density" in text and "instantaneous_trace" in text
     assert "not the current" in "\n".join(bench.sweep_markdown({**record, "code_version": "0" * 16}))
     # after a make bench, a new record is re-rendered into BENCHMARKS.md at once, the rest kept

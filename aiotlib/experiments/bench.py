@@ -97,15 +97,16 @@ def merge_references(*refs: dict[str, Any]) -> dict[str, Any]:
             "calls": sum(r["calls"] for r in refs), "points": refs[0]["points"]}
 
 
-def reference_line(ref: dict[str, Any] | None) -> str:
-    """The sentence of ``BENCHMARKS.md`` that gives a record's machine reference."""
+def reference_line(ref: dict[str, Any] | None, when: str) -> str:
+    """The sentence of ``BENCHMARKS.md`` that gives a record's machine reference (``when``: the
+    sentence saying when it was timed, given only where it was)."""
     if ref is None:
         return ("Machine reference: not recorded with this timing (a record older than the reference), so "
                 "it cannot be told whether the VM was slow that day.")
     return (f"Machine reference, timed with this record: `log1p(-exp(-r))` of {ref['points']:,} doubles, "
             f"min {ref['min_s'] * 1e3:.0f} ms, median {ref['median_s'] * 1e3:.0f} ms over {ref['calls']} calls "
             "(compare it between records before comparing their times; a median well above the min: the "
-            "CPU was throttled or shared).")
+            f"CPU was throttled or shared). {when}")
 
 
 def dense_reference(layout: Layout, counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray:
@@ -226,7 +227,7 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         "`decay_greedy` is this project's method (not in the paper).",
         "",
-        reference_line(data.get("reference")) + " It was timed at the start and at the end of the run.",
+        reference_line(data.get("reference"), "It was timed at the start and at the end of the run."),
         "",
         "| method | ours (s) | paper (s) | paper / ours | where the time goes (s) |",
         "|---|---|---|---|---|",
@@ -310,7 +311,7 @@ def figures_markdown(record: dict[str, Any]) -> list[str]:
         f"Every figure, table and notebook of the `{record['profile']}` profile from an empty results folder "
         f"(nothing cached), one process: **{record['wall_s'] / 60:.1f} min** wall.",
         "",
-        reference_line(record.get("reference")),
+        reference_line(record.get("reference"), "It was timed before and after the run."),
         "",
         code_line(record.get("code_version"), "Measured", "`make bench-figures`"),
     ]
@@ -373,8 +374,7 @@ def sweep_markdown(record: dict[str, Any]) -> list[str]:
     for figure, seconds in sorted(record["sum_by_figure_s"].items(), key=lambda kv: -kv[1]):
         wall = f"{walls[figure] / 60:.1f}" if figure in walls else "—"
         lines.append(f"| {figure} | {wall} | {seconds / 60:.1f} |")
-    lines += ["", reference_line(record.get("reference")) + (" It was timed when the record was kept, after the sweep."
-                                                             if record.get("reference") else ""),
+    lines += ["", reference_line(record.get("reference"), "It was timed when the record was kept, after the sweep."),
               "", code_line(record.get("code_version"), "Measured", "the sweep and `bench sweep-times DIR --record`")]
     return lines
 
@@ -503,9 +503,11 @@ def reference_main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench reference")
     parser.add_argument("--calls", type=int, default=REFERENCE_CALLS, help="timed calls (min and median reported)")
     args = parser.parse_args(argv)
-    if args.calls < 1:
-        parser.error(f"--calls={args.calls} must be >= 1")
-    print(json.dumps(machine_reference(args.calls)))
+    try:
+        reference = machine_reference(args.calls)
+    except ValueError as exc:  # calls < 1
+        parser.error(f"--{exc}")
+    print(json.dumps(reference))
     return 0
 
 
