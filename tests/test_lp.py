@@ -126,6 +126,29 @@ def test_coverage_matrix_matches_in_sector():
     assert make_candidates(4.0, 1.0, 360.0, None).size == 16  # one orientation at 360 deg
 
 
+@pytest.mark.parametrize("fov, spacing, h", [(60.0, 1.0, 0.25), (90.0, 0.8, 0.2), (180.0, 2.0, 0.4), (360.0, 1.0, 0.5)])
+def test_batched_coverage_matrix_is_each_candidates_own_box(fov, spacing, h, monkeypatch):
+    """The batched matrix (boxes padded to a batch's largest, several batches per orientation, the
+    candidates in any order) equals a sector test of every point for every candidate, as canonical CSC."""
+    import aiotlib.methods.lp as lp_module
+
+    sensor = Sensor(fov, 1.5, 1.0)
+    grid = EvaluationGrid(8.0, h)
+    cands = make_candidates(8.0, spacing, fov, None)
+    cands = cands.permuted(np.random.default_rng(0).permutation(cands.size))  # orientations interleaved
+    monkeypatch.setattr(lp_module, "COVERAGE_BATCH_POINTS", 500)  # a few candidates per batch
+    a = coverage_matrix(cands, sensor, grid)
+    assert a.has_canonical_format and a.dtype == np.uint8 and a.shape == (grid.n_points, cands.size)
+    px, py = np.meshgrid(grid.axis_m(), grid.axis_m())
+    expect = np.stack([in_sector(px - cands.x_m[m], py - cands.y_m[m], cands.orientation_deg[m], sensor).ravel()
+                       for m in range(cands.size)], axis=1)
+    np.testing.assert_array_equal(a.toarray().astype(bool), expect)
+    monkeypatch.setattr(lp_module, "COVERAGE_BATCH_POINTS", 2**20)  # one batch per orientation: the same arrays
+    b = coverage_matrix(cands, sensor, grid)
+    for key in ("indptr", "indices", "data"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key))
+
+
 def test_selection_does_not_depend_on_candidate_order():
     sensor = Sensor(90.0, 1.5, 1.0)
     grid = EvaluationGrid(6.0, 0.5)
@@ -234,6 +257,9 @@ def test_exact_milp_option_reports_gap_and_is_not_worse_than_greedy():
     assert exact.milp is not None and exact.milp.gap >= 0
     assert exact.greedy_objective >= greedy.greedy_objective - 1e-12
     assert exact.milp.dual_bound >= exact.milp.objective - 1e-9
+    # the exact MILP breaks no ties: it needs no generator, and gives the same selection without one
+    alone = optimize_lp(scenario, method, None)
+    np.testing.assert_array_equal(alone.deployment.x_m, exact.deployment.x_m)
 
 
 def test_cli_optimize_lp(tmp_path):

@@ -89,29 +89,46 @@ def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg:
     )
 
 
+#: Most points (candidates x points of their padded sector box) one batch of :func:`coverage_matrix` tests.
+COVERAGE_BATCH_POINTS = 2**20
+
+
 def coverage_matrix(cands: Candidates, sensor: Sensor, grid: EvaluationGrid) -> sp.csc_array:
     """Binary ``a_{i,m}`` (P x M, CSC, uint8): candidate ``m`` senses grid point ``i`` (row-major index).
 
-    Work is proportional to the sum over candidates of their sector bounding boxes (<= O(P M)).
+    Only each candidate's sector bounding box is tested (work <= O(P M), about M times the points
+    of a box). The candidates of one orientation are tested together, in batches of at most
+    ``COVERAGE_BATCH_POINTS`` box points: each box padded to the batch's largest and the padding
+    masked off, so a candidate's entries are exactly those of its own box (row indices ascending).
     """
     n = grid.n_side
     h = grid.resolution_m
-    indices: list[np.ndarray] = []
+    iy0, iy1, ix0, ix1 = device_boxes(cands.x_m, cands.y_m, cands.orientation_deg, sensor, grid).T
     counts = np.zeros(cands.size, dtype=np.int64)
-    boxes = device_boxes(cands.x_m, cands.y_m, cands.orientation_deg, sensor, grid)
-    for m in range(cands.size):
-        x, y, o = float(cands.x_m[m]), float(cands.y_m[m]), float(cands.orientation_deg[m])
-        iy0, iy1, ix0, ix1 = (int(v) for v in boxes[m])
-        dx = ((np.arange(ix0, ix1) + 0.5) * h - x)[None, :]
-        dy = ((np.arange(iy0, iy1) + 0.5) * h - y)[:, None]
-        ry, rx = np.nonzero(in_sector(dx, dy, o, sensor))
-        idx = (ry + iy0) * n + (rx + ix0)
-        indices.append(idx)
-        counts[m] = idx.size
+    batches = []  # (candidates, hit's candidate within the batch, hits per candidate, hit rows)
+    for o in np.unique(cands.orientation_deg):
+        group = np.flatnonzero(cands.orientation_deg == o)
+        by, bx = int((iy1 - iy0)[group].max()), int((ix1 - ix0)[group].max())
+        step = max(1, COVERAGE_BATCH_POINTS // max(1, by * bx))
+        for s in range(0, group.size, step):
+            g = group[s : s + step]
+            ry = iy0[g, None] + np.arange(by)  # (K, by): each box's grid rows, padded to the largest
+            rx = ix0[g, None] + np.arange(bx)  # (K, bx): its grid columns
+            dy = ((ry + 0.5) * h - cands.y_m[g, None])[:, :, None]
+            dx = ((rx + 0.5) * h - cands.x_m[g, None])[:, None, :]
+            inside = in_sector(dx, dy, float(o), sensor)
+            inside &= (ry < iy1[g, None])[:, :, None]  # the padding is not the box
+            inside &= (rx < ix1[g, None])[:, None, :]
+            k, jy, jx = np.nonzero(inside)  # candidate by candidate, each row-major
+            per = np.bincount(k, minlength=g.size)
+            counts[g] = per
+            batches.append((g, k, per, (ry[k, jy] * n + rx[k, jx]).astype(np.int32)))
     indptr = np.concatenate(([0], np.cumsum(counts)))
-    rows = np.concatenate(indices) if indices else np.zeros(0, dtype=np.int64)
-    data = np.ones(rows.size, dtype=np.uint8)
-    return sp.csc_array((data, rows.astype(np.int32), indptr), shape=(grid.n_points, cands.size))
+    indices = np.empty(int(indptr[-1]), dtype=np.int32)
+    for g, k, per, rows in batches:  # each hit at its column's start plus its rank within the column
+        first = np.cumsum(per) - per
+        indices[indptr[g][k] + np.arange(k.size) - first[k]] = rows
+    return sp.csc_array((np.ones(indices.size, dtype=np.uint8), indices, indptr), shape=(grid.n_points, cands.size))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -440,8 +457,11 @@ def optimize_lp(scenario: ScenarioConfig, method: LPMethodConfig, rng: np.random
     ``rng`` draws Algorithm 1's second tie-break key where ``method.tie_break`` is ``random`` (the
     default); with ``coordinates`` it is unused and the method is deterministic.
     """
-    if method.tie_break == "random" and rng is None:
-        raise ConfigError("method.tie_break=random draws from the method's generator; pass one (or use coordinates)")
+    ties = None  # the generator of Algorithm 1's second key (the exact MILP has no ties to break)
+    if method.tie_break == "random" and not method.exact_milp:
+        if rng is None:
+            raise ConfigError("method.tie_break=random draws from the method's generator; pass one (or use coordinates)")
+        ties = rng
     times: dict[str, float] = {}
     t0 = time.perf_counter()
     cands, model = build_model(scenario, method)
@@ -455,7 +475,6 @@ def optimize_lp(scenario: ScenarioConfig, method: LPMethodConfig, rng: np.random
         selected = milp_result.selected
         times["milp_s"] = milp_result.runtime_s
     else:
-        ties = rng if method.tie_break == "random" else None
         selected = greedy_select(model, tie_keys(cands, relax.x, ties), lazy=True)
         times["greedy_s"] = time.perf_counter() - t1
     objective = model.coverage_of(selected)
