@@ -167,13 +167,12 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
             st = METHOD_STYLE.get(name, {"label": name, "color": None})
             r = c.episode_return.to_numpy(dtype=float)
             bx.plot(c.elapsed_s, r, color=st["color"], alpha=0.2, linewidth=0.5)
-            bx.plot(c.elapsed_s, smooth(r, smoothing), color=st["color"], label=st["label"])
             conv = df[(df.kind == "runtime") & (df.method == name) & (df.repeat == 0)].iloc[0]
-            if conv.convergence_episode >= 0:
+            label = st["label"]
+            if conv.convergence_episode >= 0:  # the episode in the legend, where it hides no curve
                 bx.axvline(conv.convergence_time_s, color=st["color"], linestyle=":", linewidth=0.8)
-                bx.annotate(f"eq. (16): ep. {int(conv.convergence_episode)}", (conv.convergence_time_s, r.min()),
-                            rotation=90, fontsize=RC["legend.fontsize"] - 1.5, color=st["color"], va="bottom",
-                            ha="right")
+                label += f" (dotted: eq. (16), ep. {int(conv.convergence_episode)})"
+            bx.plot(c.elapsed_s, smooth(r, smoothing), color=st["color"], label=label)
         bx.set_xlabel("Wall time since start (s), including the starting method")
         bx.set_ylabel(r"Episode return $\sum_w \gamma^w r_w$")
         bx.legend(frameon=False, loc="lower right")
