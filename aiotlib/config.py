@@ -561,11 +561,17 @@ def config_hash(obj: Any) -> str:
 
 #: Modules that only present results (plots, tables from cached results, drivers, benchmarks):
 #: they cannot change a number of a results table, so editing them does not invalidate the cache
-#: (the driver re-executes every notebook, so plots always use the current code).
+#: (the driver re-executes every notebook, so plots always use the current code). A name ending in
+#: ``/`` is a whole package: ``plotting/`` holds the journal style and every figure's ``plot``.
 PRESENTATION_MODULES = frozenset({
-    "plotting.py", "__main__.py", "experiments/claims.py", "experiments/paper_tables.py",
+    "plotting/", "__main__.py", "experiments/claims.py", "experiments/paper_tables.py",
     "experiments/run_figures.py", "experiments/sweep.py", "experiments/bench.py",
 })
+
+
+def is_presentation_module(relative_path: str) -> bool:
+    """Whether a module (its path below the package, ``/``-separated) is in ``PRESENTATION_MODULES``."""
+    return any(relative_path == m or (m.endswith("/") and relative_path.startswith(m)) for m in PRESENTATION_MODULES)
 
 
 @functools.lru_cache(maxsize=1)
@@ -577,9 +583,10 @@ def code_version(package_dir: Path = PACKAGE_DIR) -> str:
     """
     h = hashlib.sha256()
     for path in sorted(package_dir.rglob("*.py")):
-        if path.relative_to(package_dir).as_posix() in PRESENTATION_MODULES:
+        rel = path.relative_to(package_dir).as_posix()
+        if is_presentation_module(rel):
             continue
-        h.update(path.relative_to(package_dir).as_posix().encode())
+        h.update(rel.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
 

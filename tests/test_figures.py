@@ -1,5 +1,6 @@
 """The figure pipeline end to end under the tiny profile: cache, resume, notebook, files."""
 
+import ast
 import json
 
 import pandas as pd
@@ -68,6 +69,9 @@ def test_driver_executes_notebook_and_writes_figures(paths, tmp_path):
     errors = [o for c in executed["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])
               if o.get("output_type") == "error"]
     assert not errors
+    warned = ["".join(o["text"]) for c in executed["cells"] if c["cell_type"] == "code" for o in c.get("outputs", [])
+              if o.get("name") == "stderr" and "Warning" in "".join(o["text"])]
+    assert not warned  # e.g. tqdm.auto's "IProgress not found" without ipywidgets
     png = (fig_dir / "coverage_vs_density.png").read_bytes()
     # same config, same pixels: a second run reproduces the PNG byte for byte
     run(["profile=tiny", *paths, *only])
@@ -98,17 +102,80 @@ def test_code_version_ignores_presentation_modules(tmp_path):
 
     code_version = cached.__wrapped__  # the uncached hash (the library computes it once per process)
     pkg = tmp_path / "pkg"
-    (pkg / "model").mkdir(parents=True)
-    (pkg / "experiments").mkdir()
+    for sub in ("model", "experiments", "plotting"):
+        (pkg / sub).mkdir(parents=True)
     (pkg / "model" / "energy.py").write_text("x = 1\n")
-    (pkg / "plotting.py").write_text("style = 1\n")
+    (pkg / "plotting" / "__init__.py").write_text("style = 1\n")
+    (pkg / "plotting" / "coverage_vs_density.py").write_text("look = 1\n")
     (pkg / "experiments" / "claims.py").write_text("rule = 1\n")
+    (pkg / "plotting_helpers.py").write_text("y = 1\n")  # not in the plotting/ package: computing code
     before = code_version(pkg)
-    (pkg / "plotting.py").write_text("style = 2\n")
+    (pkg / "plotting" / "__init__.py").write_text("style = 2\n")
+    (pkg / "plotting" / "coverage_vs_density.py").write_text("look = 2\n")
     (pkg / "experiments" / "claims.py").write_text("rule = 2\n")
     assert code_version(pkg) == before
+    (pkg / "plotting_helpers.py").write_text("y = 2\n")
+    after_helper = code_version(pkg)
+    assert after_helper != before
     (pkg / "model" / "energy.py").write_text("x = 2\n")
-    assert code_version(pkg) != before
+    assert code_version(pkg) not in (before, after_helper)
+
+
+def _presentation_imports(tree: ast.AST, is_presentation) -> list[tuple[int, str | None, str]]:
+    """(line, enclosing function or None, module) of every import of a presentation module."""
+    def target(name: str) -> bool:
+        rel = name.removeprefix("aiotlib").lstrip(".").replace(".", "/")
+        return name.startswith("aiotlib") and any(is_presentation(c) for c in (f"{rel}.py", f"{rel}/"))
+
+    found = []
+
+    def visit(node: ast.AST, func: str | None) -> None:
+        for child in ast.iter_child_nodes(node):
+            inner = child.name if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)) else func
+            if isinstance(child, ast.ImportFrom) and child.module:
+                names = [child.module, *(f"{child.module}.{a.name}" for a in child.names)]
+            elif isinstance(child, ast.Import):
+                names = [a.name for a in child.names]
+            else:
+                names = []
+            found.extend([(child.lineno, func, n) for n in names if target(n)][:1])
+            visit(child, inner)
+
+    visit(tree, None)
+    return found
+
+
+def test_computing_modules_do_not_import_presentation_code():
+    """The code version leaves ``PRESENTATION_MODULES`` out, so no module it hashes may compute with
+    them: the only import of one from hashed code is the lazy one in ``save`` (writing a figure)."""
+    from aiotlib.config import PACKAGE_DIR, is_presentation_module
+
+    found = {}
+    for path in sorted(PACKAGE_DIR.rglob("*.py")):
+        rel = path.relative_to(PACKAGE_DIR).as_posix()
+        if not is_presentation_module(rel):
+            hits = _presentation_imports(ast.parse(path.read_text()), is_presentation_module)
+            if hits:
+                found[rel] = hits
+    assert {rel: [(func, mod) for _, func, mod in hits] for rel, hits in found.items()} == {
+        "experiments/common.py": [("save", "aiotlib.plotting")]}
+    # the checker itself finds a module-level import and one inside a function
+    probe = ast.parse("from aiotlib.plotting import RC\ndef f():\n    from aiotlib.experiments import claims\n")
+    assert [(f, m) for _, f, m in _presentation_imports(probe, is_presentation_module)] == [
+        (None, "aiotlib.plotting"), ("f", "aiotlib.experiments.claims")]
+
+
+def test_every_figure_module_plots_from_the_plotting_package():
+    """Each figure's ``plot`` is its ``aiotlib.plotting.<FIGURE>.plot`` (presentation code)."""
+    import importlib
+
+    from aiotlib.experiments.run_figures import FIGURES
+
+    assert len(FIGURES) == 6
+    for name, experiment in FIGURES.items():
+        view = importlib.import_module(f"aiotlib.plotting.{name}")
+        assert experiment.FIGURE == name and callable(view.plot)
+        assert experiment.plot.__qualname__ == "experiment_api.<locals>.bound_plot"
 
 
 def test_overlapping_tick_labels_are_thinned():

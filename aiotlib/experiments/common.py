@@ -7,10 +7,11 @@ A figure module (``coverage_vs_density``, ``min_density``, ...) defines
 * ``validate(cfg)``: fail early, naming the parameter,
 * ``part_params(cfg) -> dict[part_id, tuple]`` and ``compute_part(cfg, *params) -> DataFrame``:
   the sweep, one independent, atomically written unit of work per part,
-* ``plot(df, cfg)``: a matplotlib Figure,
 
-and gets ``results_store``, ``load_or_compute`` and ``save`` from :func:`experiment_api`. The
-sweep engine (:mod:`aiotlib.experiments.sweep`) computes any subset of the parts in other processes
+and gets ``results_store``, ``load_or_compute``, ``save`` and ``plot`` from :func:`experiment_api`.
+``plot(df, cfg)`` (a matplotlib Figure) is defined in ``aiotlib/plotting/<FIGURE>.py``: presentation
+code, outside the code version, so a figure's look can change without a recompute. The sweep
+engine (:mod:`aiotlib.experiments.sweep`) computes any subset of the parts in other processes
 (Hydra multirun with the basic, joblib or submitit launcher); ``load_or_compute`` then only
 assembles them.
 """
@@ -162,12 +163,15 @@ def save(module: ModuleType, fig, cfg: DictConfig, extra: dict[str, Any] | None 
 
 
 def experiment_api(module_name: str) -> tuple:
-    """``results_store``, ``load_or_compute`` and ``save`` bound to the module ``module_name``.
+    """``results_store``, ``load_or_compute``, ``save`` and ``plot`` bound to the module ``module_name``.
 
-    Usage at the bottom of a figure module::
+    ``plot(df, cfg)`` is the figure's ``aiotlib.plotting.<FIGURE>.plot``: the look of a figure is
+    presentation code, left out of :func:`~aiotlib.config.code_version`, so restyling a figure never
+    makes its results stale. Usage at the bottom of a figure module::
 
-        results_store, load_or_compute, save = experiment_api(__name__)
+        results_store, load_or_compute, save, plot = experiment_api(__name__)
     """
+    import importlib
     import sys
 
     def _module() -> ModuleType:
@@ -183,7 +187,11 @@ def experiment_api(module_name: str) -> tuple:
     def bound_save(fig, cfg: DictConfig, extra: dict[str, Any] | None = None) -> list:
         return save(_module(), fig, cfg, extra)
 
+    def bound_plot(df: pd.DataFrame, cfg: DictConfig):
+        return importlib.import_module(f"aiotlib.plotting.{_module().FIGURE}").plot(df, cfg)
+
     bound_store.__doc__ = results_store.__doc__
     bound_load.__doc__ = load_or_compute.__doc__
     bound_save.__doc__ = save.__doc__
-    return bound_store, bound_load, bound_save
+    bound_plot.__doc__ = f"The figure as a matplotlib Figure: ``aiotlib.plotting.<FIGURE>.plot`` (here {module_name}'s)."
+    return bound_store, bound_load, bound_save, bound_plot

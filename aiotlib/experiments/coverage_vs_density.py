@@ -75,19 +75,4 @@ def summarise(df: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
-def plot(df: pd.DataFrame, cfg: DictConfig):
-    """The 3 x 3 figure (columns FoV, rows f_max) as a matplotlib Figure."""
-    from aiotlib.plotting import plot_density_panels
-
-    fig_cfg = cfg.figure_configs[FIGURE]
-    return plot_density_panels(
-        summarise(df),
-        fovs=[float(v) for v in fig_cfg.fov_deg],
-        f_maxs=[float(v) for v in fig_cfg.f_max],
-        methods=list(fig_cfg.methods),
-        ylabel="Mean effective coverage",
-        caption_note=f"profile {cfg.profile.name}: {cfg.profile.mc_runs} runs, h = {cfg.profile.resolution_m} m",
-    )
-
-
-results_store, load_or_compute, save = experiment_api(__name__)
+results_store, load_or_compute, save, plot = experiment_api(__name__)

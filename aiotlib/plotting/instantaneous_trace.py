@@ -1,0 +1,52 @@
+"""The instantaneous-coverage trace Cov(t) of one run, one panel per method.
+
+Presentation code: it reads the table of :mod:`aiotlib.experiments.instantaneous_trace` and is left out of
+:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
+result stale.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+from omegaconf import DictConfig
+
+from aiotlib.experiments.instantaneous_trace import FIGURE
+
+
+def plot(df: pd.DataFrame, cfg: DictConfig):
+    """``Cov(t)`` of run ``plot_run``: one panel per method (shared axes), its mean over the stretch dashed."""
+    import matplotlib.pyplot as plt
+
+    from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, RC, journal_style
+
+    fig_cfg = cfg.figure_configs[FIGURE]
+    run = int(fig_cfg.plot_run)
+    start = float(fig_cfg.start_s)
+    methods = [m for m in fig_cfg.methods if not df[(df.method == m) & (df.run == run)].empty]
+    shown = df[(df.run == run) & df.method.isin(methods)]
+    top = float(shown.coverage.max()) if len(shown) else 1.0
+    with journal_style():
+        fig, axes = plt.subplots(len(methods), 1, sharex=True, sharey=True, squeeze=False,
+                                 figsize=(COLUMN_WIDTH_IN, 0.5 + 0.78 * len(methods)))
+        for ax, name in zip(axes[:, 0], methods):
+            d = shown[shown.method == name].sort_values("tti")
+            st = METHOD_STYLE.get(name, {"label": name, "color": None})
+            ax.plot((d.t_s - start) * 1e3, d.coverage, color=st["color"], linewidth=0.7, drawstyle="steps-post")
+            mean = float(d.coverage.mean())
+            ax.axhline(mean, color="black", linestyle="--", linewidth=0.6)
+            ax.text(0.01, 0.95, st["label"], transform=ax.transAxes, ha="left", va="top", fontsize=RC["legend.fontsize"],
+                    bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.8, "alpha": 0.85})
+            ax.text(0.99, 0.95, f"mean {mean:.4f}, peak {float(d.coverage.max()):.4f}", transform=ax.transAxes,
+                    ha="right", va="top", fontsize=RC["legend.fontsize"] - 0.5,
+                    bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.8, "alpha": 0.85})
+            ax.set_ylim(0, top * 1.45)
+            ax.tick_params(length=2)
+        axes[-1, 0].set_xlim(0, float(fig_cfg.duration_s) * 1e3)
+        axes[-1, 0].set_xlabel(f"Time since t = {start:g} s (ms); TTI = 1 ms")
+        fig.supylabel(r"Instantaneous coverage Cov($t$)", fontsize=RC["axes.labelsize"], x=0.01)
+        fig.text(0.995, 0.003, f"{cfg.profile.name} profile, run {run} of {cfg.profile.mc_runs}, h = "
+                 f"{cfg.profile.resolution_m} m; N = {int(fig_cfg.n_devices)}, FoV {float(fig_cfg.fov_deg):g}°, "
+                 f"$f_{{\\max}}$ = {float(fig_cfg.f_max):g}; dashed: mean",
+                 ha="right", va="bottom", fontsize=5.5, color="0.35")
+        fig.tight_layout(pad=0.3, rect=(0.02, 0.025, 1, 1), h_pad=0.3)
+    return fig

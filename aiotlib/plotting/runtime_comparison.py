@@ -1,0 +1,69 @@
+"""Runtime per method beside the paper's, and the learning curves of RL and LP+RL.
+
+Presentation code: it reads the table of :mod:`aiotlib.experiments.runtime_comparison` and is left out of
+:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
+result stale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from aiotlib.experiments.runtime_comparison import FIGURE, LEARNING, METHOD_SETTINGS_LABEL, summarise
+
+
+def plot(df: pd.DataFrame, cfg: DictConfig):
+    """(a) runtime per method, ours and the paper's (log scale); (b) RL and LP+RL learning curves."""
+    import matplotlib.pyplot as plt
+
+    from aiotlib.methods.rl import smooth
+    from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, RC, journal_style
+
+    summary = summarise(df, cfg)
+    smoothing = int(cfg.methods.rl.smoothing_window) if "rl" in cfg.methods else 16
+    with journal_style():
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH_IN, 0.62 * COLUMN_WIDTH_IN),
+                                     gridspec_kw={"width_ratios": [1.0, 1.25]})
+        x = np.arange(len(summary))
+        ours = summary.median_s.to_numpy()
+        err = np.vstack([ours - summary.min_s.to_numpy(), summary.max_s.to_numpy() - ours])
+        colours = [METHOD_STYLE.get(m, {}).get("color", "0.5") for m in summary.method]
+        ax.bar(x - 0.2, ours, 0.38, yerr=err, color=colours, edgecolor="black", linewidth=0.4, capsize=1.5,
+               error_kw={"linewidth": 0.6}, label="ours (this machine)")
+        ax.bar(x + 0.2, summary.paper_s, 0.38, color="white", edgecolor=colours, hatch="////", linewidth=0.8,
+               label="paper (MATLAB, laptop)")
+        for xi, (o, p) in enumerate(zip(ours, summary.paper_s)):
+            if np.isfinite(p) and o > 0:
+                ax.text(xi, max(o, p) * 1.6, f"{p / o:.0f}×" if p / o >= 10 else f"{p / o:.1f}×",
+                        ha="center", va="bottom", fontsize=RC["legend.fontsize"] - 1)
+        ax.set_yscale("log")
+        ax.set_xticks(x, [METHOD_STYLE.get(m, {}).get("short", m) for m in summary.method])
+        ax.set_ylabel("Runtime per scenario (s)")
+        lo = np.nanmin(np.concatenate([ours[ours > 0], summary.paper_s.to_numpy()]))
+        hi = np.nanmax(np.concatenate([ours, summary.paper_s.to_numpy()]))
+        ax.set_ylim(lo / 3, hi * 3000)  # room above the bars for the ratios and the legend
+        ax.legend(frameon=False, loc="upper left", ncol=2, fontsize=RC["legend.fontsize"] - 1)
+        ax.set_title("(a) runtime (ratio: paper / ours)")
+        curves = df[df.kind == "curve"]
+        for name in [m for m in LEARNING if m in set(curves.method)]:
+            c = curves[curves.method == name].sort_values("episode")
+            st = METHOD_STYLE.get(name, {"label": name, "color": None})
+            r = c.episode_return.to_numpy(dtype=float)
+            bx.plot(c.elapsed_s, r, color=st["color"], alpha=0.2, linewidth=0.5)
+            conv = df[(df.kind == "runtime") & (df.method == name) & (df.repeat == 0)].iloc[0]
+            label = st["label"]
+            if conv.convergence_episode >= 0:  # the episode in the legend, where it hides no curve
+                bx.axvline(conv.convergence_time_s, color=st["color"], linestyle=":", linewidth=0.8)
+                label += f" (dotted: eq. (16), ep. {int(conv.convergence_episode)})"
+            bx.plot(c.elapsed_s, smooth(r, smoothing), color=st["color"], label=label)
+        bx.set_xlabel("Wall time since start (s), including the starting method")
+        bx.set_ylabel(r"Episode return $\sum_w \gamma^w r_w$")
+        bx.legend(frameon=False, loc="lower right")
+        bx.set_title("(b) learning curves, repeat 0")
+        fig.text(0.995, 0.002, f"N = {int(df.n_devices.dropna().iloc[0])}, profile {cfg.profile.name}, "
+                 f"methods: {METHOD_SETTINGS_LABEL[cfg.figure_configs[FIGURE].method_settings]}",
+                 ha="right", va="bottom", fontsize=5.5, color="0.4")
+        fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
