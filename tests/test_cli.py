@@ -1,6 +1,7 @@
 """Deployment files and the command line: good files, bad files, the optimize contract."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -261,6 +262,12 @@ def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):
         (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 5000).encode(), "4300 digits"),
         (json.dumps(small_file(reported={"resolution_m": "abc"})).encode(), "reported.resolution_m"),
         (json.dumps(small_file(reported={"resolution_m": True})).encode(), "reported.resolution_m"),
+        (json.dumps(small_file(energy={"harvest_probability": 0.5, "f_max": 2})).encode(),
+         "energy.f_max=2.0 is outside the allowed range (0, 1]"),
+        (json.dumps(small_file(energy={"harvest_probability": 0, "f_max": 0.1})).encode(),
+         "energy.harvest_probability=0.0 is outside the allowed range (0, 1]"),
+        (json.dumps(small_file(energy={"harvest_probability": 0.5, "f_max": 0.1, "battery_capacity_e_act": 0.5})).encode(),
+         "energy.battery_capacity_e_act=0.5 must be"),
     ],
 )
 def test_unreadable_files_give_one_line(tmp_path, content, needle):
@@ -269,3 +276,17 @@ def test_unreadable_files_give_one_line(tmp_path, content, needle):
     res = cli("evaluate", str(p))
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2 and len(lines) == 1 and lines[0].startswith(f"error: {p}") and needle in lines[0]
+
+
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_written_files_follow_the_umask(tmp_path, umask, mode):
+    """Atomic writes go through a private temporary file; the result has the mode ``open`` would give."""
+    from aiotlib.model.deployment import atomic_write_text
+
+    old = os.umask(umask)
+    try:
+        atomic_write_text(tmp_path / "sub" / "out.json", "{}\n")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "sub" / "out.json").stat().st_mode & 0o777 == mode
+    assert (tmp_path / "sub" / "out.json").read_text() == "{}\n"

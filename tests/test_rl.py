@@ -30,6 +30,9 @@ def test_convergence_detector_on_hand_made_curves():
     # oscillating by +-50 % never settles; too short a curve has no verdict
     assert convergence_episode(np.tile([0.5, 1.5], 40), smoothing_window=1, final_window=10) is None
     assert convergence_episode(np.ones(5), patience=10) is None
+    # a flat curve shorter than final_window + patience (20 + 10) has no verdict either: its
+    # reference would be the curve itself (a 32-episode tiny run used to "converge at episode 0")
+    assert convergence_episode(np.ones(29)) is None and convergence_episode(np.ones(30)) == 0
     # returns around zero use eps in the denominator
     assert convergence_episode(np.zeros(20), smoothing_window=1, final_window=5) == 0
 

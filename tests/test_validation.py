@@ -157,8 +157,11 @@ def test_energy_functions_name_bad_values():
         simulate_energy(req, None, rng)
     with pytest.raises(ConfigError, match="rng must be a numpy Generator"):
         simulate_energy(req, ENERGY, 0)
-    with pytest.raises(ConfigError, match="horizon_tti"):  # a request matrix of 10^12 entries
+    with pytest.raises(ConfigError, match="horizon_tti: the simulation holds the request matrix of 1000 devices "
+                       "over 1000000000 TTIs and needs"):  # 10^12 entries
         periodic_requests(np.full(1000, 0.1), np.zeros(1000), 10**9)
+    with pytest.raises(ConfigError, match="holds the request matrix of 1 device over 1000000000000000 TTIs and needs"):
+        periodic_requests(np.full(1, 0.1), np.zeros(1), 10**15)
     for simulate in (simulate_periodic_counts, static_window_counts):
         with pytest.raises(ConfigError, match="t_on_tti=1000000000000000 must be at most"):  # was a hang
             simulate(np.full(3, 0.5), np.zeros(3), 1000, 10, ENERGY, rng, t_on_tti=10**15)
@@ -219,6 +222,8 @@ def cli(*args, cwd):
         ("output=null", "output=None must be a file name"),
         ("output=sub", "is a folder"),
         ("output=nowhere/dep.json", "does not exist"),
+        ("output=/dev/null/dep.json", "/dev/null is not a folder"),
+        ("output=/proc/dep.json", "cannot write in the folder /proc"),  # procfs takes no new files, even from root
         ("scenario.n_devices=100000000", "N=100,000,000 devices (n_devices 100000000) is more than the 100000"),
         ("scenario.density=1e300", "N=4e+302 devices (density 1e+300) is more than the 100000"),  # not 300 digits
         ("scenario.horizon_s=1e9", "at most 1000000000"),

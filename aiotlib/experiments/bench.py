@@ -388,7 +388,7 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
     those parts. A sampled part that is already in the store is not recomputed and not timed
     (``skipped``); the estimate scales the timed parts by ``parts / timed``.
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     from aiotlib.experiments.common import results_store
     from aiotlib.experiments.run_figures import FIGURES

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import tempfile
 from pathlib import Path
 
 from dataclasses import dataclass, field
@@ -93,7 +94,14 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
     if out_path.is_dir():
         raise ConfigError(f"output={output!r} is a folder; give a file name, e.g. output={output.rstrip('/')}/deployment.json")
     if not out_path.parent.is_dir():
-        raise ConfigError(f"output={output!r}: the folder {out_path.parent} does not exist")
+        what = "is not a folder" if out_path.parent.exists() else "does not exist"
+        raise ConfigError(f"output={output!r}: {out_path.parent} {what}")
+    try:  # before optimising: a long run must not be lost to a folder it cannot write in
+        with tempfile.TemporaryFile(dir=out_path.parent):
+            pass
+    except OSError as exc:
+        raise ConfigError(f"output={output!r}: cannot write in the folder {out_path.parent} "
+                          f"({exc.strerror or type(exc).__name__})") from None
     outcome = optimize_and_evaluate(scenario, method, profile.resolution_m, seed, "optimize")
     dep = outcome.deployment
     resolved = resolved_dict(cfg)

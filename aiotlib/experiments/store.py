@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from tqdm.auto import tqdm
+from tqdm import tqdm  # text bars: tqdm.auto wants ipywidgets in notebooks (not in the lock) and warns
 
 from aiotlib.config import code_version, config_hash
 from aiotlib.model.deployment import atomic_write_bytes, atomic_write_text

@@ -63,12 +63,14 @@ def convergence_episode(
 ) -> int | None:
     """First episode from which the smoothed reward stays within ``tol`` of its final reference.
 
-    Eq. (14): ``|r_bar_ep - r_ref| / max(|r_ref|, eps) <= tol`` for ``patience`` consecutive
+    Eq. (16): ``|r_bar_ep - r_ref| / max(|r_ref|, eps) <= tol`` for ``patience`` consecutive
     episodes, with ``r_ref`` the mean smoothed reward over the last ``final_window`` episodes.
-    Returns the 0-based episode index, or None if no run of ``patience`` such episodes exists.
+    Returns the 0-based episode index, or None if no run of ``patience`` such episodes exists or
+    the run is shorter than ``final_window + patience`` episodes (then the reference is most of the
+    run itself, and "converged at episode 0" would say nothing).
     """
     r_bar = smooth(rewards, smoothing_window)
-    if r_bar.size < patience:
+    if r_bar.size < final_window + patience:
         return None
     r_ref = float(r_bar[-final_window:].mean())
     ok = np.abs(r_bar - r_ref) / max(abs(r_ref), eps) <= tol

@@ -181,11 +181,11 @@ def deployment_from_dict(data: Any) -> Deployment:
     energy = None
     if "energy" in data:
         e = _keys(data["energy"], "energy", ("harvest_probability", "f_max"), ("battery_capacity_e_act",))
-        energy = EnergyModel(
-            harvest_probability=_number(e["harvest_probability"], "energy.harvest_probability"),
-            f_max=_number(e["f_max"], "energy.f_max"),
-            battery_capacity_e_act=_number(e.get("battery_capacity_e_act", 10.0), "energy.battery_capacity_e_act"),
-        )
+        values = {name: _number(value, f"energy.{name}") for name, value in e.items()}  # keys checked by _keys
+        try:
+            energy = EnergyModel(**values)
+        except ConfigError as exc:  # "f_max=2.0 is outside ..." -> "energy.f_max=2.0 is outside ..."
+            raise ConfigError(f"energy.{exc}" if str(exc).split("=", 1)[0] in values else f"energy: {exc}") from None
         worst = int(np.argmax(cols["duty_cycle"]))
         if cols["duty_cycle"][worst] > energy.f_max * (1 + 1e-12):
             raise ConfigError(
@@ -307,12 +307,21 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def _umask() -> int:
+    """The process's umask (read by setting it and putting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename), with the
+    permissions ``open`` would give a new file (``0666`` less the umask)."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's file is private (0600); a written file follows the umask
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

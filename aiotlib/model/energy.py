@@ -109,8 +109,12 @@ class EnergyTrace:
 def _check_memory(n_elements: float, what: str, name: str) -> None:
     """Refuse, naming ``name``, an array of ``n_elements`` 8-byte entries (with two working copies)
     that would need more than half this machine's memory."""
-    check_memory(3.0 * 8.0 * float(n_elements), f"{name}: {what}",
+    check_memory(3.0 * 8.0 * float(n_elements), f"{name}: the simulation holds {what}",
                  "use a shorter horizon, fewer devices or fewer requests")
+
+
+def _devices(n: int) -> str:
+    return f"{n} device" if n == 1 else f"{n} devices"
 
 
 def _check_rng(rng: object) -> None:
@@ -155,7 +159,7 @@ def draw_harvest_times(energy: EnergyModel, n_tti: int, n_devices: int, rng: np.
     mean = lam * n_tti
     if block is None:
         block = int(math.ceil(mean + 8.0 * math.sqrt(mean * (1.0 - lam)) + 16))
-    _check_memory(float(n_devices) * block, f"the harvest times of {n_devices} devices over {n_tti} TTIs",
+    _check_memory(float(n_devices) * block, f"the harvest times of {_devices(n_devices)} over {n_tti} TTIs",
                   "horizon_tti")
     times = np.cumsum(_geometric(lam, (n_devices, block), rng), axis=1) - 1
     while times[:, -1].min() < n_tti:  # some device has not reached T yet: one more block for all
@@ -264,7 +268,7 @@ def periodic_requests(
     f, ph = _check_schedule(duty_cycle, phase, t_on_tti)
     require_int(n_tti, "n_tti (horizon_tti)", 0)
     n_dev = f.shape[0]
-    _check_memory(float(n_tti) * n_dev / 8, f"the request matrix of {n_dev} devices over {n_tti} TTIs", "horizon_tti")
+    _check_memory(float(n_tti) * n_dev / 8, f"the request matrix of {_devices(n_dev)} over {n_tti} TTIs", "horizon_tti")
     req = np.zeros((n_tti, n_dev), dtype=bool)
     times = periodic_request_times(f, ph, n_tti, t_on_tti)
     rows, cols = np.nonzero(times < n_tti)
@@ -286,7 +290,7 @@ def periodic_request_times(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int
         return np.full((n_dev, 0), n_tti, dtype=np.int64)
     period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
     n_periods = int(np.ceil(n_tti / period.min())) + 2
-    _check_memory(float(n_dev) * n_periods * t_on_tti, f"the request times of {n_dev} devices over {n_tti} TTIs "
+    _check_memory(float(n_dev) * n_periods * t_on_tti, f"the request times of {_devices(n_dev)} over {n_tti} TTIs "
                   f"(t_on_tti={t_on_tti})", "horizon_tti / t_on_tti")
     k = np.arange(n_periods, dtype=np.float64)[None, :]
     with np.errstate(invalid="ignore"):
@@ -328,7 +332,7 @@ def simulate_periodic_counts(
     n_win = n_tti // window_tti
     # requests of a device: t_on per burst, bursts k = 0 .. ceil(T / P) (the first may start before 0)
     n_req = t_on_tti * (int(np.ceil(n_tti / period.min())) + 2) if active.any() and n_tti > 0 else 0
-    _check_memory(float(n_dev) * n_req, f"the uniforms of {n_dev} devices' requests over {n_tti} TTIs",
+    _check_memory(float(n_dev) * n_req, f"the uniforms of the requests of {_devices(n_dev)} over {n_tti} TTIs",
                   "horizon_tti / t_on_tti")
     uniforms = rng.random((n_dev, n_req))
     q_act, q_h = energy.quanta
