@@ -25,7 +25,7 @@ COMMIT      ?= false
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
-	@echo "  variables: PROFILE=$(PROFILE) (quick|paper)  NAME=<figure or table> for 'make figure' / 'make table'"
+	@echo "  variables: PROFILE=$(PROFILE) (quick|paper|tiny: conf/profile/)  NAME=<figure or table> for 'make figure' / 'make table'"
 	@echo "             STALE=$(STALE) (compute|plot: committed results of other code/config)  COMMIT=$(COMMIT) (true: copy results to data/committed)"
 	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (jobs at once) SHARDS=$(SHARDS) (default 4 x JOBS) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
 	@echo "             OVERRIDES='k=v ...' (config: sweep and driver)  SWEEP_ARGS='hydra.launcher.partition=cpu ...' (sweep only);"
@@ -45,7 +45,7 @@ env: $(STAMP) ## create or refresh the virtual environment only
 test: $(STAMP) ## run the test suite (a few minutes on 2 cores)
 	$(PY) -m pytest -q
 
-figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=quick|paper)
+figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=quick|paper|tiny)
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) stale_results=$(STALE) commit_results=$(COMMIT)
 
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density

@@ -28,7 +28,7 @@ OPTIMIZE_HELP = """usage: python -m aiotlib optimize [key=value ...]
 Optimise one deployment, evaluate it from empty batteries and write it as a deployment file.
 Takes Hydra overrides of conf/optimize.yaml:
 
-  method=NAME           grid | lp | rl | lp_rl | decay_greedy (conf/method/NAME.yaml)
+  method=NAME           {methods} (conf/method/NAME.yaml)
   method.KEY=VALUE      a setting of that method, e.g. method.episodes=200
   scenario.KEY=VALUE    conf/scenario/paper.yaml: fov_deg, f_max, n_devices, density, r_max_m, t_ev_s, ...
   profile=NAME          quick (default) | paper | tiny: gives the evaluation resolution only
@@ -39,6 +39,13 @@ Takes Hydra overrides of conf/optimize.yaml:
 
 Prints one JSON line: output, mean_effective_coverage, runtime_s. Bad input exits with status 2.
 """
+
+
+def optimize_help() -> str:
+    """``OPTIMIZE_HELP`` with the methods that have a config, ``conf/method/NAME.yaml`` (cheap: no import)."""
+    from aiotlib.config import conf_dir
+
+    return OPTIMIZE_HELP.format(methods=" | ".join(sorted(p.stem for p in (conf_dir() / "method").glob("*.yaml"))))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -106,7 +113,7 @@ def _optimize(argv: list[str]) -> int:
     from aiotlib.experiments.optimize import run_optimize
 
     if any(arg in ("-h", "--help") for arg in argv):
-        print(OPTIMIZE_HELP)
+        print(optimize_help())
         return 0
     for arg in argv:
         if arg.startswith("-"):

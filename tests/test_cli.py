@@ -245,6 +245,10 @@ def test_optimize_checks_only_the_profile_resolution(tmp_path):
 def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):
     res = cli("optimize", "--help")
     assert res.returncode == 0 and "method=NAME" in res.stdout and "method_overrides" in res.stdout
+    from aiotlib.methods import METHODS
+
+    listed = next(line for line in res.stdout.splitlines() if "method=NAME" in line)
+    assert set(listed.split()[1:-1]) - {"|"} == set(METHODS)  # every registered method, from conf/method/
     p = tmp_path / "no_energy.json"
     p.write_text(json.dumps(small_file()))  # no activity_counts and no energy: nothing to simulate with
     res = cli("evaluate", str(p))
