@@ -123,7 +123,8 @@ def summarise(df: pd.DataFrame, cfg: DictConfig) -> pd.DataFrame:
         if name in LEARNING:
             ep = r.convergence_episode.to_numpy(dtype=float)
             row["convergence_episode"] = float(np.median(ep[ep >= 0])) if (ep >= 0).any() else float("nan")
-            row["convergence_time_s"] = float(np.nanmedian(r.convergence_time_s.to_numpy(dtype=float)))
+            ct = r.convergence_time_s.to_numpy(dtype=float)  # NaN where a run did not converge
+            row["convergence_time_s"] = float(np.median(ct[np.isfinite(ct)])) if np.isfinite(ct).any() else float("nan")
             row["episodes"] = int(r.episodes.iloc[0])
         rows.append(row)
     return pd.DataFrame(rows)

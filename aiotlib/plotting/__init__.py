@@ -3,6 +3,11 @@
 ``save_figure`` writes ``<stem>.pdf``, ``<stem>.png`` and ``<stem>.json``; the PDF and PNG carry
 no creation date, so the same data give byte-identical files, and their metadata hold the git
 commit, config hash, profile and package versions.
+
+``aiotlib/plotting/<figure>.py`` holds each figure's ``plot(df, cfg)`` (reached as
+``aiotlib.experiments.<figure>.plot``). The whole package is presentation code: it only draws
+tables that the experiments computed, and :func:`aiotlib.config.code_version` leaves it out, so
+restyling a figure never makes a committed result stale.
 """
 
 from __future__ import annotations

@@ -1,8 +1,5 @@
-"""Fig. "results1": mean effective coverage vs device density, 3 x 3 panels (FoV x f_max).
-
-Presentation code: it reads the table of :mod:`aiotlib.experiments.coverage_vs_density` and is left out of
-:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
-result stale.
+"""Fig. "results1": mean effective coverage vs device density, 3 x 3 panels (FoV x f_max). Draws the table of
+:mod:`aiotlib.experiments.coverage_vs_density` (presentation code: see :mod:`aiotlib.plotting`).
 """
 
 from __future__ import annotations

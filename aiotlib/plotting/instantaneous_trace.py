@@ -1,8 +1,5 @@
-"""The instantaneous-coverage trace Cov(t) of one run, one panel per method.
-
-Presentation code: it reads the table of :mod:`aiotlib.experiments.instantaneous_trace` and is left out of
-:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
-result stale.
+"""The instantaneous-coverage trace Cov(t) of one run, one panel per method. Draws the table of
+:mod:`aiotlib.experiments.instantaneous_trace` (presentation code: see :mod:`aiotlib.plotting`).
 """
 
 from __future__ import annotations

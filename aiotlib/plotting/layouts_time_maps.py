@@ -1,8 +1,5 @@
-"""Layouts (top row) and maps of the per-point monitoring probability per f_max.
-
-Presentation code: it reads the table of :mod:`aiotlib.experiments.layouts_time_maps` and is left out of
-:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
-result stale.
+"""Layouts (top row) and maps of the per-point monitoring probability per f_max. Draws the table of
+:mod:`aiotlib.experiments.layouts_time_maps` (presentation code: see :mod:`aiotlib.plotting`).
 """
 
 from __future__ import annotations

@@ -1,8 +1,5 @@
-"""Fig. "min_density": minimum device density per coverage target, 3 x 3 panels (t_ev x f_max).
-
-Presentation code: it reads the table of :mod:`aiotlib.experiments.min_density` and is left out of
-:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
-result stale.
+"""Fig. "min_density": minimum device density per coverage target, 3 x 3 panels (t_ev x f_max). Draws the table of
+:mod:`aiotlib.experiments.min_density` (presentation code: see :mod:`aiotlib.plotting`).
 """
 
 from __future__ import annotations

@@ -1,8 +1,5 @@
-"""Sensitivity of RL and LP+RL to the reward weight mu (eq. 11), with the starting methods.
-
-Presentation code: it reads the table of :mod:`aiotlib.experiments.mu_sensitivity` and is left out of
-:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
-result stale.
+"""Sensitivity of RL and LP+RL to the reward weight mu (eq. 11), with the starting methods. Draws the table of
+:mod:`aiotlib.experiments.mu_sensitivity` (presentation code: see :mod:`aiotlib.plotting`).
 """
 
 from __future__ import annotations

@@ -1,8 +1,5 @@
-"""Runtime per method beside the paper's, and the learning curves of RL and LP+RL.
-
-Presentation code: it reads the table of :mod:`aiotlib.experiments.runtime_comparison` and is left out of
-:func:`aiotlib.config.code_version`, so a change here restyles the figure without making any
-result stale.
+"""Runtime per method beside the paper's, and the learning curves of RL and LP+RL. Draws the table of
+:mod:`aiotlib.experiments.runtime_comparison` (presentation code: see :mod:`aiotlib.plotting`).
 """
 
 from __future__ import annotations
