@@ -13,6 +13,7 @@ from aiotlib.experiments.instantaneous_trace import FIGURE
 def plot(df: pd.DataFrame, cfg: DictConfig):
     """``Cov(t)`` of run ``plot_run``: one panel per method (shared axes), its mean over the stretch dashed."""
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, RC, journal_style
 
@@ -36,6 +37,10 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
             ax.text(0.99, 0.95, f"mean {mean:.4f}, peak {float(d.coverage.max()):.4f}", transform=ax.transAxes,
                     ha="right", va="top", fontsize=RC["legend.fontsize"] - 0.5,
                     bbox={"facecolor": "white", "edgecolor": "none", "pad": 0.8, "alpha": 0.85})
+            # y ticks within the traces' range only: the band above them holds the labels, and a grid
+            # line there would run between the label boxes
+            ticks = MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5]).tick_values(0.0, top)
+            ax.set_yticks([t for t in ticks if 0.0 <= t <= top * 1.1])
             ax.set_ylim(0, top * 1.45)
             ax.tick_params(length=2)
         axes[-1, 0].set_xlim(0, float(fig_cfg.duration_s) * 1e3)
