@@ -22,7 +22,8 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     start = float(fig_cfg.start_s)
     methods = [m for m in fig_cfg.methods if not df[(df.method == m) & (df.run == run)].empty]
     shown = df[(df.run == run) & df.method.isin(methods)]
-    top = float(shown.coverage.max()) if len(shown) else 1.0
+    top = float(shown.coverage.max()) if len(shown) else 0.0
+    top = top if top > 0 else 1.0  # nothing sensed (or no trace): a unit axis rather than a singular one
     with journal_style():
         fig, axes = plt.subplots(len(methods), 1, sharex=True, sharey=True, squeeze=False,
                                  figsize=(COLUMN_WIDTH_IN, 0.5 + 0.78 * len(methods)))
