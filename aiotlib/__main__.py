@@ -31,7 +31,7 @@ Takes Hydra overrides of conf/optimize.yaml:
   method=NAME           {methods} (conf/method/NAME.yaml)
   method.KEY=VALUE      a setting of that method, e.g. method.episodes=200
   scenario.KEY=VALUE    conf/scenario/paper.yaml: fov_deg, f_max, n_devices, density, r_max_m, t_ev_s, ...
-  profile=NAME          quick (default) | paper | tiny: gives the evaluation resolution only
+  profile=NAME          {profiles} (default quick): gives the evaluation resolution only
                         (a profile's method_overrides apply to the figure sweeps, not here)
   profile.resolution_m=H  evaluation grid spacing in metres
   seed=S                seed of the method and of the evaluation's operation (default 0)
@@ -42,10 +42,14 @@ Prints one JSON line: output, mean_effective_coverage, runtime_s. Bad input exit
 
 
 def optimize_help() -> str:
-    """``OPTIMIZE_HELP`` with the methods that have a config, ``conf/method/NAME.yaml`` (cheap: no import)."""
+    """``OPTIMIZE_HELP`` with the methods and profiles that have a config, ``conf/<group>/NAME.yaml``
+    (cheap: nothing is imported)."""
     from aiotlib.config import conf_dir
 
-    return OPTIMIZE_HELP.format(methods=" | ".join(sorted(p.stem for p in (conf_dir() / "method").glob("*.yaml"))))
+    def names(group: str) -> str:
+        return " | ".join(sorted(p.stem for p in (conf_dir() / group).glob("*.yaml")))
+
+    return OPTIMIZE_HELP.format(methods=names("method"), profiles=names("profile"))
 
 
 class _Parser(argparse.ArgumentParser):

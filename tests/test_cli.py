@@ -249,6 +249,7 @@ def test_optimize_help_and_file_named_in_simulation_errors(tmp_path):
 
     listed = next(line for line in res.stdout.splitlines() if "method=NAME" in line)
     assert set(listed.split()[1:-1]) - {"|"} == set(METHODS)  # every registered method, from conf/method/
+    assert "  profile=NAME          paper | quick | tiny (default quick)" in res.stdout
     p = tmp_path / "no_energy.json"
     p.write_text(json.dumps(small_file()))  # no activity_counts and no energy: nothing to simulate with
     res = cli("evaluate", str(p))
