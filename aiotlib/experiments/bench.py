@@ -10,7 +10,10 @@ in tests. Cases:
   ``log(1 - p)`` and one matrix product) timed in the same run where its matrix fits in 1 GiB;
 * the energy simulator for N = 400 over 10,000 TTIs;
 * each method end to end on the paper's representative scenario (N = 100, FoV 60 deg,
-  f_max = 0.1), with the ratio to the paper's reported time (``conf/table/runtime.yaml``).
+  f_max = 0.1), with the ratio to the paper's reported time (``conf/table/runtime.yaml``);
+* the scaling of the kernel and of each method in N and in the points P of the grid it optimises on,
+  with fitted exponents beside those of the paper's complexity analysis (Sec. IV-E), in
+  ``figures/scaling`` and its section of ``BENCHMARKS.md``.
 
 ``python -m aiotlib.experiments.bench estimate`` (``make bench-paper``) estimates a profile's
 figure sweeps from a measured fraction: it computes every ``stride``-th part of each figure (in
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import statistics
 import sys
@@ -33,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from omegaconf import OmegaConf
 
 from aiotlib.config import REPO_DIR, code_version, compose, method_from, scenario_from
 from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts, footprint_bytes, footprints
@@ -188,30 +193,185 @@ def method_cases(repeat: int) -> tuple[list[dict[str, Any]], dict[str, float]]:
     return rows, paper
 
 
-def scaling_plot(kernel: list[dict[str, Any]], path_stem) -> dict[str, float]:
-    """Time vs N (h = 5 cm) and vs P (N = 100), FoV 360, log-log, with fitted exponents."""
+#: The methods' scaling (paper Sec. IV-E) on the representative scenario (FoV 60 deg, f_max = 0.1): the
+#: number of devices N at each method's default grid, and the number of points P of the grid each method
+#: optimises on (the LP's rows of a_{i,m}, RL's training grid) at N = 100, through its spacing (m).
+SCALING_DEVICES = (25, 100, 400)
+SCALING_RESOLUTIONS_M = (1.0, 0.5, 0.25)
+SCALING_METHODS = ("grid", "lp", "rl", "lp_rl")
+#: The settings that set a method's P (the grid baseline optimises nothing on a grid).
+RESOLUTION_KEYS = {"lp": ("method.optimisation_resolution_m",), "rl": ("method.training_resolution_m",),
+                   "lp_rl": ("method.training_resolution_m", "method.init.optimisation_resolution_m")}
+#: Sec. IV-E's complexities as exponents of N and P: Grid O(N), LP O(PM + NPM), RL O(N_ep N) (P not
+#: counted), LP+RL O(NPM + N_ep N). M (candidate configurations) is fixed by the lattice, not by N or P.
+PAPER_EXPONENTS = {"grid": {"N": 1.0}, "lp": {"N": 1.0, "P": 1.0}, "rl": {"N": 1.0}, "lp_rl": {"N": 1.0, "P": 1.0}}
+
+
+def method_scaling_cases(repeat: int, methods=SCALING_METHODS, devices=SCALING_DEVICES,
+                         resolutions_m=SCALING_RESOLUTIONS_M) -> list[dict[str, Any]]:
+    """Median optimisation time of each method vs N (at its default grid) and vs P (N = 100).
+
+    Rows: ``method``, ``axis`` (``"N"`` or ``"P"``), ``n_devices``, ``points`` (the grid the method
+    optimises on; ``None`` for grid), ``resolution_m``, ``median_s``, ``repeats``. Call after
+    :func:`method_cases` (whose warm-up pays torch's first use).
+    """
+    from aiotlib.methods import METHODS
+
+    rows = []
+    for name in methods:
+        cases = [("N", n, None, [f"scenario.n_devices={n}"]) for n in devices]
+        if name in RESOLUTION_KEYS:
+            cases += [("P", 100, h, ["scenario.n_devices=100", *(f"{k}={h}" for k in RESOLUTION_KEYS[name])])
+                      for h in resolutions_m]
+        for axis, n, h, overrides in cases:
+            cfg = compose("optimize", [f"method={name}", "scenario.fov_deg=60", "scenario.f_max=0.1", *overrides])
+            scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
+            t, _ = timed(lambda: METHODS[name](scenario, method, derive_rng(0, "bench", "scaling", name)), repeat)
+            if h is None and name in RESOLUTION_KEYS:  # the method's default grid
+                h = float(OmegaConf.select(cfg, RESOLUTION_KEYS[name][0]))
+            rows.append({"method": name, "axis": axis, "n_devices": n, "resolution_m": h,
+                         "points": None if h is None else EvaluationGrid(scenario.region_m, h).n_points,
+                         "median_s": statistics.median(t), "repeats": repeat})
+    return rows
+
+
+def fitted_exponent(x, y) -> float:
+    """Slope of log(y) on log(x) by least squares (``nan`` with fewer than two distinct x)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if np.unique(x).size < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(x), np.log(y), 1)[0])
+
+
+def scaling_series(kernel: list[dict[str, Any]], methods: list[dict[str, Any]]) -> dict[str, dict[str, list]]:
+    """``{axis: {series: [[x, seconds], ...]}}`` for ``axis`` in N, P: the kernel (FoV 360: N at
+    h = 5 cm, P at N = 100) and each method of :func:`method_scaling_cases`."""
+    series: dict[str, dict[str, list]] = {"N": {}, "P": {}}
+    series["N"]["kernel"] = sorted([r["n_devices"], r["median_s"]] for r in kernel
+                                   if r["fov_deg"] == 360 and r["resolution_m"] == 0.05)
+    series["P"]["kernel"] = sorted([r["points"], r["median_s"]] for r in kernel
+                                   if r["fov_deg"] == 360 and r["n_devices"] == 100)
+    for r in methods:
+        x = r["n_devices"] if r["axis"] == "N" else r["points"]
+        series[r["axis"]].setdefault(r["method"], []).append([x, r["median_s"]])
+    return {axis: {k: sorted(v) for k, v in s.items() if v} for axis, s in series.items()}
+
+
+def annotate_ends(ax, ends: list[tuple[float, float, str, str]], min_gap_pt: float = 7.0) -> None:
+    """Write each ``(x, y, text, colour)`` just right of its point; a label that would come closer than
+    ``min_gap_pt`` points to the one below it (curves that end close together) moves up."""
+    to_pt = 72.0 / ax.figure.dpi
+    placed = sorted((ax.transData.transform((x, y))[1] * to_pt, x, y, text, color) for x, y, text, color in ends)
+    at = [p[0] for p in placed]
+    for i in range(1, len(at)):
+        at[i] = max(at[i], at[i - 1] + min_gap_pt)
+    for (y_pt, x, y, text, color), target in zip(placed, at):
+        ax.annotate(text, (x, y), xytext=(4, target - y_pt), textcoords="offset points", va="center", ha="left",
+                    fontsize=6, color=color)
+
+
+def scaling_plot(kernel: list[dict[str, Any]], path_stem, methods: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """Time vs N and vs P, log-log, for the kernel and (where timed) each method, with the fitted
+    exponent at each curve's end and a slope-1 guide (Sec. IV-E's O(N) and O(P)). Returns the fits:
+    ``exponent_N``, ``exponent_P`` (the kernel's) and ``methods: {method: {"N": e, "P": e}}``."""
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
-    from aiotlib.plotting import COLUMN_WIDTH_IN, journal_style, provenance, save_figure
+    from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, journal_style, provenance, save_figure
 
-    fits = {}
+    series = scaling_series(kernel, methods or [])
+    fits: dict[str, Any] = {"methods": {}}
+    all_ends: list[list] = []
     with journal_style():
-        fig, axes = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH_IN, 0.7 * COLUMN_WIDTH_IN))
-        by_n = sorted((r["n_devices"], r["median_s"]) for r in kernel if r["fov_deg"] == 360 and r["resolution_m"] == 0.05)
-        by_p = sorted((r["points"], r["median_s"]) for r in kernel if r["fov_deg"] == 360 and r["n_devices"] == 100)
-        for ax, data, label, key in ((axes[0], by_n, "devices N (h = 5 cm)", "N"),
-                                     (axes[1], by_p, "evaluation points P (N = 100)", "P")):
-            x, y = np.array(data, dtype=float).T
-            slope = float(np.polyfit(np.log(x), np.log(y), 1)[0])
-            fits[f"exponent_{key}"] = slope
-            ax.loglog(x, y, "o-", label=f"kernel, fitted exponent {slope:.2f}")
+        fig, axes = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH_IN, 0.9 * COLUMN_WIDTH_IN))
+        for ax, axis, label in ((axes[0], "N", "devices N (kernel: h = 5 cm; methods: default grids)"),
+                                (axes[1], "P", "grid points P (N = 100)")):
+            ends: list = []
+            all_ends.append(ends)
+            for name, data in series[axis].items():
+                x, y = np.array(data, dtype=float).T
+                slope = fitted_exponent(x, y)
+                if name == "kernel":
+                    fits[f"exponent_{axis}"] = slope
+                    style = {"color": "0.3", "marker": "o", "linestyle": "-", "label": "coverage kernel (FoV 360°)"}
+                else:
+                    fits["methods"].setdefault(name, {})[axis] = slope
+                    st = METHOD_STYLE[name]
+                    style = {"color": st["color"], "marker": st["marker"], "linestyle": st.get("linestyle", "-"),
+                             "fillstyle": st.get("fillstyle", "full"), "label": st["label"]}
+                ax.loglog(x, y, **style)
+                ends.append((x[-1], y[-1], f"{axis}$^{{{slope:.2f}}}$", style["color"]))
+            ax.margins(x=0.15)
+            lo, hi = ax.get_xlim()
+            ylo, yhi = ax.get_ylim()
+            xs = np.array([lo, hi])
+            ax.loglog(xs, math.sqrt(ylo * yhi) * xs / math.sqrt(lo * hi), color="0.6", linewidth=0.6,
+                      linestyle=(0, (1, 2)), label="slope 1 (Sec. IV-E: O(N), O(P))")
+            ax.set_xlim(lo, hi)
+            ax.set_ylim(ylo, yhi)
+            ax.xaxis.set_minor_formatter(NullFormatter())
+            if axis == "N":  # a few device counts: label them, not the decades
+                ticks = sorted({n for data in series["N"].values() for n, _ in data})
+                ax.set_xticks(ticks, [f"{n:g}" for n in ticks])
             ax.set_xlabel(label)
             ax.set_ylabel("time (s)")
-            ax.legend(frameon=False)
-        fig.tight_layout()
-        save_figure(fig, path_stem, provenance("bench", "bench", {"figure": "scaling", **fits}))
+        fig.tight_layout(rect=(0, 0, 1, 0.86))
+        fig.canvas.draw()  # the final layout, to place the exponents in points
+        for ax, ends in zip(axes, all_ends):
+            annotate_ends(ax, ends)
+        handles = {}
+        for ax in axes:  # one legend for both panels, each series once
+            for h, lab in zip(*ax.get_legend_handles_labels()):
+                handles.setdefault(lab, h)
+        fig.legend(handles.values(), handles.keys(), loc="upper center", ncol=min(len(handles), 4), frameon=False,
+                   bbox_to_anchor=(0.5, 1.0), title="labels at the curves' ends: fitted exponents", title_fontsize=6)
+        save_figure(fig, path_stem, provenance("bench", "bench", {"figure": "scaling", **{
+            k: v for k, v in fits.items() if k != "methods"}}))
         plt.close(fig)
     return fits
+
+
+def scaling_markdown(data: dict[str, Any]) -> list[str]:
+    """The scaling section of ``BENCHMARKS.md``: the kernel's exponents and, where ``make bench``
+    timed them, each method's time vs N and P with its fitted exponents beside Sec. IV-E's."""
+    f = data["scaling"]
+    lines = [
+        "",
+        "## Scaling (`figures/scaling.png`)",
+        "",
+        f"Coverage kernel (FoV 360°): time ∝ N^{f['exponent_N']:.2f} at h = 5 cm and ∝ P^{f['exponent_P']:.2f} at "
+        "N = 100. The paper's analysis (Sec. IV-E) counts O(P M) for the coverage matrix; the kernel touches only "
+        "sector boxes, so its work grows with N times the points per sector (∝ P at fixed N), not with P times N.",
+    ]
+    rows = data.get("method_scaling")
+    if not rows:
+        return lines + ["", "Methods: not timed by this `make bench` (rerun it)."]
+    series = scaling_series([], rows)
+    lines += [
+        "",
+        "Each method on the representative scenario (FoV 60°, f_max = 0.1), one median over "
+        f"{rows[0]['repeats']} call(s) per point: vs N at its default grid, and vs the number of points P of "
+        "the grid it optimises on at N = 100 (LP: the rows of a_{i,m}, `method.optimisation_resolution_m`; RL: "
+        "`method.training_resolution_m`; LP+RL: both). The paper's exponents come from Sec. IV-E: Grid O(N), "
+        "LP O(NPM), RL O(N_ep N), LP+RL O(NPM + N_ep N), with M and N_ep fixed here. Its analysis leaves out "
+        "the LP relaxation, which is most of our LP time.",
+        "",
+        "| method | time vs N (s) | exponent in N | paper | time vs P (s) | exponent in P | paper |",
+        "|---|---|---|---|---|---|---|",
+    ]
+
+    def cell(points):
+        return ", ".join(f"{x:,}: {y:.3g}" for x, y in points) if points else "—"
+
+    for name in dict.fromkeys(r["method"] for r in rows):
+        paper = PAPER_EXPONENTS.get(name, {})
+        fit = f["methods"].get(name, {})
+        exps = [f"{fit[a]:.2f}" if a in fit else "—" for a in ("N", "P")]
+        papers = [f"{paper[a]:g}" if a in paper else "not stated" for a in ("N", "P")]
+        lines.append(f"| {name} | {cell(series['N'].get(name))} | {exps[0]} | {papers[0]} | "
+                     f"{cell(series['P'].get(name))} | {exps[1] if name in RESOLUTION_KEYS else '—'} | "
+                     f"{papers[1] if name in RESOLUTION_KEYS else '— (no grid)'} |")
+    return lines
 
 
 def write_markdown(data: dict[str, Any]) -> str:
@@ -263,14 +423,7 @@ def write_markdown(data: dict[str, Any]) -> str:
         lines.append(f"| {r['n_devices']} | {r['fov_deg']:g}° | {r['resolution_m']} | {r['points']:,} | "
                      f"{r['median_s']:.4f} | {cached} | {f32} | {f32_diff} | {r['point_updates_per_s']:.2e} | "
                      f"{dense} | {diff} |")
-    f = data["scaling"]
-    lines += [
-        "",
-        f"Scaling (`figures/scaling.png`, FoV 360°): time ∝ N^{f['exponent_N']:.2f} at h = 5 cm and "
-        f"∝ P^{f['exponent_P']:.2f} at N = 100. The paper's analysis (Sec. IV-E) counts O(P M) for the "
-        "coverage matrix; the kernel touches only sector boxes, so its work grows with N times the points "
-        "per sector (∝ P at fixed N), not with P times N.",
-    ]
+    lines += scaling_markdown(data)
     figures_record = REPO_DIR / FIGURES_RECORD
     if figures_record.exists():
         lines += figures_markdown(json.loads(figures_record.read_text()))
@@ -471,12 +624,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3, help="timed calls per case (median reported)")
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
                         help="kernel grid spacings h in metres")
+    parser.add_argument("--scaling-repeat", type=int, default=1,
+                        help="timed calls per point of the methods' scaling in N and P (median reported)")
     args = parser.parse_args(argv)
+    for flag in ("repeat", "scaling_repeat"):
+        if getattr(args, flag) < 1:
+            parser.error(f"--{flag.replace('_', '-')}={getattr(args, flag)} must be >= 1")
     before = machine_reference()
     sim, _ = timed(lambda: operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000,
                                                 derive_rng(0, "bench", "sim")), args.repeat)
     kernel = kernel_cases(args.repeat, sorted(args.resolutions))
     methods, _ = method_cases(args.repeat)
+    method_scaling = method_scaling_cases(args.scaling_repeat)
     reference = merge_references(before, machine_reference())
     import os
 
@@ -488,8 +647,9 @@ def main(argv: list[str] | None = None) -> int:
         "simulator_median_s": statistics.median(sim),
         "kernel": kernel,
         "methods": methods,
+        "method_scaling": method_scaling,
     }
-    data["scaling"] = scaling_plot(kernel, REPO_DIR / "figures" / "scaling")
+    data["scaling"] = scaling_plot(kernel, REPO_DIR / "figures" / "scaling", method_scaling)
     atomic_write_text(REPO_DIR / "BENCHMARKS.json", json.dumps(data, indent=1) + "\n")
     text = write_markdown(data)
     atomic_write_text(REPO_DIR / "BENCHMARKS.md", text)

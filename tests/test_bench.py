@@ -1,0 +1,71 @@
+"""``make bench``'s scaling study (paper Sec. IV-E): the cases it times, the fits, the figure and its text.
+
+Timings are never asserted; these tests check what is timed and how it is fitted and reported.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from aiotlib.config import REPO_DIR
+from aiotlib.experiments import bench
+
+
+def test_fitted_exponent_recovers_a_power_law():
+    x = np.array([25.0, 100.0, 400.0])
+    assert bench.fitted_exponent(x, 3.0 * x**0.7) == pytest.approx(0.7, abs=1e-12)
+    assert bench.fitted_exponent(x, np.full(3, 2.0)) == pytest.approx(0.0, abs=1e-12)
+    assert math.isnan(bench.fitted_exponent([5.0, 5.0], [1.0, 2.0]))  # one distinct x: no slope
+
+
+def test_method_scaling_cases_vary_n_and_the_optimisation_grid():
+    """Grid is timed vs N only; the LP vs N at its default grid (0.5 m: 1,600 points on 20 x 20 m)
+    and vs P through ``method.optimisation_resolution_m`` at N = 100."""
+    rows = bench.method_scaling_cases(1, methods=("grid", "lp"), devices=(4, 8), resolutions_m=(2.0, 1.0))
+    got = [(r["method"], r["axis"], r["n_devices"], r["points"]) for r in rows]
+    assert got == [("grid", "N", 4, None), ("grid", "N", 8, None),
+                   ("lp", "N", 4, 1600), ("lp", "N", 8, 1600), ("lp", "P", 100, 100), ("lp", "P", 100, 400)]
+    assert all(r["median_s"] > 0 and r["repeats"] == 1 for r in rows)
+    assert set(bench.RESOLUTION_KEYS) <= set(bench.PAPER_EXPONENTS) and "grid" not in bench.RESOLUTION_KEYS
+
+
+def synthetic_rows():
+    """Method rows with known exponents: LP N^0.1 P^0.6, RL N^0.8 P^0.9, grid N^1."""
+    rows = []
+    for name, base, e_n, e_p in (("grid", 1e-4, 1.0, None), ("lp", 1.0, 0.1, 0.6), ("rl", 0.9, 0.8, 0.9)):
+        rows += [{"method": name, "axis": "N", "n_devices": n, "resolution_m": None if e_p is None else 0.5,
+                  "points": None if e_p is None else 1600, "median_s": base * (n / 100) ** e_n, "repeats": 1}
+                 for n in (25, 100, 400)]
+        if e_p is not None:
+            rows += [{"method": name, "axis": "P", "n_devices": 100, "resolution_m": 20 / math.sqrt(p),
+                      "points": p, "median_s": base * (p / 1600) ** e_p, "repeats": 1} for p in (400, 1600, 6400)]
+    return rows
+
+
+def test_scaling_plot_fits_each_series_and_the_markdown_reports_them(tmp_path):
+    kernel = json.loads((REPO_DIR / "BENCHMARKS.json").read_text())["kernel"]
+    fits = bench.scaling_plot(kernel, tmp_path / "scaling", synthetic_rows())
+    assert (tmp_path / "scaling.png").stat().st_size > 0 and (tmp_path / "scaling.pdf").stat().st_size > 0
+    assert fits["methods"]["lp"] == pytest.approx({"N": 0.1, "P": 0.6})
+    assert fits["methods"]["rl"] == pytest.approx({"N": 0.8, "P": 0.9})
+    assert fits["methods"]["grid"] == pytest.approx({"N": 1.0})
+    kernel_n = sorted((r["n_devices"], r["median_s"]) for r in kernel if r["fov_deg"] == 360 and r["resolution_m"] == 0.05)
+    assert fits["exponent_N"] == pytest.approx(bench.fitted_exponent(*np.array(kernel_n).T))
+
+    text = "\n".join(bench.scaling_markdown({"scaling": fits, "method_scaling": synthetic_rows()}))
+    lines = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
+    assert lines["| lp"] == ("| lp | 25: 0.871, 100: 1, 400: 1.15 | 0.10 | 1 | 400: 0.435, 1,600: 1, 6,400: 2.3 | "
+                             "0.60 | 1 |")
+    assert "| 0.90 | not stated |" in lines["| rl"]  # Sec. IV-E gives RL's cost in N_ep and N only
+    assert lines["| grid"].endswith("| 1.00 | 1 | — | — | — (no grid) |")
+    older = "\n".join(bench.scaling_markdown({"scaling": fits}))  # a BENCHMARKS.json from before the study
+    assert "Methods: not timed by this `make bench`" in older and "| lp |" not in older
+
+
+@pytest.mark.parametrize("flag", ["--repeat", "--scaling-repeat"])
+def test_bench_refuses_fewer_than_one_timed_call(flag, capsys):
+    with pytest.raises(SystemExit) as exc:
+        bench.main([flag, "0"])
+    assert exc.value.code == 2 and f"{flag}=0 must be >= 1" in capsys.readouterr().err
