@@ -23,12 +23,27 @@ def test_fitted_exponent_recovers_a_power_law():
 def test_method_scaling_cases_vary_n_and_the_optimisation_grid():
     """Grid is timed vs N only; the LP vs N at its default grid (0.5 m: 1,600 points on 20 x 20 m)
     and vs P through ``method.optimisation_resolution_m`` at N = 100."""
-    rows = bench.method_scaling_cases(1, methods=("grid", "lp"), devices=(4, 8), resolutions_m=(2.0, 1.0))
+    rows = bench.method_scaling_cases(2, methods=("grid", "lp"), devices=(4, 8), resolutions_m=(2.0, 1.0))
     got = [(r["method"], r["axis"], r["n_devices"], r["points"]) for r in rows]
     assert got == [("grid", "N", 4, None), ("grid", "N", 8, None),
                    ("lp", "N", 4, 1600), ("lp", "N", 8, 1600), ("lp", "P", 100, 100), ("lp", "P", 100, 400)]
-    assert all(r["median_s"] > 0 and r["repeats"] == 1 for r in rows)
+    assert all(r["median_s"] > 0 for r in rows)
+    assert all(r["repeats"] == (2 if r["median_s"] <= bench.SCALING_SLOW_S else 1) for r in rows)
     assert set(bench.RESOLUTION_KEYS) <= set(bench.PAPER_EXPONENTS) and "grid" not in bench.RESOLUTION_KEYS
+
+
+def test_a_slow_scaling_point_is_timed_once():
+    calls = []
+    assert len(bench.timed_unless_slow(lambda: calls.append(1), 3)) == 3 and len(calls) == 3
+    assert len(bench.timed_unless_slow(lambda: calls.append(1), 3, slow_s=-1.0)) == 1 and len(calls) == 4
+
+
+def test_kernel_scaling_cases_are_the_rows_the_plot_reads():
+    rows = bench.kernel_scaling_cases(1, devices=(4, 8), resolutions_m=(0.5, 0.25))
+    assert [(r["n_devices"], r["resolution_m"], r["points"]) for r in rows] == [
+        (4, 0.05, 160_000), (8, 0.05, 160_000), (100, 0.5, 1_600), (100, 0.25, 6_400)]
+    series = bench.scaling_series(rows, [])
+    assert [n for n, _ in series["N"]["kernel"]] == [4, 8] and [p for p, _ in series["P"]["kernel"]] == [1_600, 6_400]
 
 
 def synthetic_rows():
@@ -54,18 +69,36 @@ def test_scaling_plot_fits_each_series_and_the_markdown_reports_them(tmp_path):
     kernel_n = sorted((r["n_devices"], r["median_s"]) for r in kernel if r["fov_deg"] == 360 and r["resolution_m"] == 0.05)
     assert fits["exponent_N"] == pytest.approx(bench.fitted_exponent(*np.array(kernel_n).T))
 
-    text = "\n".join(bench.scaling_markdown({"scaling": fits, "method_scaling": synthetic_rows()}))
+    record = {"kernel": kernel, "methods": synthetic_rows(), "fits": fits, "repeat": 3,
+              "reference": {"min_s": 0.0412, "median_s": 0.0655, "calls": 30, "points": 4_000_000},
+              "code_version": "0" * 16}
+    text = "\n".join(bench.scaling_markdown(record))
     lines = {line.split(" | ")[0]: line for line in text.splitlines() if line.startswith("| ")}
     assert lines["| lp"] == ("| lp | 25: 0.871, 100: 1, 400: 1.15 | 0.10 | 1 | 400: 0.435, 1,600: 1, 6,400: 2.3 | "
                              "0.60 | 1 |")
     assert "| 0.90 | not stated |" in lines["| rl"]  # Sec. IV-E gives RL's cost in N_ep and N only
     assert lines["| grid"].endswith("| 1.00 | 1 | — | — | — (no grid) |")
-    older = "\n".join(bench.scaling_markdown({"scaling": fits}))  # a BENCHMARKS.json from before the study
-    assert "Methods: not timed by this `make bench`" in older and "| lp |" not in older
+    assert "min 41 ms, median 66 ms" in text and "not the current" in text  # its own machine reference and code
+    older = "\n".join(bench.scaling_markdown(None, {"exponent_N": 0.89, "exponent_P": 0.85}))  # before the study
+    assert "N^0.89" in older and "Methods: not measured yet" in older and "| lp |" not in older
+    assert "Not measured yet" in "\n".join(bench.scaling_markdown(None))
 
 
-@pytest.mark.parametrize("flag", ["--repeat", "--scaling-repeat"])
-def test_bench_refuses_fewer_than_one_timed_call(flag, capsys):
+def test_the_scaling_record_is_kept_and_rendered_into_benchmarks_md(tmp_path, monkeypatch):
+    """``bench scaling`` keeps its record and re-renders ``BENCHMARKS.md`` from the last ``make bench``."""
+    monkeypatch.setattr(bench, "REPO_DIR", tmp_path)
+    (tmp_path / "BENCHMARKS.json").write_text((REPO_DIR / "BENCHMARKS.json").read_text())
+    kernel = json.loads((REPO_DIR / "BENCHMARKS.json").read_text())["kernel"]
+    fits = bench.scaling_plot(kernel, tmp_path / "scaling", synthetic_rows())
+    record = {"kernel": kernel, "methods": synthetic_rows(), "fits": fits, "repeat": 1, "reference": None,
+              "code_version": None}
+    bench.keep_record(bench.SCALING_RECORD, record)
+    rendered = (tmp_path / "BENCHMARKS.md").read_text()
+    assert "## Scaling" in rendered and "| lp | 25: 0.871" in rendered and "## Methods on the representative" in rendered
+
+
+@pytest.mark.parametrize("argv", [["--repeat", "0"], ["--scaling-repeat", "0"], ["scaling", "--repeat", "0"]])
+def test_bench_refuses_fewer_than_one_timed_call(argv, capsys):
     with pytest.raises(SystemExit) as exc:
-        bench.main([flag, "0"])
-    assert exc.value.code == 2 and f"{flag}=0 must be >= 1" in capsys.readouterr().err
+        bench.main(argv)
+    assert exc.value.code == 2 and f"{argv[-2]}=0 must be >= 1" in capsys.readouterr().err

@@ -1,7 +1,7 @@
 """``make bench``: timings of the hot paths and of every method, next to the paper's runtimes.
 
-Writes ``BENCHMARKS.md`` and ``BENCHMARKS.json`` at the repository root and
-``figures/scaling.{pdf,png}``. Timings are medians over repeats on this machine, never asserted
+Writes ``BENCHMARKS.md``, ``BENCHMARKS.json`` and ``BENCHMARKS.scaling.json`` at the repository root
+and ``figures/scaling.{pdf,png}``. Timings are medians over repeats on this machine, never asserted
 in tests. Cases:
 
 * the effective-coverage kernel for N in {25, 100, 400}, FoV {60, 360}, 10 windows, at
@@ -11,9 +11,10 @@ in tests. Cases:
 * the energy simulator for N = 400 over 10,000 TTIs;
 * each method end to end on the paper's representative scenario (N = 100, FoV 60 deg,
   f_max = 0.1), with the ratio to the paper's reported time (``conf/table/runtime.yaml``);
-* the scaling of the kernel and of each method in N and in the points P of the grid it optimises on,
-  with fitted exponents beside those of the paper's complexity analysis (Sec. IV-E), in
-  ``figures/scaling`` and its section of ``BENCHMARKS.md``.
+* the scaling study (also alone: ``bench scaling``, ``make bench-scaling``): the kernel and each
+  method in N and in the points P of the grid it optimises on, with fitted exponents beside those of
+  the paper's complexity analysis (Sec. IV-E), kept in ``BENCHMARKS.scaling.json`` with its own
+  machine reference, plotted in ``figures/scaling``.
 
 ``python -m aiotlib.experiments.bench estimate`` (``make bench-paper``) estimates a profile's
 figure sweeps from a measured fraction: it computes every ``stride``-th part of each figure (in
@@ -168,13 +169,19 @@ def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
     return rows
 
 
+def warm_up_torch() -> None:
+    """A 4-episode RL run: torch's first use in a process costs about a second that is not the method's."""
+    from aiotlib.methods import METHODS
+
+    warm = compose("optimize", ["method=rl", "scenario.n_devices=4", "method.episodes=4", "method.batch_episodes=2"])
+    METHODS["rl"](scenario_from(warm.scenario), method_from(warm.method, 20.0), derive_rng(0, "warm-up"))
+
+
 def method_cases(repeat: int) -> tuple[list[dict[str, Any]], dict[str, float]]:
     from aiotlib.methods import METHODS
 
     paper = {k: float(v) for k, v in compose("figures", []).table_configs.runtime.paper_runtime_s.items()}
-    # warm-up: torch's first use in a process costs about a second that is not the method's
-    warm = compose("optimize", ["method=rl", "scenario.n_devices=4", "method.episodes=4", "method.batch_episodes=2"])
-    METHODS["rl"](scenario_from(warm.scenario), method_from(warm.method, 20.0), derive_rng(0, "warm-up"))
+    warm_up_torch()
     rows = []
     for name in ("grid", "lp", "rl", "lp_rl", "decay_greedy"):
         cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
@@ -207,16 +214,28 @@ RESOLUTION_KEYS = {"lp": ("method.optimisation_resolution_m",), "rl": ("method.t
 PAPER_EXPONENTS = {"grid": {"N": 1.0}, "lp": {"N": 1.0, "P": 1.0}, "rl": {"N": 1.0}, "lp_rl": {"N": 1.0, "P": 1.0}}
 
 
+#: A scaling point whose first call takes longer than this is timed once (the LP at 0.25 m takes 10-40 s).
+SCALING_SLOW_S = 5.0
+
+
+def timed_unless_slow(fn: Callable[[], Any], repeat: int, slow_s: float = SCALING_SLOW_S) -> list[float]:
+    """Wall times of ``repeat`` calls of ``fn``, or of the first alone where it took more than ``slow_s``."""
+    first, _ = timed(fn, 1)
+    return first if first[0] > slow_s or repeat == 1 else first + timed(fn, repeat - 1)[0]
+
+
 def method_scaling_cases(repeat: int, methods=SCALING_METHODS, devices=SCALING_DEVICES,
                          resolutions_m=SCALING_RESOLUTIONS_M) -> list[dict[str, Any]]:
     """Median optimisation time of each method vs N (at its default grid) and vs P (N = 100).
 
     Rows: ``method``, ``axis`` (``"N"`` or ``"P"``), ``n_devices``, ``points`` (the grid the method
-    optimises on; ``None`` for grid), ``resolution_m``, ``median_s``, ``repeats``. Call after
-    :func:`method_cases` (whose warm-up pays torch's first use).
+    optimises on; ``None`` for grid), ``resolution_m``, ``median_s``, ``repeats`` (``repeat``, or 1
+    where the first call took over ``SCALING_SLOW_S``). Pays torch's first use before timing.
     """
     from aiotlib.methods import METHODS
 
+    if any(m in ("rl", "lp_rl") for m in methods):
+        warm_up_torch()
     rows = []
     for name in methods:
         cases = [("N", n, None, [f"scenario.n_devices={n}"]) for n in devices]
@@ -226,13 +245,55 @@ def method_scaling_cases(repeat: int, methods=SCALING_METHODS, devices=SCALING_D
         for axis, n, h, overrides in cases:
             cfg = compose("optimize", [f"method={name}", "scenario.fov_deg=60", "scenario.f_max=0.1", *overrides])
             scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
-            t, _ = timed(lambda: METHODS[name](scenario, method, derive_rng(0, "bench", "scaling", name)), repeat)
+            t = timed_unless_slow(lambda: METHODS[name](scenario, method, derive_rng(0, "bench", "scaling", name)), repeat)
             if h is None and name in RESOLUTION_KEYS:  # the method's default grid
                 h = float(OmegaConf.select(cfg, RESOLUTION_KEYS[name][0]))
             rows.append({"method": name, "axis": axis, "n_devices": n, "resolution_m": h,
                          "points": None if h is None else EvaluationGrid(scenario.region_m, h).n_points,
-                         "median_s": statistics.median(t), "repeats": repeat})
+                         "median_s": statistics.median(t), "repeats": len(t)})
     return rows
+
+
+#: The kernel's scaling cases (FoV 360 deg, 10 windows): N at h = 5 cm, and h (so P) at N = 100.
+KERNEL_SCALING_DEVICES = (25, 100, 400)
+KERNEL_SCALING_RESOLUTIONS_M = (0.1, 0.05, 0.02, 0.01)
+
+
+def kernel_scaling_cases(repeat: int, devices=KERNEL_SCALING_DEVICES,
+                         resolutions_m=KERNEL_SCALING_RESOLUTIONS_M) -> list[dict[str, Any]]:
+    """The coverage kernel (``evaluate_counts``, footprints computed in the call, float64) on the
+    layouts of :func:`kernel_cases`: rows ``n_devices``, ``fov_deg``, ``resolution_m``, ``points``,
+    ``median_s``, the same keys as ``kernel_cases``'s, so :func:`scaling_series` reads either."""
+    rows = []
+    energy = EnergyModel(0.1, 0.1, 10)
+    cases = [(n, 0.05) for n in devices] + [(100, h) for h in resolutions_m if h != 0.05 or 100 not in devices]
+    for n, h in cases:
+        g = derive_rng(0, "bench", "layout", n)
+        xy = g.random((2, n)) * 20.0
+        orient = g.random(n) * 360.0
+        counts = window_counts(operate_static_schedule(np.full(n, 0.1), energy, 10_000, g).sensed, 1000)
+        layout, grid = Layout(xy[0], xy[1], orient, Sensor(360.0, 3.0, 1.0)), EvaluationGrid(20.0, h)
+        t = timed_unless_slow(lambda: evaluate_counts(layout, counts, grid), repeat)
+        rows.append({"n_devices": n, "fov_deg": 360.0, "resolution_m": h, "points": grid.n_points,
+                     "median_s": statistics.median(t), "repeats": len(t)})
+    return rows
+
+
+#: Where ``bench scaling`` (and ``make bench``) keep the scaling study (read by :func:`write_markdown`).
+SCALING_RECORD = "BENCHMARKS.scaling.json"
+
+
+def scaling_study(repeat: int, figure_stem: Path | None = None, **cases) -> dict[str, Any]:
+    """Time the kernel's and the methods' scaling, plot ``figures/scaling`` and return the record:
+    ``kernel``, ``methods`` (rows), ``fits`` (:func:`scaling_plot`), ``reference``, ``code_version``.
+    ``cases``: ``methods``, ``devices``, ``resolutions_m`` of :func:`method_scaling_cases` (tests)."""
+    before = machine_reference()
+    kernel = kernel_scaling_cases(repeat)
+    methods = method_scaling_cases(repeat, **cases)
+    reference = merge_references(before, machine_reference())
+    fits = scaling_plot(kernel, REPO_DIR / "figures" / "scaling" if figure_stem is None else figure_stem, methods)
+    return {"kernel": kernel, "methods": methods, "fits": fits, "repeat": repeat, "reference": reference,
+            "code_version": code_version()}
 
 
 def fitted_exponent(x, y) -> float:
@@ -301,7 +362,7 @@ def scaling_plot(kernel: list[dict[str, Any]], path_stem, methods: list[dict[str
                              "fillstyle": st.get("fillstyle", "full"), "label": st["label"]}
                 ax.loglog(x, y, **style)
                 ends.append((x[-1], y[-1], f"{axis}$^{{{slope:.2f}}}$", style["color"]))
-            ax.margins(x=0.15)
+            ax.margins(x=0.15, y=0.1)  # room for the exponents at the curves' ends
             lo, hi = ax.get_xlim()
             ylo, yhi = ax.get_ylim()
             xs = np.array([lo, hi])
@@ -331,30 +392,37 @@ def scaling_plot(kernel: list[dict[str, Any]], path_stem, methods: list[dict[str
     return fits
 
 
-def scaling_markdown(data: dict[str, Any]) -> list[str]:
-    """The scaling section of ``BENCHMARKS.md``: the kernel's exponents and, where ``make bench``
-    timed them, each method's time vs N and P with its fitted exponents beside Sec. IV-E's."""
-    f = data["scaling"]
-    lines = [
-        "",
-        "## Scaling (`figures/scaling.png`)",
-        "",
-        f"Coverage kernel (FoV 360°): time ∝ N^{f['exponent_N']:.2f} at h = 5 cm and ∝ P^{f['exponent_P']:.2f} at "
-        "N = 100. The paper's analysis (Sec. IV-E) counts O(P M) for the coverage matrix; the kernel touches only "
-        "sector boxes, so its work grows with N times the points per sector (∝ P at fixed N), not with P times N.",
-    ]
-    rows = data.get("method_scaling")
-    if not rows:
-        return lines + ["", "Methods: not timed by this `make bench` (rerun it)."]
+def scaling_markdown(record: dict[str, Any] | None, old_kernel_fits: dict[str, float] | None = None) -> list[str]:
+    """The scaling section of ``BENCHMARKS.md`` from :data:`SCALING_RECORD` (``bench scaling``): the
+    kernel's exponents and each method's time vs N and P with its fitted exponents beside Sec. IV-E's.
+    Without a record, the kernel exponents of an older ``BENCHMARKS.json`` (``old_kernel_fits``)."""
+    lines = ["", "## Scaling (`figures/scaling.png`)", ""]
+    kernel_text = ("The paper's analysis (Sec. IV-E) counts O(P M) for the coverage matrix; the kernel touches only "
+                   "sector boxes, so its work grows with N times the points per sector (∝ P at fixed N), not with "
+                   "P times N.")
+    if record is None:
+        if old_kernel_fits is None:
+            return lines + ["Not measured yet: `make bench-scaling`."]
+        return lines + [f"Coverage kernel (FoV 360°): time ∝ N^{old_kernel_fits['exponent_N']:.2f} at h = 5 cm and "
+                        f"∝ P^{old_kernel_fits['exponent_P']:.2f} at N = 100. " + kernel_text, "",
+                        "Methods: not measured yet (`make bench-scaling`)."]
+    f = record["fits"]
+    rows = record["methods"]
     series = scaling_series([], rows)
     lines += [
+        f"`make bench-scaling` (also run by `make bench`), {record['repeat']} call(s) per point, one where the first "
+        f"took over {SCALING_SLOW_S:g} s (median reported).",
         "",
-        "Each method on the representative scenario (FoV 60°, f_max = 0.1), one median over "
-        f"{rows[0]['repeats']} call(s) per point: vs N at its default grid, and vs the number of points P of "
-        "the grid it optimises on at N = 100 (LP: the rows of a_{i,m}, `method.optimisation_resolution_m`; RL: "
-        "`method.training_resolution_m`; LP+RL: both). The paper's exponents come from Sec. IV-E: Grid O(N), "
-        "LP O(NPM), RL O(N_ep N), LP+RL O(NPM + N_ep N), with M and N_ep fixed here. Its analysis leaves out "
-        "the LP relaxation, which is most of our LP time.",
+        f"Coverage kernel (FoV 360°, 10 windows): time ∝ N^{f['exponent_N']:.2f} at h = 5 cm and "
+        f"∝ P^{f['exponent_P']:.2f} at N = 100 (h = 10 to 1 cm). " + kernel_text,
+        "",
+        "Each method on the representative scenario (FoV 60°, f_max = 0.1): vs N at its default grid, and vs the "
+        "number of points P of the grid it optimises on at N = 100 (LP: the rows of a_{i,m}, "
+        "`method.optimisation_resolution_m`; RL: `method.training_resolution_m`; LP+RL: both). The paper's exponents "
+        "come from Sec. IV-E: Grid O(N), LP O(NPM), RL O(N_ep N), LP+RL O(NPM + N_ep N), with M (candidate "
+        "configurations) and N_ep (episodes) fixed here. Its analysis leaves out the LP relaxation, which is most "
+        "of our LP time; a fitted exponent summarises three points and says nothing where the times do not "
+        "follow a power law.",
         "",
         "| method | time vs N (s) | exponent in N | paper | time vs P (s) | exponent in P | paper |",
         "|---|---|---|---|---|---|---|",
@@ -371,6 +439,8 @@ def scaling_markdown(data: dict[str, Any]) -> list[str]:
         lines.append(f"| {name} | {cell(series['N'].get(name))} | {exps[0]} | {papers[0]} | "
                      f"{cell(series['P'].get(name))} | {exps[1] if name in RESOLUTION_KEYS else '—'} | "
                      f"{papers[1] if name in RESOLUTION_KEYS else '— (no grid)'} |")
+    lines += ["", reference_line(record.get("reference"), "It was timed before and after the study."),
+              "", code_line(record.get("code_version"), "Measured", "`make bench-scaling`")]
     return lines
 
 
@@ -423,7 +493,8 @@ def write_markdown(data: dict[str, Any]) -> str:
         lines.append(f"| {r['n_devices']} | {r['fov_deg']:g}° | {r['resolution_m']} | {r['points']:,} | "
                      f"{r['median_s']:.4f} | {cached} | {f32} | {f32_diff} | {r['point_updates_per_s']:.2e} | "
                      f"{dense} | {diff} |")
-    lines += scaling_markdown(data)
+    scaling = REPO_DIR / SCALING_RECORD
+    lines += scaling_markdown(json.loads(scaling.read_text()) if scaling.exists() else None, data.get("scaling"))
     figures_record = REPO_DIR / FIGURES_RECORD
     if figures_record.exists():
         lines += figures_markdown(json.loads(figures_record.read_text()))
@@ -614,18 +685,22 @@ def main(argv: list[str] | None = None) -> int:
         return figures_time_main(argv[1:])
     if argv[:1] == ["reference"]:
         return reference_main(argv[1:])
+    if argv[:1] == ["scaling"]:
+        return scaling_main(argv[1:])
     parser = argparse.ArgumentParser(
         prog="python -m aiotlib.experiments.bench",
         description="The benchmark suite (make bench): kernel, energy simulator and methods -> BENCHMARKS.md/json.",
         epilog="other commands (each with its own --help): estimate (make bench-paper: a profile's sweep time "
                "from a timed fraction), sweep-times DIR (a multirun's recorded part times; --record keeps them), "
                "figures-time (make bench-figures: the quick profile's make figures from empty), "
+               "scaling (make bench-scaling: the kernel's and the methods' scaling in N and P, Sec. IV-E), "
                "reference (the machine reference alone, a few seconds: is the VM slow today?)")
     parser.add_argument("--repeat", type=int, default=3, help="timed calls per case (median reported)")
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
                         help="kernel grid spacings h in metres")
-    parser.add_argument("--scaling-repeat", type=int, default=1,
-                        help="timed calls per point of the methods' scaling in N and P (median reported)")
+    parser.add_argument("--scaling-repeat", type=int, default=3,
+                        help=f"timed calls per point of the scaling study (one where the first takes over "
+                             f"{SCALING_SLOW_S:g} s; median reported)")
     args = parser.parse_args(argv)
     for flag in ("repeat", "scaling_repeat"):
         if getattr(args, flag) < 1:
@@ -635,7 +710,6 @@ def main(argv: list[str] | None = None) -> int:
                                                 derive_rng(0, "bench", "sim")), args.repeat)
     kernel = kernel_cases(args.repeat, sorted(args.resolutions))
     methods, _ = method_cases(args.repeat)
-    method_scaling = method_scaling_cases(args.scaling_repeat)
     reference = merge_references(before, machine_reference())
     import os
 
@@ -647,13 +721,26 @@ def main(argv: list[str] | None = None) -> int:
         "simulator_median_s": statistics.median(sim),
         "kernel": kernel,
         "methods": methods,
-        "method_scaling": method_scaling,
     }
-    data["scaling"] = scaling_plot(kernel, REPO_DIR / "figures" / "scaling", method_scaling)
     atomic_write_text(REPO_DIR / "BENCHMARKS.json", json.dumps(data, indent=1) + "\n")
+    atomic_write_text(REPO_DIR / SCALING_RECORD, json.dumps(scaling_study(args.scaling_repeat), indent=1) + "\n")
     text = write_markdown(data)
     atomic_write_text(REPO_DIR / "BENCHMARKS.md", text)
     print(text)
+    return 0
+
+
+def scaling_main(argv: list[str]) -> int:
+    """``bench scaling [--repeat R]`` (``make bench-scaling``, a few minutes): the scaling study alone,
+    kept in ``BENCHMARKS.scaling.json`` with ``figures/scaling``, and ``BENCHMARKS.md`` re-rendered."""
+    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench scaling")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help=f"timed calls per point (one where the first takes over {SCALING_SLOW_S:g} s)")
+    args = parser.parse_args(argv)
+    if args.repeat < 1:
+        parser.error(f"--repeat={args.repeat} must be >= 1")
+    record = scaling_study(args.repeat)
+    print("\n".join(scaling_markdown(record)) + "\n" + keep_record(SCALING_RECORD, record))
     return 0
 
 
