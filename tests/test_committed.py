@@ -176,15 +176,24 @@ def test_machine_reference_is_recorded_and_rendered():
     ``BENCHMARKS.md``'s methods section, and said to be missing for a run that did not record it."""
     from aiotlib.experiments.bench import machine_reference, merge_references, write_markdown
 
-    a, b = machine_reference(calls=3), {"min_s": 1e-9, "median_s": 10.0, "calls": 2, "points": 5}
+    a = machine_reference(calls=3)
+    b = {"min_s": 1e-9, "median_s": 10.0, "calls": 2, "points": 5, "simulator_min_s": 1e-9, "simulator_median_s": 20.0}
     assert 0 < a["min_s"] <= a["median_s"] and a["calls"] == 3
+    assert 0 < a["simulator_min_s"] <= a["simulator_median_s"]
     merged = merge_references(a, b)
-    assert merged == {"min_s": 1e-9, "median_s": 10.0, "calls": 5, "points": a["points"]}
+    assert merged == {"min_s": 1e-9, "median_s": 10.0, "calls": 5, "points": a["points"],
+                      "simulator_min_s": 1e-9, "simulator_median_s": 20.0}
+    older = {k: v for k, v in b.items() if not k.startswith("simulator")}  # a reference from before the simulator's
+    assert "simulator_min_s" not in merge_references(a, older)
     with pytest.raises(ValueError, match="calls=0"):
         machine_reference(calls=0)
     data = json.loads((REPO_DIR / "BENCHMARKS.json").read_text())
-    with_ref = write_markdown({**data, "reference": {"min_s": 0.0412, "median_s": 0.0655, "calls": 30, "points": 4_000_000}})
-    assert "min 41 ms, median 66 ms over 30 calls" in with_ref and "at the start and at the end" in with_ref
+    ref = {"min_s": 0.0412, "median_s": 0.0655, "calls": 30, "points": 4_000_000}
+    with_ref = write_markdown({**data, "reference": ref})
+    assert "min 41 ms, median 66 ms over 30 calls; the energy simulator: not timed" in with_ref
+    assert "at the start and at the end" in with_ref
+    with_sim = write_markdown({**data, "reference": {**ref, "simulator_min_s": 0.0491, "simulator_median_s": 0.0953}})
+    assert "over 30 calls; the energy simulator (N = 400, 10,000 TTIs) min 49 ms, median 95 ms" in with_sim
     without = write_markdown({k: v for k, v in data.items() if k != "reference"})
     assert "not recorded with this timing" in without and "at the start and at the end" not in without
 
@@ -195,5 +204,6 @@ def test_bench_reference_command_prints_one_json_line(capsys):
     assert bench_main(["reference", "--calls", "2"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["calls"] == 2 and 0 < out["min_s"] <= out["median_s"]
+    assert 0 < out["simulator_min_s"] <= out["simulator_median_s"]
     with pytest.raises(SystemExit):
         bench_main(["reference", "--calls", "0"])

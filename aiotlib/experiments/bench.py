@@ -81,26 +81,42 @@ REFERENCE_POINTS = 4_000_000
 REFERENCE_CALLS = 15
 
 
+def simulator_workload() -> Any:
+    """The energy simulator on N = 400 devices over 10,000 TTIs (the simulator case of ``make bench``):
+    compiled scalar loops and random draws, where slow days of this VM show and numpy's vectorised
+    ``exp`` may not (2026-12-17: 0.095 s against 0.049 s on a normal day; the numpy workload, 35 ms)."""
+    return operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000, derive_rng(0, "bench", "sim"))
+
+
 def machine_reference(calls: int = REFERENCE_CALLS) -> dict[str, Any]:
-    """Min and median wall time (s) of a fixed numpy workload on this machine, now.
+    """Min and median wall time (s) of two fixed workloads on this machine, now.
 
     The same code on the same shared VM has run up to three times slower on one day than on
     another; a record that carries this reference says which kind of day it was measured on. A
-    higher ``min_s`` than another record's means a slower CPU; a ``median_s`` well above its own
-    ``min_s`` means the CPU was throttled or shared during the calls.
+    higher min than another record's means a slower CPU; a median well above its own min means
+    the CPU was throttled or shared. ``min_s``/``median_s``: numpy ``log1p(-exp(-r))``;
+    ``simulator_min_s``/``simulator_median_s``: :func:`simulator_workload` (library code: compare
+    it between records of the same code version).
     """
     if calls < 1:
         raise ValueError(f"calls={calls} must be >= 1")
     r = np.linspace(0.01, 3.0, REFERENCE_POINTS)
     t, _ = timed(lambda: np.log1p(-np.exp(-r)), calls)
-    return {"min_s": min(t), "median_s": statistics.median(t), "calls": calls, "points": REFERENCE_POINTS}
+    simulator_workload()  # compiled on first use
+    ts, _ = timed(simulator_workload, calls)
+    return {"min_s": min(t), "median_s": statistics.median(t), "calls": calls, "points": REFERENCE_POINTS,
+            "simulator_min_s": min(ts), "simulator_median_s": statistics.median(ts)}
 
 
 def merge_references(*refs: dict[str, Any]) -> dict[str, Any]:
     """One reference from several taken in the same run (before and after it): the min of the mins,
-    the larger median, the calls added."""
-    return {"min_s": min(r["min_s"] for r in refs), "median_s": max(r["median_s"] for r in refs),
-            "calls": sum(r["calls"] for r in refs), "points": refs[0]["points"]}
+    the larger median, the calls added (the simulator's where every reference has it)."""
+    merged = {"min_s": min(r["min_s"] for r in refs), "median_s": max(r["median_s"] for r in refs),
+              "calls": sum(r["calls"] for r in refs), "points": refs[0]["points"]}
+    if all("simulator_min_s" in r for r in refs):
+        merged["simulator_min_s"] = min(r["simulator_min_s"] for r in refs)
+        merged["simulator_median_s"] = max(r["simulator_median_s"] for r in refs)
+    return merged
 
 
 def reference_line(ref: dict[str, Any] | None, when: str) -> str:
@@ -109,10 +125,13 @@ def reference_line(ref: dict[str, Any] | None, when: str) -> str:
     if ref is None:
         return ("Machine reference: not recorded with this timing (a record older than the reference), so "
                 "it cannot be told whether the VM was slow that day.")
+    simulator = ("; the energy simulator (N = 400, 10,000 TTIs) "
+                 f"min {ref['simulator_min_s'] * 1e3:.0f} ms, median {ref['simulator_median_s'] * 1e3:.0f} ms"
+                 if "simulator_min_s" in ref else "; the energy simulator: not timed with this reference")
     return (f"Machine reference, timed with this record: `log1p(-exp(-r))` of {ref['points']:,} doubles, "
-            f"min {ref['min_s'] * 1e3:.0f} ms, median {ref['median_s'] * 1e3:.0f} ms over {ref['calls']} calls "
-            "(compare it between records before comparing their times; a median well above the min: the "
-            f"CPU was throttled or shared). {when}")
+            f"min {ref['min_s'] * 1e3:.0f} ms, median {ref['median_s'] * 1e3:.0f} ms over {ref['calls']} calls"
+            f"{simulator} (compare it between records before comparing their times; a median well above the min: "
+            f"the CPU was throttled or shared). {when}")
 
 
 def dense_reference(layout: Layout, counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray:
@@ -706,8 +725,7 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, flag) < 1:
             parser.error(f"--{flag.replace('_', '-')}={getattr(args, flag)} must be >= 1")
     before = machine_reference()
-    sim, _ = timed(lambda: operate_static_schedule(np.full(400, 0.1), EnergyModel(0.1, 0.1, 10), 10_000,
-                                                derive_rng(0, "bench", "sim")), args.repeat)
+    sim, _ = timed(simulator_workload, args.repeat)
     kernel = kernel_cases(args.repeat, sorted(args.resolutions))
     methods, _ = method_cases(args.repeat)
     reference = merge_references(before, machine_reference())
