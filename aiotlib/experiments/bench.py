@@ -148,14 +148,21 @@ def dense_reference(layout: Layout, counts: np.ndarray, grid: EvaluationGrid) ->
     return 1.0 - np.exp(log_miss @ counts).mean(axis=0)
 
 
+def bench_layout(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel benchmarks' input for ``n`` devices on 20 x 20 m: positions ``xy`` (2, n) in metres,
+    orientations (n,) in degrees, and the sensing counts (n, 10) of 10 windows of 1,000 TTIs under
+    duty cycle 0.1, all drawn from the seed of ``n``."""
+    g = derive_rng(0, "bench", "layout", n)
+    xy = g.random((2, n)) * 20.0
+    orient = g.random(n) * 360.0
+    counts = window_counts(operate_static_schedule(np.full(n, 0.1), EnergyModel(0.1, 0.1, 10), 10_000, g).sensed, 1000)
+    return xy, orient, counts
+
+
 def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
     rows = []
-    energy = EnergyModel(0.1, 0.1, 10)
     for n in (25, 100, 400):
-        g = derive_rng(0, "bench", "layout", n)
-        xy = g.random((2, n)) * 20.0
-        orient = g.random(n) * 360.0
-        counts = window_counts(operate_static_schedule(np.full(n, 0.1), energy, 10_000, g).sensed, 1000)
+        xy, orient, counts = bench_layout(n)
         for fov in (60.0, 360.0):
             layout = Layout(xy[0], xy[1], orient, Sensor(fov, 3.0, 1.0))
             for h in resolutions:
@@ -284,14 +291,14 @@ def kernel_scaling_cases(repeat: int, devices=KERNEL_SCALING_DEVICES,
     layouts of :func:`kernel_cases`: rows ``n_devices``, ``fov_deg``, ``resolution_m``, ``points``,
     ``median_s``, the same keys as ``kernel_cases``'s, so :func:`scaling_series` reads either."""
     rows = []
-    energy = EnergyModel(0.1, 0.1, 10)
     cases = [(n, 0.05) for n in devices] + [(100, h) for h in resolutions_m if h != 0.05 or 100 not in devices]
+    layouts = {}
     for n, h in cases:
-        g = derive_rng(0, "bench", "layout", n)
-        xy = g.random((2, n)) * 20.0
-        orient = g.random(n) * 360.0
-        counts = window_counts(operate_static_schedule(np.full(n, 0.1), energy, 10_000, g).sensed, 1000)
-        layout, grid = Layout(xy[0], xy[1], orient, Sensor(360.0, 3.0, 1.0)), EvaluationGrid(20.0, h)
+        if n not in layouts:
+            xy, orient, counts = bench_layout(n)
+            layouts[n] = (Layout(xy[0], xy[1], orient, Sensor(360.0, 3.0, 1.0)), counts)
+        layout, counts = layouts[n]
+        grid = EvaluationGrid(20.0, h)
         t = timed_unless_slow(lambda: evaluate_counts(layout, counts, grid), repeat)
         rows.append({"n_devices": n, "fov_deg": 360.0, "resolution_m": h, "points": grid.n_points,
                      "median_s": statistics.median(t), "repeats": len(t)})
@@ -302,15 +309,16 @@ def kernel_scaling_cases(repeat: int, devices=KERNEL_SCALING_DEVICES,
 SCALING_RECORD = "BENCHMARKS.scaling.json"
 
 
-def scaling_study(repeat: int, figure_stem: Path | None = None, **cases) -> dict[str, Any]:
+def scaling_study(repeat: int) -> dict[str, Any]:
     """Time the kernel's and the methods' scaling, plot ``figures/scaling`` and return the record:
     ``kernel``, ``methods`` (rows), ``fits`` (:func:`scaling_plot`), ``reference``, ``code_version``.
-    ``cases``: ``methods``, ``devices``, ``resolutions_m`` of :func:`method_scaling_cases` (tests)."""
+    The kernel is timed here again, not taken from ``make bench``'s kernel table, so that the record
+    and its machine reference belong to one run."""
     before = machine_reference()
     kernel = kernel_scaling_cases(repeat)
-    methods = method_scaling_cases(repeat, **cases)
+    methods = method_scaling_cases(repeat)
     reference = merge_references(before, machine_reference())
-    fits = scaling_plot(kernel, REPO_DIR / "figures" / "scaling" if figure_stem is None else figure_stem, methods)
+    fits = scaling_plot(kernel, REPO_DIR / "figures" / "scaling", methods)
     return {"kernel": kernel, "methods": methods, "fits": fits, "repeat": repeat, "reference": reference,
             "code_version": code_version()}
 
@@ -455,9 +463,10 @@ def scaling_markdown(record: dict[str, Any] | None, old_kernel_fits: dict[str, f
         fit = f["methods"].get(name, {})
         exps = [f"{fit[a]:.2f}" if a in fit else "—" for a in ("N", "P")]
         papers = [f"{paper[a]:g}" if a in paper else "not stated" for a in ("N", "P")]
+        if name not in RESOLUTION_KEYS:  # a method that optimises on no grid has no P to state
+            papers[1] = "— (no grid)"
         lines.append(f"| {name} | {cell(series['N'].get(name))} | {exps[0]} | {papers[0]} | "
-                     f"{cell(series['P'].get(name))} | {exps[1] if name in RESOLUTION_KEYS else '—'} | "
-                     f"{papers[1] if name in RESOLUTION_KEYS else '— (no grid)'} |")
+                     f"{cell(series['P'].get(name))} | {exps[1]} | {papers[1]} |")
     lines += ["", reference_line(record.get("reference"), "It was timed before and after the study."),
               "", code_line(record.get("code_version"), "Measured", "`make bench-scaling`")]
     return lines
