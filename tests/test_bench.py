@@ -102,3 +102,34 @@ def test_bench_refuses_fewer_than_one_timed_call(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         bench.main(argv)
     assert exc.value.code == 2 and f"{argv[-2]}=0 must be >= 1" in capsys.readouterr().err
+
+
+CPUINFO = """processor\t: 0
+vendor_id\t: GenuineIntel
+cpu family\t: 6
+model\t\t: 85
+model name\t: Intel(R) Xeon(R) Processor @ 2.00GHz
+stepping\t: 4
+
+processor\t: 1
+model name\t: another CPU
+"""
+
+
+def test_cpu_model_names_the_family_model_and_stepping_of_the_first_processor():
+    assert bench.cpu_model(CPUINFO) == "Intel(R) Xeon(R) Processor @ 2.00GHz (family 6, model 85, stepping 4)"
+    assert bench.cpu_model("model name\t: Some CPU\n") == "Some CPU"  # no numbers given
+    assert bench.cpu_model("") != ""  # no /proc/cpuinfo: platform's answer, or "unknown CPU"
+
+
+def test_the_machine_reference_names_its_processor_and_a_change_of_host():
+    ref = {"min_s": 0.04, "median_s": 0.06, "calls": 15, "points": 4_000_000,
+           "simulator_min_s": 0.09, "simulator_median_s": 0.1, "processor": "CPU A"}
+    same = bench.merge_references(ref, dict(ref, min_s=0.03, median_s=0.07))
+    assert same == dict(ref, min_s=0.03, median_s=0.07, calls=30)
+    moved = bench.merge_references(ref, dict(ref, processor="CPU B"))
+    assert moved["processor"] == "CPU A, then CPU B"
+    assert "processor" not in bench.merge_references(*[{k: v for k, v in ref.items() if k != "processor"}] * 2)
+    line = bench.reference_line(same, "Then.")
+    assert line.startswith("Machine reference, timed with this record on CPU A: ") and "min 30 ms, median 70 ms" in line
+    assert "record on" not in bench.reference_line({k: v for k, v in ref.items() if k != "processor"}, "")

@@ -182,7 +182,8 @@ def test_machine_reference_is_recorded_and_rendered():
     assert 0 < a["simulator_min_s"] <= a["simulator_median_s"]
     merged = merge_references(a, b)
     assert merged == {"min_s": 1e-9, "median_s": 10.0, "calls": 5, "points": a["points"],
-                      "simulator_min_s": 1e-9, "simulator_median_s": 20.0}
+                      "simulator_min_s": 1e-9, "simulator_median_s": 20.0, "processor": a["processor"]}
+    assert a["processor"] and a["processor"] != "unknown CPU"  # this machine's, named
     older = {k: v for k, v in b.items() if not k.startswith("simulator")}  # a reference from before the simulator's
     assert "simulator_min_s" not in merge_references(a, older)
     with pytest.raises(ValueError, match="calls=0"):

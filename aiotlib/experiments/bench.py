@@ -53,16 +53,31 @@ DENSE_LIMIT_BYTES = 2**30
 CACHED_LIMIT_BYTES = 2**31
 
 
-def cpu_model() -> str:
-    """The CPU's model name (Linux ``/proc/cpuinfo``), else what ``platform`` knows."""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
+def cpu_model(cpuinfo: str | None = None) -> str:
+    """The CPU's model name with its family, model and stepping (Linux ``/proc/cpuinfo``, or the
+    text ``cpuinfo``), else what ``platform`` knows.
+
+    A VM's model name can be generic ("Intel(R) Xeon(R) Processor"): the numbers tell two hosts
+    apart, and with them two records timed on different CPUs (this project's VM of 2026-12-18, a
+    slow day, was "Intel(R) Xeon(R) Processor @ 2.00GHz", family 6, model 85, stepping 4).
+    """
+    if cpuinfo is None:
+        try:
+            with open("/proc/cpuinfo") as fh:
+                cpuinfo = fh.read()
+        except OSError:
+            cpuinfo = ""
+    fields: dict[str, str] = {}
+    for line in cpuinfo.splitlines():
+        if not line.strip():
+            break  # the first processor's block
+        key, _, value = line.partition(":")
+        fields.setdefault(key.strip(), value.strip())
+    name = fields.get("model name")
+    if not name:
+        return platform.processor() or "unknown CPU"
+    numbers = [f"{k} {fields[k]}" for k in ("cpu family", "model", "stepping") if fields.get(k)]
+    return f"{name} ({', '.join(numbers).replace('cpu family', 'family')})" if numbers else name
 
 
 def timed(fn: Callable[[], Any], repeat: int) -> tuple[list[float], Any]:
@@ -96,7 +111,7 @@ def machine_reference(calls: int = REFERENCE_CALLS) -> dict[str, Any]:
     higher min than another record's means a slower CPU; a median well above its own min means
     the CPU was throttled or shared. ``min_s``/``median_s``: numpy ``log1p(-exp(-r))``;
     ``simulator_min_s``/``simulator_median_s``: :func:`simulator_workload` (library code: compare
-    it between records of the same code version).
+    it between records of the same code version); ``processor``: :func:`cpu_model`.
     """
     if calls < 1:
         raise ValueError(f"calls={calls} must be >= 1")
@@ -105,17 +120,21 @@ def machine_reference(calls: int = REFERENCE_CALLS) -> dict[str, Any]:
     simulator_workload()  # compiled on first use
     ts, _ = timed(simulator_workload, calls)
     return {"min_s": min(t), "median_s": statistics.median(t), "calls": calls, "points": REFERENCE_POINTS,
-            "simulator_min_s": min(ts), "simulator_median_s": statistics.median(ts)}
+            "simulator_min_s": min(ts), "simulator_median_s": statistics.median(ts), "processor": cpu_model()}
 
 
 def merge_references(*refs: dict[str, Any]) -> dict[str, Any]:
     """One reference from several taken in the same run (before and after it): the min of the mins,
-    the larger median, the calls added (the simulator's where every reference has it)."""
+    the larger median, the calls added (the simulator's where every reference has it), the
+    processors named in order ("A, then B" if the VM changed host during the run)."""
     merged = {"min_s": min(r["min_s"] for r in refs), "median_s": max(r["median_s"] for r in refs),
               "calls": sum(r["calls"] for r in refs), "points": refs[0]["points"]}
     if all("simulator_min_s" in r for r in refs):
         merged["simulator_min_s"] = min(r["simulator_min_s"] for r in refs)
         merged["simulator_median_s"] = max(r["simulator_median_s"] for r in refs)
+    processors = list(dict.fromkeys(r["processor"] for r in refs if r.get("processor")))
+    if processors:  # more than one: the VM moved to another host during the run
+        merged["processor"] = ", then ".join(processors)
     return merged
 
 
@@ -128,10 +147,11 @@ def reference_line(ref: dict[str, Any] | None, when: str) -> str:
     simulator = ("; the energy simulator (N = 400, 10,000 TTIs) "
                  f"min {ref['simulator_min_s'] * 1e3:.0f} ms, median {ref['simulator_median_s'] * 1e3:.0f} ms"
                  if "simulator_min_s" in ref else "; the energy simulator: not timed with this reference")
-    return (f"Machine reference, timed with this record: `log1p(-exp(-r))` of {ref['points']:,} doubles, "
+    host = f" on {ref['processor']}" if ref.get("processor") else ""
+    return (f"Machine reference, timed with this record{host}: `log1p(-exp(-r))` of {ref['points']:,} doubles, "
             f"min {ref['min_s'] * 1e3:.0f} ms, median {ref['median_s'] * 1e3:.0f} ms over {ref['calls']} calls"
             f"{simulator} (compare it between records before comparing their times; a median well above the min: "
-            f"the CPU was throttled or shared). {when}")
+            f"the CPU was throttled or shared; another processor: another host). {when}")
 
 
 def dense_reference(layout: Layout, counts: np.ndarray, grid: EvaluationGrid) -> np.ndarray:
