@@ -12,7 +12,8 @@ from aiotlib.experiments.common import figure_config
 from aiotlib.experiments.run_figures import execute_notebook
 
 TABLE = OmegaConf.create({"majority": 0.9, "ratio_tolerance": 0.1, "coverage_tolerance": 0.02,
-                          "runtime_saving_tolerance": 0.1, "convergence_ratio_tolerance": 0.5})
+                          "runtime_saving_tolerance": 0.1, "convergence_ratio_tolerance": 0.5,
+                          "moderate_target": 0.3, "noticeable_ratio": 0.1})
 
 
 def coverage_table(means: dict[str, list[float]], runs: int = 4, noise: float = 0.0) -> pd.DataFrame:
@@ -102,7 +103,8 @@ def test_claims_table_end_to_end(tiny):
     assert len(frame) >= 10 and pd.read_csv(d / "figures" / "claims.csv").shape == frame.shape
     # every source figure's results are named, here all computed by the current code
     sources = md.split("Results used:")[1]
-    for name in ("coverage_vs_density", "min_density", "instantaneous_trace", "mu_sensitivity", "runtime_comparison"):
+    for name in ("coverage_vs_density", "min_density", "instantaneous_trace", "layouts_time_maps", "mu_sensitivity",
+                 "runtime_comparison"):
         assert f"- `{name}`: computed in this checkout" in sources
     assert "other code" not in sources
 
@@ -146,3 +148,108 @@ def test_signed_differences_never_print_as_a_signed_zero():
             for m, v in {"grid": 0.99990, "lp": 0.99995, "decay_greedy": 0.99992}.items()]
     (claim,) = claims.resolution_claims(pd.DataFrame(rows), 0.01)
     assert claim.verdict == "not reproduced" and "smallest margin -3.0e-05" in claim.ours
+
+
+def derived_min_density(density: dict[str, list[float]], t_ev_s: float = 1.0, f_max: float = 0.001,
+                        targets=(0.1, 0.3, 0.5), sweep_min: float = 0.01) -> pd.DataFrame:
+    """Rows of ``min_density.derived`` for one (t_ev, f_max): per method, its density per target (nan: not reached)."""
+    return pd.DataFrame([{"t_ev_s": t_ev_s, "f_max": f_max, "method": m, "target": t, "min_density": d,
+                          "reached": not np.isnan(d), "at_sweep_min": bool(np.isclose(d, sweep_min)),
+                          "sweep_min": sweep_min, "sweep_max": 1.0}
+                         for m, ds in density.items() for t, d in zip(targets, ds)])
+
+
+def test_separation_rule_needs_the_learned_methods_lowest_and_the_grid_noticeably_above():
+    good = derived_min_density({"grid": [0.1, 0.3, 0.6], "lp": [0.1, 0.4, np.nan], "rl": [0.1, 0.25, 0.5],
+                                "lp_rl": [0.1, 0.2, 0.45]})
+    (claim,) = claims.separation_claims(good, TABLE)
+    assert claim.verdict == "reproduced" and "of 2 (t_ev, target >= 0.3) cells" in claim.ours  # 0.1 is not moderate
+    close = good.copy()  # the grid only 5 % above LP+RL at 0.5: not "noticeably"
+    close.loc[(close.method == "grid") & (close.target == 0.5), "min_density"] = 0.47
+    (claim,) = claims.separation_claims(close, TABLE)
+    assert claim.verdict == "not reproduced" and "above them in 50%" in claim.ours
+    unreached = good.copy()  # LP+RL and RL never reach 0.5: the grid is lowest there
+    unreached.loc[unreached.method.isin(["rl", "lp_rl"]) & (unreached.target == 0.5), ["min_density", "reached"]] = (
+        np.nan, False)
+    assert claims.separation_claims(unreached, TABLE)[0].verdict == "not reproduced"
+
+
+def test_saturation_rule_counts_methods_at_the_smallest_density():
+    frames = [derived_min_density({"grid": [0.01, 0.2], "lp": [0.05, 0.3], "rl": [0.01, 0.2], "lp_rl": [0.01, 0.1]},
+                                  f_max=f, targets=(0.1, 0.3)) for f in (0.01, 0.1)]
+    (claim,) = claims.saturation_claims(pd.concat(frames), TABLE)
+    assert claim.verdict == "reproduced" and "f_max 0.01: 3 at 10%" in claim.ours  # 0.3 is above 10 %
+    frames[1].loc[frames[1].method == "rl", "min_density"] = 0.02
+    frames[1]["at_sweep_min"] = np.isclose(frames[1].min_density, 0.01)
+    assert claims.saturation_claims(pd.concat(frames), TABLE)[0].verdict == "not reproduced"  # 2 of 4 is no majority
+
+
+def test_bound_near_ten_percent_is_its_own_claim(monkeypatch):
+    rows = [{"method": m, "f_max": 0.001, "t_ev_s": 0.01, "density": d, "fov_deg": 180.0, "run": 0,
+             "mean_effective_coverage": v}
+            for d in (0.5, 1.0) for m, v in (("grid", 0.02), ("lp", 0.02), ("rl", 0.03), ("lp_rl", 0.03),
+                                              ("upper_bound", 0.11 * d))]
+    cfg = OmegaConf.create({})
+    from aiotlib.experiments import min_density
+
+    # no target reached anywhere: only the two coverage-level claims of the t_ev = 10 ms cell are made
+    monkeypatch.setattr(min_density, "derived",
+                        lambda results, cfg: derived_min_density({m: [np.nan] * 3 for m in claims.PAPER_METHODS}))
+
+    def verdicts(df):
+        return {c.claim: c.verdict for c in claims.min_density_claims(df, TABLE, cfg)}
+    out = verdicts(pd.DataFrame(rows))
+    methods = [k for k in out if "1-5 %" in k][0]
+    bound = [k for k in out if "upper bound can reach about 10 %" in k][0]
+    assert out[methods] == "reproduced" and out[bound] == "reproduced"  # 11 % is within 10 % +- 2 points
+    high = pd.DataFrame(rows).replace({"mean_effective_coverage": {0.11: 0.141}})
+    out = verdicts(high)
+    assert out[methods] == "reproduced" and out[bound] == "not reproduced"
+
+
+def test_mu_error_bar_rule_follows_the_slope_of_the_standard_deviation():
+    def table(stds):
+        return pd.DataFrame([{"role": "learning", "method": m, "mu": mu, "run": r, "training_coverage": 0.5,
+                              "mean_effective_coverage": base + s * (-1) ** r}
+                             for m, base in (("rl", 0.63), ("lp_rl", 0.70)) for mu, s in zip((0.5, 1.0, 2.0), stds)
+                             for r in range(4)])
+    grow = {c.claim[:40]: c.verdict for c in claims.mu_claims(table([0.01, 0.02, 0.03]), TABLE)}
+    shrink = {c.claim[:40]: c.verdict for c in claims.mu_claims(table([0.03, 0.02, 0.01]), TABLE)}
+    key = [k for k in grow if "error bars" in k][0]
+    assert grow[key] == "reproduced" and shrink[key] == "not reproduced"
+
+
+def test_trace_peak_rules():
+    def trace(shapes):
+        return pd.DataFrame([{"method": m, "run": r, "tti": t, "coverage": v, "active_devices": 1,
+                              "mean_effective_coverage": 0.5}
+                             for m, values in shapes.items() for r in range(2) for t, v in enumerate(values)])
+    flat, peaky = [0.02, 0.02, 0.02, 0.02], [0.01, 0.01, 0.01, 0.05]
+    out = {c.claim: c for c in claims.trace_claims(trace({"grid": flat, "lp": flat, "rl": peaky, "lp_rl": peaky}), TABLE)}
+    flatter = [c for k, c in out.items() if "flatter" in k][0]
+    smaller = [c for k, c in out.items() if "considerably smaller" in k][0]
+    assert flatter.verdict == "reproduced" and "rl 2.50" in flatter.ours and "grid 1.00" in flatter.ours
+    assert smaller.verdict == "reproduced"  # peaks 0.05 against 0.02
+    low_peaks = [0.001, 0.001, 0.001, 0.021]  # still peaked, but its peak only 5 % above the flat 0.02
+    out = {c.claim: c.verdict for c in claims.trace_claims(trace({"grid": flat, "lp": flat, "rl": low_peaks,
+                                                                   "lp_rl": low_peaks}), TABLE)}
+    assert [v for k, v in out.items() if "flatter" in k] == ["reproduced"]
+    assert [v for k, v in out.items() if "considerably smaller" in k] == ["not reproduced"]
+
+
+def test_blind_region_rule_needs_lp_rl_lowest_at_every_f_max():
+    def maps(blind_share):
+        rows = []
+        for f, shares in blind_share.items():
+            for m, share in shares.items():
+                rows.append({"kind": "run", "f_max": f, "method": m, "run": 0, "mean_effective_coverage": 0.5})
+                rows.append({"kind": "device", "f_max": f, "method": m, "duty_cycle": f})
+                n_blind = int(round(share * 10))
+                rows += [{"kind": "map", "f_max": f, "method": m, "coverage": 0.0 if i < n_blind else 0.9}
+                         for i in range(10)]
+        return pd.DataFrame(rows)
+    good = {0.01: {"grid": 0.3, "lp": 0.2, "rl": 0.3, "lp_rl": 0.1}, 0.1: {"grid": 0.3, "lp": 0.2, "rl": 0.2, "lp_rl": 0.0}}
+    (claim,) = claims.layout_claims(maps(good), TABLE)
+    assert claim.verdict == "reproduced" and "lp_rl 10.0%" in claim.ours
+    good[0.1]["lp"] = 0.0  # a tie is not fewer
+    assert claims.layout_claims(maps(good), TABLE)[0].verdict == "not reproduced"

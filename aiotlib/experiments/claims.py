@@ -208,12 +208,20 @@ def min_density_claims(results: pd.DataFrame, table: DictConfig, cfg: DictConfig
         top_ours = ours_bound[ours_bound.density == ours_bound.density.max()].mean_effective_coverage
         ours_ub = float(top_ours.iloc[0]) if len(top_ours) else float("nan")
         out.append(Claim(
-            "At f_max = 1e-3 and t_ev = 10 ms the methods stay at roughly 1-5 % coverage, the bound near 10 %",
-            "Sec. V-A (min density)", "methods 1-5 %, bound about 10 %",
-            f"methods {top.min():.1%}-{top.max():.1%} at the largest density (rho {cell.density.max():g}); "
-            f"paper's bound {ub:.1%}" + ("" if ours_bound.empty else f", decay-aware bound {ours_ub:.1%}"),
+            "At f_max = 1e-3 and t_ev = 10 ms the methods stay at roughly 1-5 % coverage",
+            "Sec. V-A (min density)", "methods 1-5 %",
+            f"methods {top.min():.1%}-{top.max():.1%} at the largest density (rho {cell.density.max():g})",
             f"every method within [{lo:.0%}, {hi:.0%}]",
             verdict(bool(((top >= lo) & (top <= hi)).all()))))
+        tol = float(table.coverage_tolerance)
+        out.append(Claim(
+            "At f_max = 1e-3 and t_ev = 10 ms the upper bound can reach about 10 %",
+            "Sec. V-A (min density)", "bound about 10 %",
+            f"paper's bound (its formula) {ub:.1%} at the largest density (rho {bound.density.max():g})"
+            + ("" if ours_bound.empty else f"; decay-aware bound {ours_ub:.1%}"),
+            f"paper's bound within [{0.10 - tol:.0%}, {0.10 + tol:.0%}]", verdict(abs(ub - 0.10) <= tol + 1e-12)))
+    out.extend(separation_claims(paper, table))
+    out.extend(saturation_claims(paper, table))
     # "extending the event window substantially relaxes the coverage requirements"
     reached = paper[paper.reached]
     piv = reached.pivot_table(index=["f_max", "method", "target"], columns="t_ev_s", values="min_density")
@@ -229,6 +237,55 @@ def min_density_claims(results: pd.DataFrame, table: DictConfig, cfg: DictConfig
             f"t_ev = 1 s needs no more density than 10 ms for {frac:.0%} of the {len(both)} (f_max, method, target) "
             "reached at both", f">= {maj:.0%}", verdict(frac >= maj)))
     return out
+
+
+def separation_claims(paper: pd.DataFrame, table: DictConfig) -> list[Claim]:
+    """Sec. V-A: at f_max = 1e-3, LP+RL and RL need the lowest densities for moderate and high targets
+    (``table.moderate_target`` and up), the grid noticeably more (``table.noticeable_ratio``).
+
+    ``paper``: :func:`~aiotlib.experiments.min_density.derived` rows of the paper's four methods. A
+    target a method does not reach counts as an infinite density; a cell (t_ev, target) that no
+    method reaches is left out.
+    """
+    cells = paper[(paper.f_max == 0.001) & (paper.target >= float(table.moderate_target) - 1e-12)]
+    dens = cells.assign(d=cells.min_density.where(cells.reached, np.inf)).pivot_table(
+        index=["t_ev_s", "target"], columns="method", values="d", aggfunc="first")
+    if not set(PAPER_METHODS) <= set(dens.columns):
+        return []
+    dens = dens[np.isfinite(dens[list(PAPER_METHODS)]).any(axis=1)]
+    learned = dens[list(LEARNED)].min(axis=1)
+    lowest = learned <= dens[["grid", "lp"]].min(axis=1)
+    grid_more = dens["grid"] >= (1.0 + float(table.noticeable_ratio)) * learned
+    ok = lowest & grid_more
+    maj = float(table.majority)
+    frac = float(ok.mean()) if len(dens) else float("nan")
+    return [Claim(
+        "At f_max = 1e-3, LP+RL and RL need the lowest densities for moderate and high targets, the grid "
+        "noticeably larger ones", "Sec. V-A (min density)", "LP+RL, RL lowest; grid noticeably more",
+        f"of {len(dens)} (t_ev, target >= {float(table.moderate_target):g}) cells: RL or LP+RL lowest in "
+        f"{float(lowest.mean()):.0%}, the grid at least {float(table.noticeable_ratio):.0%} above them in "
+        f"{float(grid_more.mean()):.0%}, both in {frac:.0%}",
+        f"both in >= {maj:.0%} of the cells", verdict(len(dens) > 0 and frac >= maj))]
+
+
+def saturation_claims(paper: pd.DataFrame, table: DictConfig) -> list[Claim]:
+    """Sec. V-A: at t_ev = 1 s and f_max = 1e-2, 1e-1, most of the four methods already reach the
+    targets up to 10 % at the smallest density of the sweep."""
+    cells = paper[np.isclose(paper.t_ev_s, 1.0) & paper.f_max.isin([0.01, 0.1]) & (paper.target <= 0.1 + 1e-12)]
+    if cells.empty:
+        return []
+    at_min = cells.groupby(["f_max", "target"]).apply(
+        lambda g: int((g.reached & g.at_sweep_min).sum()), include_groups=False)
+    n_methods = int(cells.method.nunique())
+    ok = bool((at_min > n_methods / 2).all())
+    return [Claim(
+        "At t_ev = 1 s and f_max = 1e-2, 1e-1, most methods reach coverage targets up to 10 % at the smallest "
+        "density", "Sec. V-A (min density)", "most methods at the smallest density",
+        f"methods (of {n_methods}) reaching the target at the smallest density (rho "
+        f"{float(cells.sweep_min.min()):g}): " + "; ".join(
+            f"f_max {f:g}: " + ", ".join(f"{at_min[(f, t)]} at {t:.0%}" for t in at_min.loc[f].index)
+            for f in at_min.index.get_level_values(0).unique()),
+        "more than half of the methods, for each f_max and target", verdict(ok))]
 
 
 def mu_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
@@ -263,6 +320,12 @@ def mu_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
         out.append(Claim(
             "As mu increases, RL's coverage tends to decrease", "Sec. V-C", "decreasing in mu",
             f"slope of coverage vs log(mu): {slope:+.4f}", "slope < 0", verdict(slope < 0)))
+        spread_slope = float(np.polyfit(np.log(rl.mu), rl["std"], 1)[0]) if len(rl) > 1 else float("nan")
+        out.append(Claim(
+            "As mu increases, RL's error bars (standard deviation over runs) become larger", "Sec. V-C",
+            "growing in mu", f"RL's std {rl['std'].iloc[0]:.4f} at mu {rl.mu.iloc[0]:g} to "
+            f"{rl['std'].iloc[-1]:.4f} at mu {rl.mu.iloc[-1]:g} (largest {rl['std'].max():.4f}); slope of std "
+            f"vs log(mu): {spread_slope:+.5f}", "slope > 0", verdict(spread_slope > 0)))
     return out
 
 
@@ -281,7 +344,43 @@ def trace_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
             "Sec. V-B (Fig. temp2)", "LP+RL > RL > {LP, grid}",
             "mean Cov(t): " + " > ".join(f"{m} {summary.loc[m, 'mean_cov']:.4f}" for m in order),
             "LP+RL first and RL second", verdict(ok)))
+        learned, static = list(LEARNED), ["grid", "lp"]
+        sharp = instantaneous_trace.periodicity(results, 1).set_index("method").peak_to_mean  # per run, averaged
+        out.append(Claim(
+            "RL and LP+RL show peaks of coverage, grid and LP flatter trajectories",
+            "Sec. V-B (Fig. temp2)", "peaks for RL, LP+RL; grid, LP flatter",
+            "peak-to-mean ratio of Cov(t) (per run, averaged): " + ", ".join(f"{m} {sharp[m]:.2f}" for m in paper),
+            "both of RL, LP+RL above both of grid, LP", verdict(bool(sharp[learned].min() > sharp[static].max()))))
+        peak = summary.loc[paper, "mean_run_peak"]
+        ratio = float(table.noticeable_ratio)
+        out.append(Claim(
+            "Grid and LP reach considerably smaller peaks of coverage than RL and LP+RL",
+            "Sec. V-B (Fig. temp2)", "smaller peaks for grid, LP",
+            "each run's peak Cov(t), averaged: " + ", ".join(f"{m} {peak[m]:.4f}" for m in paper),
+            f"both of RL, LP+RL at least {ratio:.0%} above both of grid, LP",
+            verdict(bool(peak[learned].min() >= (1.0 + ratio) * peak[static].max()))))
     return out
+
+
+def layout_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
+    """Sec. V-B about Fig. "temp1" (time-coverage maps): LP+RL has fewer persistent blind regions than
+    the other methods, at each f_max of the figure. Blind: a map cell whose time coverage, averaged
+    over the runs, is below 0.05 (``share_below_0.05`` of :func:`~aiotlib.experiments.layouts_time_maps.summarise`)."""
+    from aiotlib.experiments import layouts_time_maps
+
+    summary = layouts_time_maps.summarise(results)
+    paper = summary[summary.method.isin(PAPER_METHODS)]
+    blind = paper.pivot_table(index="f_max", columns="method", values="share_below_0.05")
+    if not set(PAPER_METHODS) <= set(blind.columns):
+        return []
+    others = [m for m in PAPER_METHODS if m != "lp_rl"]
+    ok = bool((blind["lp_rl"] < blind[others].min(axis=1)).all())
+    return [Claim(
+        "LP+RL leaves fewer persistent blind regions than the other methods", "Sec. V-B (Fig. temp1)",
+        "fewest blind regions for LP+RL",
+        "share of the map with time coverage < 0.05: " + "; ".join(
+            f"f_max {f:g}: " + ", ".join(f"{m} {blind.loc[f, m]:.1%}" for m in PAPER_METHODS) for f in blind.index),
+        "LP+RL's share below every other method's, at each f_max", verdict(ok))]
 
 
 def bound_claims(coverage: pd.DataFrame) -> list[Claim]:
@@ -379,6 +478,7 @@ def _sources() -> dict[str, Callable[[pd.DataFrame, DictConfig, DictConfig], lis
         "coverage_vs_density": lambda df, t, cfg: coverage_claims(df, t),
         "min_density": lambda df, t, cfg: min_density_claims(df, t, cfg),
         "instantaneous_trace": lambda df, t, cfg: trace_claims(df, t),
+        "layouts_time_maps": lambda df, t, cfg: layout_claims(df, t),
         "mu_sensitivity": lambda df, t, cfg: mu_claims(df, t),
         "runtime_comparison": lambda df, t, cfg: runtime_claims(
             df, t, {str(k): float(v) for k, v in cfg.figure_configs.runtime_comparison.paper_runtime_s.items()}),
@@ -390,7 +490,7 @@ def validate(cfg: DictConfig) -> None:
 
     table = cfg.table_configs[NAME]
     for key in ("majority", "ratio_tolerance", "coverage_tolerance", "runtime_saving_tolerance",
-                "convergence_ratio_tolerance"):
+                "convergence_ratio_tolerance", "moderate_target", "noticeable_ratio"):
         if not 0.0 <= float(table[key]) <= 1.0:
             raise ConfigError(f"table_configs.{NAME}.{key}={table[key]!r} must be in [0, 1]")
     for name in _sources():

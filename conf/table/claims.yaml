@@ -7,3 +7,5 @@ ratio_tolerance: 0.1     # "up to 2x": reproduced if our largest ratio is >= 2 x
 coverage_tolerance: 0.02 # a coverage range such as 0.69-0.71: reproduced if ours lies within +-0.02 of it
 runtime_saving_tolerance: 0.1   # "89 % less time": reproduced if ours is >= 89 % - 10 points
 convergence_ratio_tolerance: 0.5  # "10x faster to converge": reproduced if ours is >= 10 x (1 - 0.5)
+moderate_target: 0.3     # "moderate and high coverage targets" (min density): the targets from 30 % up
+noticeable_ratio: 0.1    # "noticeably larger" densities, "considerably smaller" peaks: by at least 10 %
