@@ -253,3 +253,19 @@ def test_blind_region_rule_needs_lp_rl_lowest_at_every_f_max():
     assert claim.verdict == "reproduced" and "lp_rl 10.0%" in claim.ours
     good[0.1]["lp"] = 0.0  # a tie is not fewer
     assert claims.layout_claims(maps(good), TABLE)[0].verdict == "not reproduced"
+
+
+def test_longer_window_rule_asks_for_substantially_less_density(monkeypatch):
+    from aiotlib.experiments import min_density
+
+    def verdict_for(long_density):
+        rows = pd.concat([derived_min_density({m: [0.5, 0.8, np.nan] for m in claims.PAPER_METHODS}, t_ev_s=0.01),
+                          derived_min_density({m: [long_density, 0.4, np.nan] for m in claims.PAPER_METHODS})])
+        monkeypatch.setattr(min_density, "derived", lambda results, cfg: rows)
+        empty = pd.DataFrame(columns=["method", "f_max", "t_ev_s", "density", "mean_effective_coverage"])
+        (claim,) = [c for c in claims.min_density_claims(empty, TABLE, OmegaConf.create({}))
+                    if c.claim.startswith("A longer event window")]
+        return claim
+    assert verdict_for(0.1).verdict == "reproduced"
+    same = verdict_for(0.48)  # 4 % less for one target of two: not "substantially"
+    assert same.verdict == "not reproduced" and "for 50% of the 8" in same.ours

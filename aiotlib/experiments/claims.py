@@ -165,8 +165,9 @@ def runtime_claims(results: pd.DataFrame, table: DictConfig, paper_s: dict[str, 
             out.append(Claim(
                 "The LP initialisation makes the hybrid converge (eq. 16) about 10x faster than RL",
                 "abstract; Sec. V-D", "about 10x",
-                f"RL converges at episode {ep['rl']:.0f} ({conv['rl']:.2f} s), LP+RL at episode {ep['lp_rl']:.0f} "
-                f"({conv['lp_rl']:.2f} s): {ratio:.2f}x", f"time ratio >= {need_ratio:.1f}", verdict(ratio >= need_ratio)))
+                f"medians over repeats (episode and time each on its own): RL converges at episode {ep['rl']:.0f}, "
+                f"after {conv['rl']:.2f} s, LP+RL at episode {ep['lp_rl']:.0f}, after {conv['lp_rl']:.2f} s: "
+                f"{ratio:.2f}x", f"time ratio >= {need_ratio:.1f}", verdict(ratio >= need_ratio)))
     order_paper = sorted(paper_s, key=paper_s.get)
     if set(order_paper) <= set(med.index):
         order_ours = sorted(order_paper, key=lambda m: med[m])
@@ -229,13 +230,16 @@ def min_density_claims(results: pd.DataFrame, table: DictConfig, cfg: DictConfig
         both = piv.dropna(subset=[c for c in piv.columns if np.isclose(c, 1.0) or np.isclose(c, 0.01)])
         long_col = [c for c in piv.columns if np.isclose(c, 1.0)][0]
         short_col = [c for c in piv.columns if np.isclose(c, 0.01)][0]
-        frac = float((both[long_col] <= both[short_col]).mean()) if len(both) else float("nan")
+        gap = float(table.noticeable_ratio)  # "substantially": at least this much less density
+        frac = float((both[long_col] <= (1.0 - gap) * both[short_col]).mean()) if len(both) else float("nan")
+        ratio = float((both[short_col] / both[long_col]).median()) if len(both) else float("nan")
         maj = float(table.majority)
         out.append(Claim(
             "A longer event window lowers the density needed for a coverage target", "Sec. V-A (min density)",
             "substantially lower at t_ev = 1 s than at 10 ms",
-            f"t_ev = 1 s needs no more density than 10 ms for {frac:.0%} of the {len(both)} (f_max, method, target) "
-            "reached at both", f">= {maj:.0%}", verdict(frac >= maj)))
+            f"t_ev = 1 s needs at least {gap:.0%} less density than 10 ms for {frac:.0%} of the {len(both)} "
+            f"(f_max, method, target) reached at both (median ratio {ratio:.1f}x)", f">= {maj:.0%}",
+            verdict(frac >= maj)))
     return out
 
 
