@@ -76,8 +76,9 @@ def cpu_model(cpuinfo: str | None = None) -> str:
     name = fields.get("model name")
     if not name:
         return platform.processor() or "unknown CPU"
-    numbers = [f"{k} {fields[k]}" for k in ("cpu family", "model", "stepping") if fields.get(k)]
-    return f"{name} ({', '.join(numbers).replace('cpu family', 'family')})" if numbers else name
+    numbers = [f"{label} {fields[key]}" for key, label in (("cpu family", "family"), ("model", "model"),
+                                                           ("stepping", "stepping")) if fields.get(key)]
+    return f"{name} ({', '.join(numbers)})" if numbers else name
 
 
 def timed(fn: Callable[[], Any], repeat: int) -> tuple[list[float], Any]:

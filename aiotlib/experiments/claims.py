@@ -26,6 +26,7 @@ from aiotlib.model.deployment import atomic_write_text
 NAME = "claims"
 LEARNED = ("rl", "lp_rl")
 PAPER_METHODS = ("grid", "lp", "rl", "lp_rl")
+STATIC = tuple(m for m in PAPER_METHODS if m not in LEARNED)  # grid and LP: no learning
 OURS = "decay_greedy"
 
 
@@ -258,7 +259,7 @@ def separation_claims(paper: pd.DataFrame, table: DictConfig) -> list[Claim]:
         return []
     dens = dens[np.isfinite(dens[list(PAPER_METHODS)]).any(axis=1)]
     learned = dens[list(LEARNED)].min(axis=1)
-    lowest = learned <= dens[["grid", "lp"]].min(axis=1)
+    lowest = learned <= dens[list(STATIC)].min(axis=1)
     grid_more = dens["grid"] >= (1.0 + float(table.noticeable_ratio)) * learned
     ok = lowest & grid_more
     maj = float(table.majority)
@@ -287,8 +288,8 @@ def saturation_claims(paper: pd.DataFrame, table: DictConfig) -> list[Claim]:
         "density", "Sec. V-A (min density)", "most methods at the smallest density",
         f"methods (of {n_methods}) reaching the target at the smallest density (rho "
         f"{float(cells.sweep_min.min()):g}): " + "; ".join(
-            f"f_max {f:g}: " + ", ".join(f"{at_min[(f, t)]} at {t:.0%}" for t in at_min.loc[f].index)
-            for f in at_min.index.get_level_values(0).unique()),
+            f"f_max {f:g}: " + ", ".join(f"{n} at {t:.0%}" for t, n in at_min.loc[f].items())
+            for f in at_min.index.unique(level="f_max")),
         "more than half of the methods, for each f_max and target", verdict(ok))]
 
 
@@ -348,7 +349,7 @@ def trace_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
             "Sec. V-B (Fig. temp2)", "LP+RL > RL > {LP, grid}",
             "mean Cov(t): " + " > ".join(f"{m} {summary.loc[m, 'mean_cov']:.4f}" for m in order),
             "LP+RL first and RL second", verdict(ok)))
-        learned, static = list(LEARNED), ["grid", "lp"]
+        learned, static = list(LEARNED), list(STATIC)
         sharp = instantaneous_trace.periodicity(results, 1).set_index("method").peak_to_mean  # per run, averaged
         out.append(Claim(
             "RL and LP+RL show peaks of coverage, grid and LP flatter trajectories",
