@@ -42,8 +42,11 @@ $(STAMP): environment.lock pyproject.toml
 
 env: $(STAMP) ## create or refresh the virtual environment only
 
-test: $(STAMP) ## run the test suite (a few minutes on 2 cores)
-	$(PY) -m pytest -q
+# TEST_JOBS pytest-xdist workers (auto: one per core); the tests that run notebooks share one worker
+# (their xdist_group), so kernels start one at a time. TEST_JOBS=0: one process, no workers.
+TEST_JOBS ?= auto
+test: $(STAMP) ## run the test suite on pytest-xdist workers (about 5 minutes on 2 cores)
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup
 
 figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=quick|paper|tiny)
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) stale_results=$(STALE) commit_results=$(COMMIT)

@@ -196,8 +196,8 @@ def test_nan_and_broken_json(tmp_path):
         ("scenario.fov_deg=wide", "scenario.fov_deg"),
     ],
 )
-def test_optimize_rejects_bad_config(tmp_path, override, needle):
-    res = cli("optimize", override, f"output={tmp_path / 'x.json'}")
+def test_optimize_rejects_bad_config(tmp_path, override, needle, cli_in_process):
+    res = cli_in_process("optimize", override, f"output={tmp_path / 'x.json'}")
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], res.stderr

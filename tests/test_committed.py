@@ -133,6 +133,7 @@ def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     pd.testing.assert_frame_equal(full[full.density == 0.02].reset_index(drop=True), original)
 
 
+@pytest.mark.xdist_group("notebooks")  # one worker runs the kernels, one at a time (conftest.py)
 def test_figures_time_runs_the_driver_from_an_empty_results_folder(tmp_path):
     """``bench figures-time``: the driver in a fresh process, nothing cached, figures where asked;
     a failing run records nothing; the markdown says which code was timed."""

@@ -15,6 +15,8 @@ from aiotlib.experiments import mu_sensitivity as mu
 from aiotlib.experiments.min_density import min_density
 from aiotlib.experiments.run_figures import FIGURES, execute_notebook, run
 
+pytestmark = pytest.mark.xdist_group("notebooks")  # one worker runs the kernels, one at a time (conftest.py)
+
 # ----------------------------------------------------------------------------------------------
 # The rule, on hand-made curves
 # ----------------------------------------------------------------------------------------------

@@ -11,6 +11,8 @@ from aiotlib.experiments import claims, runtime_comparison
 from aiotlib.experiments.common import figure_config
 from aiotlib.experiments.run_figures import execute_notebook
 
+pytestmark = pytest.mark.xdist_group("notebooks")  # one worker runs the kernels, one at a time (conftest.py)
+
 TABLE = OmegaConf.create({"majority": 0.9, "ratio_tolerance": 0.1, "coverage_tolerance": 0.02,
                           "runtime_saving_tolerance": 0.1, "convergence_ratio_tolerance": 0.5,
                           "moderate_target": 0.3, "noticeable_ratio": 0.1})
@@ -68,11 +70,9 @@ def test_runtime_rules():
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
+def tiny(tmp_path_factory, tiny_results):
     d = tmp_path_factory.mktemp("rt")
-    overrides = [f"paths.data_dir={d / 'data'}", f"paths.figures_dir={d / 'figures'}",
-                 "figure_configs.runtime_comparison.repeats=2", "figure_configs.runtime_comparison.method_settings=profile",
-                 "table_configs.resolution_study.resolutions_m=[0.5,0.25]", "table_configs.resolution_study.reference_m=0.25"]
+    overrides = tiny_results.copy_to(d)
     return figure_config("tiny", overrides), overrides, d
 
 

@@ -1,7 +1,8 @@
 """Paper Figs. "temp1" (layouts + time-coverage maps) and "temp2" (Cov(t) trace) under the tiny profile.
 
-One driver run (results, then both notebooks through ``run_figures.execute_notebook``) into a tmp
-folder serves every test of the module; the tables are then read back from its cache.
+One driver run into a tmp folder (on a copy of the tiny results of conftest.py, so it runs both
+notebooks through ``run_figures.execute_notebook``) serves every test of the module; the tables are
+then read back from its cache.
 """
 
 import json
@@ -22,10 +23,13 @@ from aiotlib.model.operation import simulate_counts, simulate_trace
 NAMES = [maps_exp.FIGURE, trace_exp.FIGURE]
 
 
+pytestmark = pytest.mark.xdist_group("notebooks")  # one worker runs the kernels, one at a time (conftest.py)
+
+
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
+def built(tmp_path_factory, tiny_results):
     root = tmp_path_factory.mktemp("temporal")
-    paths = [f"paths.data_dir={root / 'data'}", f"paths.figures_dir={root / 'figures'}"]
+    paths = tiny_results.copy_to(root)  # the driver finds the results and runs both notebooks
     done = run(["profile=tiny", *paths, f"figures=[{','.join(NAMES)}]", "tables=[]"])
     return root, paths, done
 

@@ -241,13 +241,24 @@ def cli(*args, cwd):
         ("method=rl method.batch_episodes=64 method.episodes=4", "batch_episodes=64 exceeds"),
     ],
 )
-def test_optimize_rejects_bad_settings_before_work(tmp_path, override, needle):
+def test_optimize_rejects_bad_settings_before_work(tmp_path, override, needle, cli_in_process):
     (tmp_path / "sub").mkdir()
-    res = cli("optimize", "profile=tiny", "scenario.n_devices=5", *override.split(), cwd=tmp_path)
+    res = cli_in_process("optimize", "profile=tiny", "scenario.n_devices=5", *override.split(), cwd=tmp_path)
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2, res.stderr[-2000:]
     assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], lines
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]  # nothing written
+
+
+@pytest.mark.parametrize("override", ["seed=-1", "output=nowhere/dep.json", "method=rl method.training_horizon_s=0.5",
+                                      "scenario.fov_deg=400"])
+def test_the_real_process_prints_what_the_in_process_run_prints(tmp_path, override, cli_in_process):
+    """The bad-input cases run in-process (``cli_in_process``); the process itself says the same, and nothing more."""
+    args = ("optimize", "profile=tiny", "scenario.n_devices=5", override)
+    real = cli(*args, cwd=tmp_path)
+    here = cli_in_process(*args, cwd=tmp_path)
+    assert (real.returncode, real.stdout, real.stderr) == (here.returncode, here.stdout, here.stderr) and real.returncode == 2
+    assert len(real.stderr.strip().splitlines()) == 1 and list(tmp_path.iterdir()) == []
 
 
 def test_readme_limits_table_matches_the_code():
