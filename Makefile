@@ -1,4 +1,4 @@
-# aiot-coverage: every target creates/refreshes the virtual environment from environment.lock first.
+# aiot-coverage: every target that runs Python creates/refreshes the virtual environment from environment.lock first.
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
 .DEFAULT_GOAL := help
