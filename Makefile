@@ -42,9 +42,11 @@ $(STAMP): environment.lock pyproject.toml
 
 env: $(STAMP) ## create or refresh the virtual environment only
 
-# TEST_JOBS pytest-xdist workers (auto: one per core); the tests that run notebooks share one worker
-# (their xdist_group), so kernels start one at a time. TEST_JOBS=0: one process, no workers.
-TEST_JOBS ?= auto
+# TEST_JOBS pytest-xdist workers. The tests that run notebooks share one worker (their xdist_group),
+# so kernels start one at a time; that worker's share (about 4 minutes) bounds the suite, so more
+# than 2 workers gain little (and 'auto' counts the host's CPUs, not a container's quota).
+# TEST_JOBS=auto: one per CPU; TEST_JOBS=0: one process, no workers.
+TEST_JOBS ?= 2
 test: $(STAMP) ## run the test suite on pytest-xdist workers (about 5 minutes on 2 cores)
 	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup
 
