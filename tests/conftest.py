@@ -31,6 +31,11 @@ TINY_OVERRIDES = ["figure_configs.runtime_comparison.repeats=2", "figure_configs
                   "table_configs.resolution_study.reference_m=0.25"]
 
 
+def result_paths(root: Path) -> list[str]:
+    """Overrides that put a config's results under ``root / 'data'`` and its figures under ``root / 'figures'``."""
+    return [f"paths.data_dir={root / 'data'}", f"paths.figures_dir={root / 'figures'}"]
+
+
 @dataclass(frozen=True)
 class TinyResults:
     """A results folder holding every figure of the tiny profile (and the resolution study)."""
@@ -42,7 +47,7 @@ class TinyResults:
         """Copy the results into ``root / 'data'``; return the overrides of a config that reads them
         there and writes its figures to ``root / 'figures'``."""
         shutil.copytree(self.data_dir, root / "data")
-        return [f"paths.data_dir={root / 'data'}", f"paths.figures_dir={root / 'figures'}", *self.overrides]
+        return [*result_paths(root), *self.overrides]
 
 
 @pytest.fixture(scope="session")
@@ -50,7 +55,7 @@ def tiny_results(tmp_path_factory) -> TinyResults:
     """Every figure of the tiny profile computed once per test process, for the tests that only read
     results (claims, notebooks, tables); each copies them into its own folder (`TinyResults.copy_to`).
     Computing, caching and resuming from an empty folder are tested on their own (test_figures.py,
-    test_committed.py, test_sweep.py). Under pytest-xdist the modules that use this fixture share one
+    test_committed.py, test_sweep.py). Under pytest-xdist the tests that use this fixture share one
     worker (their `xdist_group`), so it is computed once."""
     from aiotlib.experiments import claims
     from aiotlib.experiments.common import figure_config
@@ -64,8 +69,7 @@ def tiny_results(tmp_path_factory) -> TinyResults:
             raise RuntimeError(f"the tiny results are computed on a second worker ({worker}): the notebook tests' "
                                "xdist_group was not honoured (run pytest with --dist loadgroup, pytest-xdist >= 3.9)") from None
     root = tmp_path_factory.mktemp("tiny_results")
-    paths = [f"paths.data_dir={root / 'data'}", f"paths.figures_dir={root / 'figures'}"]
-    claims.compute(figure_config("tiny", [*paths, *TINY_OVERRIDES]), progress=False)  # all six figures + resolution study
+    claims.compute(figure_config("tiny", [*result_paths(root), *TINY_OVERRIDES]), progress=False)  # all six figures + resolution study
     return TinyResults(root / "data", list(TINY_OVERRIDES))
 
 

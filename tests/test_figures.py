@@ -49,7 +49,7 @@ def test_tiny_results_cache_and_resume(paths):
 
 @pytest.mark.xdist_group("notebooks")  # one worker runs the kernels, one at a time (conftest.py)
 def test_driver_executes_notebook_and_writes_figures(tmp_path, tiny_results):
-    paths = tiny_results.copy_to(tmp_path)  # the figure's results: computed from empty in the test above
+    paths = tiny_results.copy_to(tmp_path)  # cached results (computing them from empty: the test above)
     only = ["figures=[coverage_vs_density]", "tables=[grid_ablation,runtime,paper_tables]"]  # the others: own tests
     assert run(["profile=tiny", *paths, *only]) == ["coverage_vs_density", "grid_ablation", "runtime", "paper_tables"]
     fig_dir = tmp_path / "figures"
