@@ -198,6 +198,16 @@ def test_machine_reference_is_recorded_and_rendered():
     assert "over 30 calls; the energy simulator (N = 400, 10,000 TTIs) min 49 ms, median 95 ms" in with_sim
     without = write_markdown({k: v for k, v in data.items() if k != "reference"})
     assert "not recorded with this timing" in without and "at the start and at the end" not in without
+    # the methods section says which code it measured (a record from before the version was kept: not recorded)
+    from aiotlib.config import code_version
+
+    def methods_section(text: str) -> str:
+        return text.split("## Effective-coverage kernel")[0]
+
+    assert "Measured with the current code" in methods_section(write_markdown({**data, "code_version": code_version()}))
+    assert "**not the current**" in methods_section(write_markdown({**data, "code_version": "0" * 16}))
+    assert "version was not recorded" in methods_section(write_markdown({k: v for k, v in data.items()
+                                                                         if k != "code_version"}))
 
 
 def test_bench_reference_command_prints_one_json_line(capsys):

@@ -508,6 +508,8 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         reference_line(data.get("reference"), "It was timed at the start and at the end of the run."),
         "",
+        code_line(data.get("code_version"), "Measured", "`make bench`"),
+        "",
         "| method | ours (s) | paper (s) | paper / ours | where the time goes (s) |",
         "|---|---|---|---|---|",
     ]
@@ -769,6 +771,7 @@ def main(argv: list[str] | None = None) -> int:
         "simulator_median_s": statistics.median(sim),
         "kernel": kernel,
         "methods": methods,
+        "code_version": code_version(),
     }
     atomic_write_text(REPO_DIR / "BENCHMARKS.json", json.dumps(data, indent=1) + "\n")
     atomic_write_text(REPO_DIR / SCALING_RECORD, json.dumps(scaling_study(args.scaling_repeat), indent=1) + "\n")
