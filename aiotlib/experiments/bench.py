@@ -224,27 +224,55 @@ def warm_up_torch() -> None:
     METHODS["rl"](scenario_from(warm.scenario), method_from(warm.method, 20.0), derive_rng(0, "warm-up"))
 
 
-def method_cases(repeat: int) -> tuple[list[dict[str, Any]], dict[str, float]]:
+#: The methods table's rows on the representative scenario: (label, method, overrides). The coarse LP
+#: is an option, not the default: a 2 m lattice with orientations every FoV (60 deg here) is faster at no
+#: loss of coverage where it has at least N candidates (README "LP method", "Cheaper candidate sets").
+METHOD_ROWS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
+    ("grid", "grid", ()),
+    ("lp", "lp", ()),
+    ("lp, 2 m lattice, 60° step", "lp", ("method.candidate_spacing_m=2.0", "method.orientation_step_deg=60")),
+    ("rl", "rl", ()),
+    ("lp_rl", "lp_rl", ()),
+    ("decay_greedy", "decay_greedy", ()),
+)
+#: Each row's coverage: one more optimisation per seed (not timed), evaluated once on this grid (m).
+COVERAGE_SEEDS = (0, 1, 2)
+COVERAGE_RESOLUTION_M = 0.1
+
+
+def method_cases(repeat: int, rows: tuple = METHOD_ROWS,
+                 coverage_seeds: tuple[int, ...] = COVERAGE_SEEDS) -> tuple[list[dict[str, Any]], dict[str, float]]:
+    """Time each row of ``rows`` (label, method, overrides) on the representative scenario (N = 100,
+    FoV 60 deg, f_max = 0.1), beside the paper's time of its method, and give the coverage its
+    settings reach: the mean, min and max effective coverage at ``COVERAGE_RESOLUTION_M`` over one
+    optimisation and one operation run per seed of ``coverage_seeds`` (as the figures evaluate a run),
+    so that a faster setting is read beside what it covers."""
+    from aiotlib.experiments.optimize import optimize_and_evaluate
     from aiotlib.methods import METHODS
 
     paper = {k: float(v) for k, v in compose("figures", []).table_configs.runtime.paper_runtime_s.items()}
     warm_up_torch()
-    rows = []
-    for name in ("grid", "lp", "rl", "lp_rl", "decay_greedy"):
+    out = []
+    for label, name, overrides in rows:
         cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
-                                   "scenario.f_max=0.1"])
-        scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
-        reps = repeat
+                                   "scenario.f_max=0.1", *overrides])
+        scenario = scenario_from(cfg.scenario)
+        method = method_from(cfg.method, scenario.region_m)
         if name == "decay_greedy":  # compile its kernels first (cached on disk after the first run ever)
             METHODS[name](scenario, method, derive_rng(0, "warm-up"))
-        t, res = timed(lambda: METHODS[name](scenario, method, derive_rng(0, "bench", name)), reps)
-        row = {"method": name, "median_s": statistics.median(t), "repeats": reps, "paper_s": paper.get(name),
+        t, res = timed(lambda: METHODS[name](scenario, method, derive_rng(0, "bench", label)), repeat)
+        row = {"method": label, "median_s": statistics.median(t), "repeats": repeat, "paper_s": paper.get(name),
                "speedup_vs_paper": paper[name] / statistics.median(t) if name in paper else None,
-               "breakdown_s": dict(getattr(res, "runtime_breakdown_s", {}))}
+               "breakdown_s": dict(getattr(res, "runtime_breakdown_s", {})), "overrides": list(overrides)}
         if hasattr(res, "report"):
             row["report"] = res.report()
-        rows.append(row)
-    return rows, paper
+        cov = [optimize_and_evaluate(scenario, method, COVERAGE_RESOLUTION_M, seed, "bench-coverage")
+               .coverage.mean_effective_coverage for seed in coverage_seeds]
+        if cov:
+            row.update(coverage_mean=statistics.mean(cov), coverage_min=min(cov), coverage_max=max(cov),
+                       coverage_runs=len(cov), coverage_resolution_m=COVERAGE_RESOLUTION_M)
+        out.append(row)
+    return out, paper
 
 
 #: The methods' scaling (paper Sec. IV-E) on the representative scenario (FoV 60 deg, f_max = 0.1): the
@@ -510,14 +538,22 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         code_line(data.get("code_version"), "Measured", "`make bench`"),
         "",
-        "| method | ours (s) | paper (s) | paper / ours | where the time goes (s) |",
-        "|---|---|---|---|---|",
+        "`coverage`: mean effective coverage (min-max) of the row's settings over one more optimisation and "
+        "one operation run per seed (not timed), evaluated on a grid of the spacing given; — in a record from "
+        "before it was measured.",
+        "",
+        "| method | ours (s) | paper (s) | paper / ours | coverage | where the time goes (s) |",
+        "|---|---|---|---|---|---|",
     ]
     for r in data["methods"]:
         brk = ", ".join(f"{k} {v:.3f}" for k, v in r["breakdown_s"].items()) or "—"
         paper = "—" if r["paper_s"] is None else f"{r['paper_s']:.3f}"
         ratio = "—" if r["speedup_vs_paper"] is None else f"{r['speedup_vs_paper']:.1f}×"
-        lines.append(f"| {r['method']} | {r['median_s']:.4f} | {paper} | {ratio} | {brk} |")
+        cov = "—"
+        if "coverage_mean" in r:
+            cov = (f"{r['coverage_mean']:.4f} ({r['coverage_min']:.4f}-{r['coverage_max']:.4f}; "
+                   f"{r['coverage_runs']} runs, h = {r['coverage_resolution_m'] * 100:g} cm)")
+        lines.append(f"| {r['method']} | {r['median_s']:.4f} | {paper} | {ratio} | {cov} | {brk} |")
     lines += [
         "",
         f"Energy simulator, N = 400, T = 10,000 TTIs: {data['simulator_median_s']:.3f} s.",
