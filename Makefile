@@ -28,11 +28,11 @@ help: ## list the targets
 	@echo "  variables: PROFILE=$(PROFILE) (quick|paper|tiny: conf/profile/)  NAME=<figure or table> for 'make figure' / 'make table'"
 	@echo "             STALE=$(STALE) (compute|plot: committed results of other code/config)  COMMIT=$(COMMIT) (true: copy results to data/committed)"
 	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (jobs at once) SHARDS=$(SHARDS) (default 4 x JOBS) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
-	@echo "             OVERRIDES='k=v ...' (config: sweep and driver)  SWEEP_ARGS='hydra.launcher.partition=cpu ...' (sweep only);"
+	@echo "             OVERRIDES='k=v ...' (config overrides: sweep and driver; also for figure, figures, table)  SWEEP_ARGS='hydra.launcher.partition=cpu ...' (sweep only);"
 	@echo "             'make figures' (same PROFILE, no OVERRIDES) then reuses the swept results"
 
 $(STAMP): environment.lock pyproject.toml
-	@echo ">> creating $(VENV) from environment.lock"
+	@echo ">> creating $(VENV) from environment.lock (pip, quietly: about 1-3 minutes the first time)"
 	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
@@ -51,10 +51,10 @@ test: $(STAMP) ## run the test suite on pytest-xdist workers (about 5 minutes on
 	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadgroup
 
 figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=quick|paper|tiny)
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) stale_results=$(STALE) commit_results=$(COMMIT)
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) stale_results=$(STALE) commit_results=$(COMMIT) $(OVERRIDES)
 
 figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[] stale_results=$(STALE) commit_results=$(COMMIT)
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[] stale_results=$(STALE) commit_results=$(COMMIT) $(OVERRIDES)
 
 # $(call sweep_jobs,FIGURES,SHARDS,PROFILE): one multirun over the parts of FIGURES (comma-separated),
 # each figure's parts dealt into SHARDS shards, JOBS jobs at once under joblib (the same command for
@@ -84,7 +84,7 @@ paper: $(STAMP) ## the paper profile (hours): its figures' parts in one pool (SH
 	  commit_results=$(COMMIT)
 
 table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables|resolution_study|claims
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)]
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)] $(OVERRIDES)
 
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
 	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench

@@ -70,13 +70,16 @@ def _evaluate(argv: list[str]) -> int:
     parser.add_argument("file", help="deployment JSON file")
     parser.add_argument("--resolution-m", type=float, default=None,
                         help="evaluation grid spacing h in metres (default: the file's reported resolution, else 0.05)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated operation (files without activity_counts)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="seed of the simulated operation (default 0; files without activity_counts, "
+                             "which are evaluated as recorded)")
     parser.add_argument("--precision", choices=PRECISIONS, default="float64",
                         help="arithmetic of the coverage kernel: float64 (default) or float32, about twice as fast "
                              "at fine resolution, within about 1e-6 (README, Benchmarks)")
     args = parser.parse_args(argv)
-    if args.seed < 0:
-        raise ConfigError(f"--seed={args.seed} must be >= 0")
+    seed = 0 if args.seed is None else args.seed
+    if seed < 0:
+        raise ConfigError(f"--seed={seed} must be >= 0")
     try:
         dep = load_deployment(args.file)
     except ConfigError:
@@ -97,8 +100,11 @@ def _evaluate(argv: list[str]) -> int:
         if from_file:
             raise ConfigError(f"{args.file}: {exc} (or pass --resolution-m)") from None
         raise
+    if args.seed is not None and dep.activity_counts is not None:
+        print(f"warning: --seed={seed} is unused: {args.file} has activity_counts, which are evaluated as recorded",
+              file=sys.stderr)
     try:
-        result = evaluate_deployment(dep, grid, derive_rng(args.seed, "evaluate"), precision=args.precision)
+        result = evaluate_deployment(dep, grid, derive_rng(seed, "evaluate"), precision=args.precision)
     except ConfigError as exc:  # about the file's content (e.g. no energy block to simulate): say which file
         raise ConfigError(f"{args.file}: {exc}") from exc
     out = {
@@ -134,7 +140,7 @@ def _optimize(argv: list[str]) -> int:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help", "help"):
-        print(USAGE)
+        print(USAGE, file=sys.stdout if argv else sys.stderr)  # asked for: stdout; a missing command: an error
         return 0 if argv else 2
     command, rest = argv[0], argv[1:]
     commands = {"evaluate": _evaluate, "optimize": _optimize}

@@ -295,3 +295,23 @@ def test_written_files_follow_the_umask(tmp_path, umask, mode):
         os.umask(old)
     assert (tmp_path / "sub" / "out.json").stat().st_mode & 0o777 == mode
     assert (tmp_path / "sub" / "out.json").read_text() == "{}\n"
+
+
+def test_evaluate_says_when_a_seed_is_unused_and_the_bare_command_prints_usage_as_an_error(tmp_path):
+    """A file with activity_counts is evaluated as recorded: a --seed passed with it is named unused
+    on stderr (the output is that of no seed); ``python -m aiotlib`` alone prints its usage on stderr."""
+    p = tmp_path / "c.json"
+    p.write_text(json.dumps(small_file(activity_counts=[[1, 0, 2], [0, 3, 1]])))
+    plain = cli("evaluate", str(p), "--resolution-m", "0.5")
+    seeded = cli("evaluate", str(p), "--resolution-m", "0.5", "--seed", "3")
+    assert plain.returncode == seeded.returncode == 0 and plain.stderr == ""
+    assert seeded.stdout == plain.stdout
+    assert seeded.stderr.startswith("warning: --seed=3 is unused") and "activity_counts" in seeded.stderr
+    sim = tmp_path / "s.json"
+    sim.write_text(json.dumps(small_file(energy={"harvest_probability": 0.1, "f_max": 0.1}, horizon_tti=100)))
+    simulated = cli("evaluate", str(sim), "--resolution-m", "0.5", "--seed", "3")
+    assert simulated.returncode == 0 and simulated.stderr == ""
+    bare = cli()
+    assert bare.returncode == 2 and bare.stdout == "" and "usage: python -m aiotlib" in bare.stderr
+    helped = cli("--help")
+    assert helped.returncode == 0 and "usage: python -m aiotlib" in helped.stdout and helped.stderr == ""

@@ -48,10 +48,11 @@ def test_tiny_results_cache_and_resume(paths):
 
 
 @pytest.mark.xdist_group("notebooks")  # one worker runs the kernels, one at a time (conftest.py)
-def test_driver_executes_notebook_and_writes_figures(tmp_path, tiny_results):
+def test_driver_executes_notebook_and_writes_figures(tmp_path, tiny_results, capfd):
     paths = tiny_results.copy_to(tmp_path)  # cached results (computing them from empty: the test above)
     only = ["figures=[coverage_vs_density]", "tables=[grid_ablation,runtime,paper_tables]"]  # the others: own tests
     assert run(["profile=tiny", *paths, *only]) == ["coverage_vs_density", "grid_ablation", "runtime", "paper_tables"]
+    assert "without encryption" not in capfd.readouterr().err  # the kernel's stderr reaches the terminal
     fig_dir = tmp_path / "figures"
     ablation = (fig_dir / "grid_ablation.md").read_text()
     assert "| default |" in ablation and "orientation=rotating" in ablation and "nan" not in ablation
@@ -224,3 +225,17 @@ def test_each_profile_writes_its_figures_to_its_own_folder():
     assert compose("figures", ["profile=tiny", "paths.figures_dir=/elsewhere"]).paths.figures_dir == "/elsewhere"
     # an override of the profile's name (a profile of one's own) gets a folder of its own too
     assert compose("figures", ["profile=tiny", "profile.name=mine"]).paths.figures_dir == "figures/mine"
+
+
+def test_the_driver_has_a_help_and_asks_for_encrypted_kernels(capsys):
+    """``run_figures --help`` lists the figures and tables instead of a Hydra parse error; notebooks
+    run on a kernel manager that provisions CurveZMQ keys where the kernelspec supports them (no
+    "running over TCP without encryption" warning from ipykernel at each start)."""
+    from aiotlib.experiments import run_figures
+
+    assert run_figures.main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m aiotlib.experiments.run_figures")
+    assert all(name in out for name in [*run_figures.FIGURES, *run_figures.TABLES])
+    manager = run_figures.curve_kernel_manager_class()(kernel_name="aiot-coverage")
+    assert manager.transport_encryption == "auto"

@@ -97,11 +97,43 @@ def execute_notebook(cfg, name: str, profile: str, overrides: list[str], expecte
         language="python",
         cwd=str(nb_dir),
         progress_bar=False,
+        kernel_manager_class=curve_kernel_manager_class(),
     )
+
+
+def curve_kernel_manager_class() -> type:
+    """jupyter_client's kernel manager with ``transport_encryption="auto"``: CurveZMQ keys for a kernel
+    whose kernelspec supports them (this project's ipykernel does), plain TCP for one that does not.
+    Without keys, ipykernel >= 7.3 logs "Kernel is running over TCP without encryption" at every start."""
+    from jupyter_client.manager import KernelManager
+
+    class CurveKernelManager(KernelManager):
+        def __init__(self, **kwargs):
+            kwargs.setdefault("transport_encryption", "auto")
+            super().__init__(**kwargs)
+
+    return CurveKernelManager
+
+
+def usage() -> str:
+    """``--help``: the command line, the figures and tables it knows, and the Makefile's wrappers."""
+    return "\n".join([
+        "usage: python -m aiotlib.experiments.run_figures [profile=quick|paper|tiny] [figures=[NAME,...]] "
+        "[tables=[NAME,...]] [stale_results=compute|plot] [commit_results=true|false] [key=value ...]",
+        "",
+        "Compute (or load) each figure's results, execute its notebook, then write the tables. The other "
+        "key=value overrides go to conf/figures.yaml (e.g. figure_configs.coverage_vs_density.methods=[grid,lp]).",
+        f"figures: {', '.join(FIGURES)}",
+        f"tables: {', '.join(TABLES)}",
+        "make figures / make figure NAME=... / make table NAME=... run it (OVERRIDES='k=v ...' adds overrides).",
+    ])
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if any(arg in ("-h", "--help") for arg in argv):
+        print(usage())
+        return 0
     try:
         run(argv)
     except ConfigError as exc:
