@@ -114,6 +114,7 @@ class ScenarioConfig:
             )
         else:
             _require(self.n_devices is not None, "scenario.n_devices or scenario.density must be set")
+        if self.n_devices is not None:  # checked even where density takes precedence: a typo is a typo
             _require(self.n_devices >= 1, f"scenario.n_devices={self.n_devices} must be >= 1")
         if self.devices > MAX_DEVICES:
             count = f"{self.devices:,}" if self.devices < 10**12 else f"{self.devices:.3g}"

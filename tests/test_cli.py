@@ -164,7 +164,7 @@ def test_nan_and_broken_json(tmp_path):
     assert res.returncode == 2 and "x_m" in res.stderr and "finite" in res.stderr  # the field is named
     p.write_text("{not json")
     res = cli("evaluate", str(p))
-    assert res.returncode == 2 and "not valid JSON" in res.stderr
+    assert res.returncode == 2 and "not valid JSON" in res.stderr and "(line 1, column 2)" in res.stderr
     res = cli("evaluate", str(tmp_path / "missing.json"))
     assert res.returncode == 2 and "cannot read" in res.stderr
     data = small_file()

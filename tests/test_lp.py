@@ -18,6 +18,7 @@ from aiotlib.methods.lp import (
     MaxCoverageModel,
     _lp_matrices,
     _verify,
+    build_model,
     coverage_matrix,
     greedy_select,
     knapsack_duty_cycles,
@@ -310,3 +311,23 @@ def test_cost_per_device_scales_the_budget():
     assert np.all(model.cost == 2.5) and model.budget == pytest.approx(2.5 * scenario.devices)
     res = optimize_lp(scenario, method, np.random.default_rng(0))
     assert res.deployment.n_devices == scenario.devices
+
+
+def test_too_few_candidates_for_n_devices_is_refused_before_the_lp(tmp_path):
+    """Each configuration is selected at most once: a lattice with fewer configurations than devices
+    would place fewer than N devices, so the LP method (and LP+RL's start) refuses it, naming the setting."""
+    from aiotlib.errors import ConfigError
+
+    overrides = ["method=lp", "scenario.fov_deg=360", "scenario.n_devices=200", "method.candidate_spacing_m=2.0"]
+    cfg = compose("optimize", overrides)
+    scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
+    with pytest.raises(ConfigError, match=r"candidate_spacing_m=2.0 gives 100 positions x 1 orientations = 100 "
+                                          r"candidate configurations for N=200 devices.*finer lattice$"):
+        build_model(scenario, method)
+    fov60 = compose("optimize", ["method=lp", "scenario.fov_deg=60", "scenario.n_devices=700",
+                                 "method.candidate_spacing_m=2.0", "method.orientation_step_deg=60"])
+    with pytest.raises(ConfigError, match=r"= 600 candidate.*or a smaller method.orientation_step_deg"):
+        build_model(scenario_from(fov60.scenario), method_from(fov60.method, 20.0))
+    enough = compose("optimize", [*overrides[:2], "scenario.n_devices=100", overrides[3]])
+    cands, model = build_model(scenario_from(enough.scenario), method_from(enough.method, 20.0))
+    assert cands.size == 100 and model.budget == 100

@@ -228,7 +228,12 @@ def cli(*args, cwd):
         ("scenario.density=1e300", "N=4e+302 devices (density 1e+300) is more than the 100000"),  # not 300 digits
         ("scenario.horizon_s=1e9", "at most 1000000000"),
         ("scenario.tti_s=1e-300", "tti_s=1e-300 must be >= 1e-9"),
+        ("scenario.density=0.25 scenario.n_devices=-3", "scenario.n_devices=-3 must be >= 1"),  # density wins, still checked
         ("method=lp method.budget=0.5", "no device fits"),
+        ("method=lp scenario.fov_deg=360 scenario.n_devices=200 method.candidate_spacing_m=2.0",
+         "so it would place only 100"),
+        ("method=lp_rl scenario.fov_deg=360 scenario.n_devices=200 method.init.candidate_spacing_m=2.0",
+         "so it would place only 100"),
         ("method=lp scenario.fov_deg=0.001", "orientations per position"),
         ("method=lp method.candidate_spacing_m=0.001", "candidate positions"),
         ("method=lp method.candidate_spacing_m=0.3", "method.candidate_spacing_m=0.3 does not divide the region"),

@@ -439,6 +439,15 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
     step = default_orientation_step_deg(scenario.fov_deg) if method.orientation_step_deg is None else method.orientation_step_deg
     check_model_size(scenario, method.candidate_spacing_m, step, method.optimisation_resolution_m)
     cands = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, method.orientation_step_deg)
+    wanted = min(scenario.devices, int(math.floor(budget / method.cost_per_device + 1e-9)))
+    if cands.size < wanted:  # each configuration is selected at most once (x_m binary)
+        n_positions = int(cands.position_id.max()) + 1
+        raise ConfigError(
+            f"method.candidate_spacing_m={method.candidate_spacing_m} gives {n_positions} positions x "
+            f"{cands.size // n_positions} orientations = {cands.size} candidate configurations for "
+            f"N={scenario.devices} devices: the LP method selects each at most once, so it would place only "
+            f"{cands.size}; use a finer lattice" + ("" if scenario.fov_deg >= 360 else
+                                                     " or a smaller method.orientation_step_deg"))
     grid = EvaluationGrid(scenario.region_m, method.optimisation_resolution_m)
     a = coverage_matrix(cands, sensor, grid)
     model = MaxCoverageModel(

@@ -276,7 +276,7 @@ def load_deployment(path: str | os.PathLike[str]) -> Deployment:
         # NaN / Infinity become float NaN / inf, which the field checks then reject by name
         data = json.loads(text, parse_constant=_parse_constant, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
-        raise ConfigError(f"{p} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+        raise ConfigError(f"{p} is not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
     except RecursionError:
         raise ConfigError(f"{p} is nested too deeply to be a deployment file") from None
     except ConfigError as exc:
