@@ -328,6 +328,10 @@ def test_too_few_candidates_for_n_devices_is_refused_before_the_lp(tmp_path):
                                  "method.candidate_spacing_m=2.0", "method.orientation_step_deg=60"])
     with pytest.raises(ConfigError, match=r"= 600 candidate.*or a smaller method.orientation_step_deg"):
         build_model(scenario_from(fov60.scenario), method_from(fov60.method, 20.0))
+    grouped = compose("optimize", ["method=lp", "scenario.fov_deg=60", "scenario.n_devices=200",
+                                   "method.candidate_spacing_m=2.0", "method.one_per_position=true"])
+    with pytest.raises(ConfigError, match=r"one_per_position: .* gives 100 positions for N=200 devices"):
+        build_model(scenario_from(grouped.scenario), method_from(grouped.method, 20.0))
     enough = compose("optimize", [*overrides[:2], "scenario.n_devices=100", overrides[3]])
     cands, model = build_model(scenario_from(enough.scenario), method_from(enough.method, 20.0))
     assert cands.size == 100 and model.budget == 100

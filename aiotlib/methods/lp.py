@@ -440,8 +440,13 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
     check_model_size(scenario, method.candidate_spacing_m, step, method.optimisation_resolution_m)
     cands = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, method.orientation_step_deg)
     wanted = min(scenario.devices, int(math.floor(budget / method.cost_per_device + 1e-9)))
+    n_positions = int(cands.position_id.max()) + 1
+    if method.one_per_position and n_positions < wanted:  # at most one configuration per position
+        raise ConfigError(
+            f"method.one_per_position: method.candidate_spacing_m={method.candidate_spacing_m} gives {n_positions} "
+            f"positions for N={scenario.devices} devices, so the LP method would place only {n_positions}; use a "
+            f"finer lattice or one_per_position=false")
     if cands.size < wanted:  # each configuration is selected at most once (x_m binary)
-        n_positions = int(cands.position_id.max()) + 1
         raise ConfigError(
             f"method.candidate_spacing_m={method.candidate_spacing_m} gives {n_positions} positions x "
             f"{cands.size // n_positions} orientations = {cands.size} candidate configurations for "
