@@ -65,6 +65,15 @@ def test_evaluate_reproduces_reported_coverage(optimized):
     finer = json.loads(cli("evaluate", str(path), "--resolution-m", "0.1").stdout)
     assert finer["resolution_m"] == 0.1
     assert abs(finer["mean_effective_coverage"] - out["mean_effective_coverage"]) < 0.05
+    # the finer grid is really used: the kernel on the file's counts at h = 0.1 m gives its numbers
+    from aiotlib.model.coverage import Layout, evaluate_counts
+    from aiotlib.model.geometry import EvaluationGrid
+
+    dep = load_deployment(path)
+    layout = Layout(dep.x_m, dep.y_m, dep.orientation_deg, dep.sensor)
+    kernel = evaluate_counts(layout, dep.activity_counts, EvaluationGrid(dep.region_m, 0.1)).window_effective_coverage
+    assert finer["window_effective_coverage"] == kernel.tolist()
+    assert finer["mean_effective_coverage"] != out["mean_effective_coverage"]
 
 
 def test_optimize_is_deterministic(optimized, tmp_path):

@@ -205,14 +205,15 @@ def test_instantaneous_coverage_is_eq9():
 
 @pytest.mark.parametrize("fov,f_max", [(60.0, 0.001), (60.0, 0.1), (180.0, 0.01), (360.0, 0.001), (360.0, 0.1)])
 def test_paper_bound_above_simulation(fov, f_max):
+    """Few enough devices (5) that the bound stays below 1 in every case, so it can fail."""
     g = np.random.default_rng(int(fov / f_max))
-    n = 30
+    n = 5
     layout = Layout(g.random(n) * 20, g.random(n) * 20, g.random(n) * 360, Sensor(fov, 3.0, 1.0))
     energy = EnergyModel(0.1, f_max, 10)
     trace = operate_static_schedule(np.full(n, f_max), energy, 10_000, g)
     cov = evaluate_counts(layout, window_counts(trace.sensed, 1000), EvaluationGrid(20.0, 0.1)).mean_effective_coverage
     bound = paper_upper_bound(np.full(n, f_max), 1000, layout.sensor, 20.0, resolution_m=0.1)
-    assert 0 < cov <= bound <= 1
+    assert 0 < cov <= bound < 1
 
 
 def test_paper_bound_hand_value():

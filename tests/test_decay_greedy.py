@@ -17,13 +17,15 @@ from aiotlib.model.geometry import EvaluationGrid
 from aiotlib.model.operation import operate_static_schedule
 
 
-def tiny_bank(seed, n_cand=9, n_points=30, sites=None):
-    """A random instance: candidates with random sparse miss factors on a few points."""
+def tiny_bank(seed, n_cand=9, n_points=30, sites=None, levels=None):
+    """A random instance: candidates with random sparse miss factors on a few points (drawn from
+    ``levels`` when given: few distinct values, so that exact ties between gains occur)."""
     g = np.random.default_rng(seed)
     lists = [np.sort(g.choice(n_points, size=g.integers(1, 8), replace=False)) for _ in range(n_cand)]
     ptr = np.concatenate(([0], np.cumsum([a.size for a in lists]))).astype(np.int64)
     index = np.concatenate(lists).astype(np.int64)
-    log_d = np.log(g.uniform(0.05, 0.95, size=index.size))
+    d = g.uniform(0.05, 0.95, size=index.size) if levels is None else g.choice(levels, size=index.size)
+    log_d = np.log(d)
     site = np.arange(n_cand, dtype=np.int64) // 2 if sites is None else sites
     return ptr, index, log_d, -np.expm1(log_d), site
 
@@ -32,28 +34,32 @@ def objective(sel, ptr, index, log_d, n_points):
     return dg.expected_coverage(np.asarray(sel, dtype=np.int64), ptr, index, log_d, n_points)
 
 
-def naive_greedy(k, ptr, index, log_d, site, n_points):
+def naive_greedy(k, ptr, index, log_d, site, n_points, one_per_site=True):
     """Plain greedy, line by line: best marginal objective, lowest index on ties, one per site."""
     chosen = []
     for _ in range(k):
         base = objective(chosen, ptr, index, log_d, n_points)
         best, best_gain = None, -1.0
         for c in range(ptr.size - 1):
-            if c in chosen or site[c] in {site[x] for x in chosen}:
+            if c in chosen or (one_per_site and site[c] in {site[x] for x in chosen}):
                 continue
             gain = objective([*chosen, c], ptr, index, log_d, n_points) - base
             if gain > best_gain + 1e-12:
                 best, best_gain = c, gain
+        if best is None:  # every site taken: fewer than k
+            break
         chosen.append(best)
     return chosen
 
 
-@settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10_000), k=st.integers(1, 4))
-def test_lazy_greedy_equals_plain_greedy(seed, k):
-    ptr, index, log_d, w, site = tiny_bank(seed)
-    lazy = dg.lazy_greedy(k, ptr, index, log_d, w, site, 30, int(site.max()) + 1, True)
-    assert list(lazy) == naive_greedy(k, ptr, index, log_d, site, 30)
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), k=st.integers(1, 6), one_per_site=st.booleans(), ties=st.booleans())
+def test_lazy_greedy_equals_plain_greedy(seed, k, one_per_site, ties):
+    """``ties``: miss factors of 1/2 and 1/4 only, so that equal gains are common (then the lowest
+    index wins in both); without one_per_site two candidates of a site may both be chosen."""
+    ptr, index, log_d, w, site = tiny_bank(seed, levels=(0.5, 0.25) if ties else None)
+    lazy = dg.lazy_greedy(k, ptr, index, log_d, w, site, 30, int(site.max()) + 1, one_per_site)
+    assert list(lazy) == naive_greedy(k, ptr, index, log_d, site, 30, one_per_site)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -71,6 +77,60 @@ def test_greedy_and_swaps_against_brute_force(seed):
     assert f_swap >= f_greedy - 1e-12
     assert f_greedy >= 0.5 * best - 1e-12 and f_swap <= best + 1e-12
     assert len({site[c] for c in swapped}) == 3  # still one device per site
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_swaps_within_a_radius_end_at_a_local_optimum(seed):
+    """With a finite swap radius (the default is 3 m), from a random selection: each round moves a
+    device at most the radius and never lowers the objective; the rounds stop where no single move
+    to a free candidate within the radius raises it (checked by brute force)."""
+    ptr, index, log_d, w, site = tiny_bank(seed, n_cand=12, sites=np.arange(12, dtype=np.int64))
+    x = np.arange(12, dtype=float)  # candidates on a line, 1 m apart: radius 2.5 reaches 2 on each side
+    chosen = np.random.default_rng(seed).choice(12, size=4, replace=False).astype(np.int64)
+    f_now, total = objective(chosen, ptr, index, log_d, 30), 0
+    for _ in range(50):
+        before = chosen.copy()
+        chosen, moves = dg.swap_rounds(chosen, 1, ptr, index, log_d, w, site, 30, 12, True, x, 0 * x, 2.5)
+        assert np.all(np.abs(x[chosen] - x[before]) <= 2.5)
+        f_next = objective(chosen, ptr, index, log_d, 30)
+        assert f_next >= f_now - 1e-12
+        f_now, total = f_next, total + moves
+        if moves == 0:
+            break
+    assert moves == 0 and total > 0  # these random starts are not local optima
+    for j, old in enumerate(chosen):
+        for c in range(12):
+            if c in chosen or abs(x[c] - x[old]) > 2.5:
+                continue
+            trial = chosen.copy()
+            trial[j] = c
+            assert objective(trial, ptr, index, log_d, 30) <= f_now + 1e-12, (j, old, c)
+    # radius 0: a device can only stay (no other candidate shares its position)
+    start = np.random.default_rng(seed).choice(12, size=4, replace=False).astype(np.int64)
+    stay, moves0 = dg.swap_rounds(start.copy(), 5, ptr, index, log_d, w, site, 30, 12, True, x, 0 * x, 0.0)
+    assert moves0 == 0 and list(stay) == list(start)
+
+
+@pytest.mark.parametrize("fov", [60.0, 360.0])
+def test_layout_objective_is_the_expected_window_coverage(fov):
+    """F(S) / P of a layout against the coverage kernel: at an integer m it is the effective coverage
+    of m activations per window; at m = 2.25 it is the expectation over each device's count in {2, 3}
+    (3 / 4 and 1 / 4, independent), enumerated as the 2^3 windows of one evaluate_counts call."""
+    from aiotlib.model.coverage import Layout, evaluate_counts
+
+    cfg = compose("optimize", ["method=decay_greedy", "scenario.n_devices=3", f"scenario.fov_deg={fov}",
+                               "scenario.region_m=6"])
+    scenario = scenario_from(cfg.scenario)
+    grid = EvaluationGrid(6.0, 0.25)
+    x, y, o = np.array([1.0, 2.7, 4.1]), np.array([1.3, 3.0, 2.2]), np.array([10.0, 200.0, 95.0])
+    layout = Layout(x, y, o, scenario.sensor)
+    for m in (1, 4):
+        kernel = evaluate_counts(layout, np.full((3, 1), m), grid).mean_effective_coverage
+        assert dg.layout_objective(x, y, o, scenario, grid, float(m)) == pytest.approx(kernel, rel=1e-12)
+    combos = np.array(list(itertools.product((2, 3), repeat=3))).T  # (3 devices, 8 windows)
+    weights = np.prod(np.where(combos == 2, 0.75, 0.25), axis=0)
+    per_window = evaluate_counts(layout, combos, grid).window_effective_coverage
+    assert dg.layout_objective(x, y, o, scenario, grid, 2.25) == pytest.approx(float(weights @ per_window), rel=1e-12)
 
 
 def test_window_miss_log_is_the_two_point_expectation():
@@ -103,19 +163,36 @@ def test_method_is_deterministic_energy_neutral_and_not_below_its_greedy():
 
 
 def test_energy_greedy_schedule_senses_only_with_energy_and_at_most_f_max():
+    """energy_greedy asks every TTI, so from an empty battery it spends each E_act as soon as it is
+    harvested: sensed E_act + what is left = harvested energy, exactly (the battery, 10 E_act, never
+    fills), whatever the draws. The harvests are replayed from the same generator state."""
+    from aiotlib.model.energy import draw_harvests, periodic_requests
+    from aiotlib.model.operation import draw_phases
+
+    n_dev, n_tti = 200, 20_000
     e = EnergyModel(0.1, 0.01, 10)
-    trace = operate_static_schedule(np.full(200, 0.01), e, 20_000, np.random.default_rng(3), policy="energy_greedy")
-    static = operate_static_schedule(np.full(200, 0.01), e, 20_000, np.random.default_rng(3))
-    assert np.all(trace.min_battery_quanta >= 0)
-    rate = trace.sensed.mean()
-    # all harvested energy is spent (up to what is left in the battery at the end): rate <= f_max
-    assert rate <= 0.01 + 1e-12 and rate > 0.0095
-    assert rate > static.sensed.mean()  # the static pattern loses refused requests
-    deferred = operate_static_schedule(np.full(200, 0.01), e, 20_000, np.random.default_rng(3), policy="deferred")
-    assert static.sensed.mean() < deferred.sensed.mean() <= 0.01 + 1e-12
-    # deferred never senses where nothing was asked since the last served request: every sensed TTI
-    # is a pattern TTI or follows a refused one, and no more often than the pattern asks
-    assert np.all(deferred.sensed.sum(axis=0) <= static.sensed.sum(axis=0) + (20_000 * 0.01 + 1))
+    q_act, q_h = e.quanta
+    for seed in (3, 7):  # 7: the realised harvest rate is above f_max
+        trace = operate_static_schedule(np.full(n_dev, 0.01), e, n_tti, np.random.default_rng(seed), policy="energy_greedy")
+        replay = np.random.default_rng(seed)
+        phases = draw_phases(n_dev, "random", replay)  # every policy draws the phases first
+        harvests = draw_harvests(e, n_tti, n_dev, replay)
+        assert np.all(trace.min_battery_quanta >= 0)
+        left_quanta = np.rint(trace.final_battery_e_act * q_act).astype(np.int64)
+        np.testing.assert_array_equal(trace.sensed.sum(axis=0) * q_act + left_quanta, harvests.sum(axis=0) * q_h)
+        assert np.all(left_quanta <= q_act)  # at most one activation left: the last TTI's harvest comes at its end
+        # the realised rate is f_max up to the harvests' noise (s.e. 1.5e-5) and the leftover (<= 5e-5)
+        se = np.sqrt(n_tti * n_dev * 0.1 * 0.9) * (q_h / q_act) / (n_tti * n_dev)
+        assert abs(trace.sensed.mean() - 0.01) < 4 * se + 1.0 / n_tti
+        # the static pattern loses the requests refused for lack of energy; deferred serves them later,
+        # never more often than the pattern asks (each served request is one of the device's requests)
+        static = operate_static_schedule(np.full(n_dev, 0.01), e, n_tti, np.random.default_rng(seed))
+        deferred = operate_static_schedule(np.full(n_dev, 0.01), e, n_tti, np.random.default_rng(seed), policy="deferred")
+        requests = periodic_requests(np.full(n_dev, 0.01), phases, n_tti)
+        assert not np.any(static.sensed & ~requests)
+        assert static.sensed.mean() < deferred.sensed.mean() < trace.sensed.mean()
+        assert np.all(deferred.sensed.sum(axis=0) <= requests.sum(axis=0))
+        assert np.all(deferred.sensed.sum(axis=0) * q_act <= harvests.sum(axis=0) * q_h)
 
 
 def test_beats_the_grid_on_a_small_scenario():

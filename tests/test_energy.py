@@ -61,10 +61,10 @@ def test_hand_trace():
 
 
 @given(
-    st.integers(1, 60),
+    st.integers(1, 400),  # long enough that most examples sense (E_H = f_max / lambda E_act per harvest)
     st.integers(1, 4),
     st.sampled_from([0.05, 0.1, 0.5, 1.0]),
-    st.sampled_from([0.001, 0.01, 0.1, 0.3, 1.0]),
+    st.sampled_from([0.01, 0.05, 0.1, 0.3, 1.0]),
     st.sampled_from([1.0, 2.0, 10.0]),
     st.integers(0, 2**31),
 )
@@ -133,9 +133,33 @@ def test_energy_model_rejects_bad_values(lam, f, match):
         EnergyModel(lam, f, 10)
 
 
+def two_sample_chi2_p(a: np.ndarray, b: np.ndarray, min_expected: float = 5.0) -> float:
+    """p-value of the two-sample chi-square test that integer samples ``a`` and ``b`` (the same size)
+    come from one distribution; values are pooled into bins of at least ``min_expected`` per sample."""
+    from scipy.stats import chi2
+
+    top = int(max(a.max(), b.max()))
+    ca, cb = np.bincount(a, minlength=top + 1), np.bincount(b, minlength=top + 1)
+    bins, acc_a, acc_b = [], 0, 0
+    for x, y in zip(ca, cb):  # merge neighbouring values until both expectations reach min_expected
+        acc_a, acc_b = acc_a + x, acc_b + y
+        if (acc_a + acc_b) / 2 >= min_expected:
+            bins.append((acc_a, acc_b))
+            acc_a = acc_b = 0
+    if bins and acc_a + acc_b:
+        bins[-1] = (bins[-1][0] + acc_a, bins[-1][1] + acc_b)
+    if len(bins) < 2:
+        return 1.0  # one bin: nothing to compare beyond the means
+    o = np.array(bins, dtype=float)
+    e = o.sum(axis=1, keepdims=True) / 2
+    stat = float(((o - e) ** 2 / e).sum())
+    return float(chi2.sf(stat, len(bins) - 1))
+
+
 @pytest.mark.parametrize("f_max,duty,t_on", [(0.1, 0.1, 1), (0.01, 0.01, 1), (0.1, 0.05, 3), (0.001, 0.001, 1)])
 def test_binomial_gap_simulator_has_the_same_distribution(f_max, duty, t_on):
-    """simulate_periodic_counts vs the TTI-level simulator: same mean counts per window."""
+    """simulate_periodic_counts vs the TTI-level simulator: per window, the same mean, the same
+    variance and the same histogram of the counts (two-sample chi-square over the pooled bins)."""
     from aiotlib.model.energy import simulate_periodic_counts
 
     e = EnergyModel(0.1, f_max, 10)
@@ -152,6 +176,9 @@ def test_binomial_gap_simulator_has_the_same_distribution(f_max, duty, t_on):
         a, b = fast[:, k], slow[:, k]
         se = np.sqrt((a.var() + b.var()) / n_dev) + 1e-9
         assert abs(a.mean() - b.mean()) < 4.5 * se + 1e-9, (k, a.mean(), b.mean())
+        se_var = np.sqrt(2 * (a.var() ** 2 + b.var() ** 2) / (n_dev - 1)) + 1e-9  # near-normal counts
+        assert abs(a.var() - b.var()) < 4.5 * se_var + 1e-9, (k, a.var(), b.var())
+        assert two_sample_chi2_p(a, b) > 1e-4, (k, np.bincount(a), np.bincount(b))
 
 
 def test_deferred_requests_are_served_late_never_early():
@@ -190,15 +217,22 @@ def test_harvest_times_are_bernoulli_harvests():
     assert np.all(np.diff(np.where(real, times, -1), axis=1)[real[:, 1:]] > 0)  # one harvest per TTI at most
     per_device = real.sum(axis=1)
     mean, var = n_tti * 0.1, n_tti * 0.1 * 0.9
-    assert abs(per_device.mean() - mean) < 5 * np.sqrt(var / n_dev)
-    assert abs(per_device.var() / var - 1) < 0.15
+    assert abs(per_device.mean() - mean) < 4.5 * np.sqrt(var / n_dev)
+    assert abs(per_device.var() / var - 1) < 4.5 * np.sqrt(2 / (n_dev - 1))  # s.e. of a variance ratio: 0.026
     matrix = draw_harvests(e, n_tti, n_dev, np.random.default_rng(1))
     assert matrix.shape == (n_tti, n_dev) and np.array_equal(matrix.sum(axis=0), per_device)
     assert np.array_equal(np.sort(np.nonzero(matrix.T)[1]), np.sort(times[real]))
-    by_tti = matrix.mean(axis=1)  # every TTI has rate lambda (first and last included)
-    assert abs(by_tti[:100].mean() - 0.1) < 0.01 and abs(by_tti[-100:].mean() - 0.1) < 0.01
+    by_tti = matrix.mean(axis=1)  # every TTI has rate lambda, the first and the last included
+    se_tti = np.sqrt(0.1 * 0.9 / n_dev)  # 0.0055
+    for t in (0, 1, n_tti - 2, n_tti - 1):  # an off-by-one at either end shows here
+        assert abs(by_tti[t] - 0.1) < 4.5 * se_tti, (t, by_tti[t])
+    assert abs(by_tti[:100].mean() - 0.1) < 4.5 * se_tti / 10 and abs(by_tti[-100:].mean() - 0.1) < 4.5 * se_tti / 10
+    # independent TTIs: consecutive TTIs of a device are uncorrelated (s.e. of the correlation 1/sqrt(n))
+    x = matrix[:-1].ravel().astype(float), matrix[1:].ravel().astype(float)
+    assert abs(np.corrcoef(*x)[0, 1]) < 4.5 / np.sqrt(x[0].size)
     small = draw_harvest_times(e, n_tti, 50, np.random.default_rng(2), block=7)
-    assert np.all(np.diff(small, axis=1) >= 0) and abs((small < n_tti).sum(axis=1).mean() - mean) < 15
+    assert np.all(np.diff(small, axis=1) >= 0)
+    assert abs((small < n_tti).sum(axis=1).mean() - mean) < 4.5 * np.sqrt(var / 50)  # s.e. 1.9
 
 
 @given(
@@ -221,3 +255,23 @@ def test_event_counts_equal_the_tti_loop(n_dev, n_tti, window, t_on, lam, f_max,
     req = periodic_requests(f, ph, n_tti, t_on)
     slow = window_counts(simulate_energy(req, e, rng=np.random.default_rng(seed + 1)).sensed, window)
     np.testing.assert_array_equal(fast, slow)
+
+
+def test_phase_modes():
+    """``phase``: aligned (all 0: devices of one duty cycle ask in the same TTIs), staggered (j / N:
+    evenly spread over the period), random (uniform in [0, 1), from the generator)."""
+    from aiotlib.model.operation import draw_phases
+
+    np.testing.assert_array_equal(draw_phases(4, "aligned", np.random.default_rng(0)), np.zeros(4))
+    np.testing.assert_array_equal(draw_phases(4, "staggered", np.random.default_rng(0)), [0.0, 0.25, 0.5, 0.75])
+    r = draw_phases(1000, "random", np.random.default_rng(3))
+    np.testing.assert_array_equal(r, np.random.default_rng(3).random(1000))
+    assert r.min() >= 0 and r.max() < 1
+    with pytest.raises(ValueError, match="aligned, staggered"):
+        draw_phases(3, "sync", np.random.default_rng(0))
+    f = np.full(4, 0.25)  # period 4 TTIs
+    aligned = periodic_requests(f, draw_phases(4, "aligned", None), 16)
+    assert np.all(aligned == aligned[:, :1])  # every device asks in the same TTIs
+    staggered = periodic_requests(f, draw_phases(4, "staggered", None), 16)
+    assert np.all(staggered.sum(axis=1) == 1)  # one request per TTI: the four phases tile the period
+    assert np.all(staggered.sum(axis=0) == 4)

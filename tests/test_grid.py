@@ -1,10 +1,7 @@
 """Grid + static duty cycling (paper Sec. IV-A)."""
 
-import math
-
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 from aiotlib.config import compose, method_from, scenario_from
 from aiotlib.methods.grid import lattice_orientations, lattice_positions, optimize_grid
@@ -53,13 +50,24 @@ def test_optimize_grid_uses_energy_neutral_duty_cycle():
     assert dep.n_devices == scenario.devices
     np.testing.assert_allclose(dep.duty_cycle, 0.5 * scenario.f_max)
     assert dep.energy == scenario.energy and dep.window_tti == 1000
-    assert res.runtime_s < 1.0
+    assert res.runtime_s >= 0.0  # a measurement, recorded; timings are asserted nowhere (make bench)
 
 
 def test_random_orientation_is_seeded():
+    """``orientation=random``: the same generator state, the same orientations; another seed, others;
+    each in [0, 360); and the method is marked random, so the figures optimise it once per run."""
+    from aiotlib.methods import DETERMINISTIC
+
     scenario, method = configs(orientation="random")
     a = optimize_grid(scenario, method, np.random.default_rng(5)).deployment
     b = optimize_grid(scenario, method, np.random.default_rng(5)).deployment
+    c = optimize_grid(scenario, method, np.random.default_rng(6)).deployment
     np.testing.assert_array_equal(a.orientation_deg, b.orientation_deg)
-    assert math.isfinite(float(a.orientation_deg.sum()))
-    assert OmegaConf.is_config(compose("optimize", []))
+    assert not np.array_equal(a.orientation_deg, c.orientation_deg)
+    np.testing.assert_array_equal(a.x_m, c.x_m)  # only the orientations are drawn
+    assert np.all((a.orientation_deg >= 0) & (a.orientation_deg < 360))
+    assert np.unique(np.round(a.orientation_deg, 6)).size > scenario.devices // 2  # continuous draws, not a few values
+    assert DETERMINISTIC["grid"](method) is False
+    assert DETERMINISTIC["grid"](configs()[1]) is True
+
+

@@ -121,13 +121,24 @@ def test_periodic_window_counts_equal_the_per_request_recursion(seed, t_on, f_ma
 
 
 def test_periodic_counts_are_seeded_and_respect_energy():
+    """Requests at duty 0.1 with f_max = 0.01: energy, not the pattern, limits the activations. From
+    empty, a device senses floor(harvested / E_act) times or one less (a request every 10 TTIs takes
+    an E_act within 10 TTIs of its arrival): on average f_max T - 0.45 (the floor's mean loss: the
+    harvested tenths of an E_act are about uniform) - a little, within the harvests' noise."""
     e = EnergyModel(0.1, 0.01, 10)
-    f, ph = np.full(50, 0.01), np.random.default_rng(1).random(50)
-    a = simulate_periodic_counts(f, ph, 5000, 1000, e, np.random.default_rng(4))
-    b = simulate_periodic_counts(f, ph, 5000, 1000, e, np.random.default_rng(4))
+    n_dev, n_tti = 400, 5000
+    f, ph = np.full(n_dev, 0.1), np.random.default_rng(1).random(n_dev)
+    a = simulate_periodic_counts(f, ph, n_tti, 1000, e, np.random.default_rng(4))
+    b = simulate_periodic_counts(f, ph, n_tti, 1000, e, np.random.default_rng(4))
     np.testing.assert_array_equal(a, b)
-    # energy: n activations need n E_act harvested, E_H = 0.1 E_act, at most 500 harvests in 5000 TTIs
-    assert a.sum(axis=1).max() <= 5000 * 0.01 + 1 and a.min() >= 0
+    assert not np.array_equal(a, simulate_periodic_counts(f, ph, n_tti, 1000, e, np.random.default_rng(5)))
+    assert a.min() >= 0 and np.all(a <= 100)  # at most the 100 requests of a 1000-TTI window
+    per_device = a.sum(axis=1)
+    # harvested E_act per device: 0.1 * Binomial(5000, 0.1): mean 50, s.d. 2.12
+    sd = 0.1 * np.sqrt(n_tti * 0.1 * 0.9)
+    assert abs(per_device.mean() - (n_tti * 0.01 - 0.5)) < 4 * sd / np.sqrt(n_dev) + 0.2
+    assert per_device.max() <= n_tti * 0.01 + 6 * sd  # far below the 500 requests: energy limits
+    assert abs(per_device.std() / sd - 1) < 0.25
 
 
 def test_sparse_footprints_equal_one_at_a_time():

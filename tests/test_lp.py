@@ -52,13 +52,16 @@ def brute_force_optimum(model):
     return best
 
 
-def reference_algorithm_1(a_dense, cost, budget, rank):
-    """Algorithm 1 as printed: every round, evaluate every unselected candidate that fits."""
+def reference_algorithm_1(a_dense, cost, budget, rank, groups=None):
+    """Algorithm 1 as printed: every round, evaluate every unselected candidate that fits (and, with
+    ``groups``, whose group, e.g. its position under ``one_per_position``, holds no selected one)."""
     p, m = a_dense.shape
     covered = np.zeros(p, dtype=bool)
     selected, used = [], 0.0
     while True:
-        fits = [j for j in range(m) if j not in selected and used + cost[j] <= budget + 1e-12]
+        taken = set() if groups is None else {groups[j] for j in selected}
+        fits = [j for j in range(m) if j not in selected and used + cost[j] <= budget + 1e-12
+                and (groups is None or groups[j] not in taken)]
         if not fits:
             return selected
         gains = {j: np.sum(a_dense[:, j].astype(bool) & ~covered) / cost[j] for j in fits}
@@ -80,16 +83,19 @@ def test_milp_matches_brute_force_and_bounds_hold(seed):
     assert milp.optimal and milp.objective == pytest.approx(exact, abs=1e-12)
     assert relax.objective >= milp.objective - 1e-9  # relaxation bounds the integer optimum
     assert greedy <= milp.objective + 1e-12
-    assert greedy >= (1 - 1 / np.e) * milp.objective - 1e-12 or model.groups is not None
+    # the greedy's guarantee for a monotone submodular coverage: 1 - 1/e under a cardinality budget,
+    # 1/2 where the groups add one-per-group (together with the budget, a laminar matroid)
+    factor = 1 - 1 / np.e if model.groups is None else 0.5
+    assert greedy >= factor * milp.objective - 1e-12
 
 
-@given(st.integers(0, 10**6), st.booleans(), st.integers(1, 5))
-def test_lazy_greedy_equals_algorithm_1(seed, costs, budget):
-    model = random_model(seed, p=20, m=10, budget=float(budget), costs=costs)
+@given(st.integers(0, 10**6), st.booleans(), st.integers(1, 5), st.booleans())
+def test_lazy_greedy_equals_algorithm_1(seed, costs, budget, groups):
+    model = random_model(seed, p=20, m=10, budget=float(budget), costs=costs, groups=groups)
     rank = np.random.default_rng(seed).permutation(model.n_candidates)
     lazy = greedy_select(model, rank, lazy=True).tolist()
     plain = greedy_select(model, rank, lazy=False).tolist()
-    ref = reference_algorithm_1(model.a.toarray(), model.cost, model.budget, rank)
+    ref = reference_algorithm_1(model.a.toarray(), model.cost, model.budget, rank, model.groups)
     assert lazy == plain == ref
 
 

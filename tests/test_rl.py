@@ -82,6 +82,19 @@ def test_hybrid_starts_from_lp_and_respects_f_max_and_energy():
     assert not np.any(tr.sensed & ~req)
     assert np.all(tr.sensed.sum(axis=0) * q_act <= harv.sum(axis=0) * q_h)
     assert res.runtime_breakdown_s["init_s"] > 0
+    # the start is the LP method's deployment from the same generator state, duty cycles included
+    from aiotlib.methods import optimize_lp
+
+    lp = optimize_lp(scenario, method_from(method.init, 6.0), derive_rng(0, "lp_rl")).deployment
+    for key in ("x_m", "y_m", "orientation_deg", "duty_cycle"):
+        np.testing.assert_array_equal(getattr(res.start, key), getattr(lp, key))
+    # the final deployment is one action of the policy per device: the start moved by one offset of
+    # the action space (clipped to the region), an orientation of the set, a duty level
+    for j in range(dep.n_devices):
+        moved = np.clip(res.start.x_m[j] + space.offsets_m[:, 0], 0, 6), np.clip(res.start.y_m[j] + space.offsets_m[:, 1], 0, 6)
+        assert np.any((moved[0] == dep.x_m[j]) & (moved[1] == dep.y_m[j])), j
+    assert set(dep.orientation_deg.tolist()) <= set(space.orientations_deg.tolist())
+    assert set(dep.duty_cycle.tolist()) <= set(space.duty_levels.tolist())
 
 
 def test_cli_optimize_rl_reports_convergence(tmp_path):
@@ -156,3 +169,78 @@ def test_torch_threads_apply_during_training_only(monkeypatch):
     assert seen and set(seen) == {1} and torch.get_num_threads() == before
     with pytest.raises(ConfigError, match="torch_threads"):
         tiny("rl", "method.torch_threads=-1")
+
+
+def test_run_episodes_scores_eq_10_on_the_moved_devices():
+    """The environment, written out: the counts replayed from the same generator state, each
+    episode's devices placed by hand (start + offset, clipped to the region), their coverage from
+    the tiled kernel (not the batched sparse one the environment uses), and the discounted return
+    sum_w gamma^w [(1 - mean_j n_j(w) / W) + mu EffCov(w)] (eqs. 10-11)."""
+    from aiotlib.methods.rl import FootprintBank, run_episodes, starting_deployment
+    from aiotlib.model.coverage import Layout, evaluate_counts
+    from aiotlib.model.energy import simulate_periodic_counts
+    from aiotlib.model.operation import draw_phases
+
+    scenario, method = tiny("rl", "method.gamma=0.9", "method.max_offset_steps=4")  # moves of 2 m reach the edge
+    start, _ = starting_deployment(scenario, method, derive_rng(0, "bank"))
+    space = action_space(scenario, method)
+    grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
+    bank = FootprintBank(start, space, scenario, grid)
+    g = np.random.default_rng(5)
+    b, n = 6, start.n_devices
+    moves = g.integers(0, len(space.offsets_m), size=(b, n))
+    orients = g.integers(0, len(space.orientations_deg), size=(b, n))
+    levels = g.integers(0, len(space.duty_levels), size=(b, n))
+    levels[0] = 0  # all devices off in episode 0: no activity, no coverage
+    returns, mean_cov = run_episodes(bank, moves, orients, levels, scenario, method, np.random.default_rng(9))
+
+    replay = np.random.default_rng(9)
+    phases = draw_phases(b * n, method.phase, replay)
+    horizon, w = int(round(method.training_horizon_s / scenario.tti_s)), scenario.window_tti
+    counts = simulate_periodic_counts(space.duty_levels[levels].ravel(), phases, horizon, w, scenario.energy, replay,
+                                      method.t_on_tti).reshape(b, n, -1)
+    k = counts.shape[2]
+    assert k == 5  # 0.5 s of 100 ms windows
+    clipped = 0
+    for e in range(b):
+        x = np.minimum(np.maximum(start.x_m + space.offsets_m[moves[e], 0], 0.0), scenario.region_m)
+        y = np.minimum(np.maximum(start.y_m + space.offsets_m[moves[e], 1], 0.0), scenario.region_m)
+        clipped += int(np.sum((x == 0) | (x == scenario.region_m) | (y == 0) | (y == scenario.region_m)))
+        layout = Layout(x, y, space.orientations_deg[orients[e]], scenario.sensor)
+        eff = evaluate_counts(layout, counts[e], grid).window_effective_coverage
+        expected = sum(method.gamma ** t * ((1.0 - counts[e, :, t].sum() / (n * w)) + method.mu * eff[t]) for t in range(k))
+        assert returns[e] == pytest.approx(expected, rel=1e-12, abs=1e-12)
+        assert mean_cov[e] == pytest.approx(eff.mean(), rel=1e-12, abs=1e-15)
+    assert clipped > 0  # some devices were moved onto the region's edge
+    # episode 0, every device off: the return is the energy term alone, sum_w gamma^w = (1 - gamma^K) / (1 - gamma)
+    assert counts[0].sum() == 0 and mean_cov[0] == 0.0
+    assert returns[0] == pytest.approx((1 - 0.9 ** k) / (1 - 0.9), rel=1e-14)
+    assert mean_cov[1:].min() > 0
+
+
+def test_plateaued_is_eq_16_on_the_latest_window():
+    """The online form of eq. (16) (``early_stop``): no verdict before final_window + patience
+    episodes; then the last ``patience`` smoothed returns must lie within ``tolerance`` of the mean
+    smoothed return over the last ``final_window``."""
+    from aiotlib.methods.rl import plateaued
+
+    _, method = tiny("rl", "method.smoothing_window=1", "method.final_window=10", "method.patience=5",
+                     "method.tolerance=0.01")
+    assert not plateaued(np.ones(14), method) and plateaued(np.ones(15), method)
+    ramp = np.linspace(1.0, 2.0, 40)  # last 10 mean 1.885; the last 5 are 1.897-2.0: up to 6 % away
+    assert not plateaued(ramp, method)
+    flat_end = np.r_[ramp, np.full(10, 2.0)]  # the last 10 are 2.0: every one of the last 5 equals r_ref
+    assert plateaued(flat_end, method)
+    # within 1 %: a last-10 mean of 1.0 and the last 5 at 1.009 and 0.991 (alternating 10 values)
+    near = np.r_[np.zeros(20), np.tile([1.009, 0.991], 5)]
+    assert plateaued(near, method)
+    assert not plateaued(np.r_[np.zeros(20), np.tile([1.02, 0.98], 5)], method)
+
+
+def test_nearest_index_wraps_angles():
+    from aiotlib.methods.rl import nearest_index
+
+    orients = np.array([0.0, 30.0, 60.0, 90.0, 120.0, 150.0, 180.0, 210.0, 240.0, 270.0, 300.0, 330.0])
+    got = nearest_index(orients, np.array([350.0, 359.0, -10.0, 14.0, 16.0, 725.0]), period=360.0)
+    np.testing.assert_array_equal(got, [0, 0, 0, 0, 1, 0])  # 350 -> 0 (10 deg away), not 330 (20 deg)
+    assert nearest_index(orients, np.array([350.0])).tolist() == [11]  # without a period: plain distance

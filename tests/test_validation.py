@@ -280,3 +280,33 @@ def test_readme_limits_table_matches_the_code():
     assert geometry.MAX_ORIENTATIONS == 3600 and "at most 3,600 | `geometry.MAX_ORIENTATIONS`" in table
     assert lp.MAX_POSITIONS == 10**6 and "at most 10⁶, and the coverage matrix" in table
     assert coverage.MAX_COUNT == 2**40 and "[0, 2⁴⁰] | `coverage.MAX_COUNT`" in table
+
+
+@pytest.mark.parametrize("policy", ["static", "deferred", "energy_greedy"])
+def test_deployment_file_round_trip_is_exact(tmp_path, policy):
+    """save_deployment -> load_deployment gives back every field, floats to the bit (JSON writes
+    the shortest repr that reads back as the same double), and the same simulated operation."""
+    from aiotlib.model.deployment import Deployment
+    from aiotlib.model.operation import simulate_counts
+
+    g = np.random.default_rng(8)
+    n = 7
+    dep = Deployment(
+        region_m=12.5, sensor=Sensor(73.3, 2.7, 0.9), window_tti=40,
+        x_m=g.random(n) * 12.5, y_m=g.random(n) * 12.5, orientation_deg=g.random(n) * 360,
+        duty_cycle=g.random(n) * 0.05, activity_counts=g.integers(0, 9, size=(n, 10)),
+        energy=EnergyModel(0.2, 0.05, 4.0), horizon_tti=400, t_on_tti=2, schedule_policy=policy,
+        method="grid", config={"a": [1, 2.5], "b": None}, reported={"mean_effective_coverage": 0.123456789012345})
+    path = tmp_path / "dep.json"
+    save_deployment(dep, path)
+    back = load_deployment(path)
+    for key in ("x_m", "y_m", "orientation_deg", "duty_cycle", "activity_counts"):
+        np.testing.assert_array_equal(getattr(back, key), getattr(dep, key))
+    for key in ("region_m", "sensor", "window_tti", "energy", "horizon_tti", "t_on_tti", "schedule_policy",
+                "method", "config", "reported"):
+        assert getattr(back, key) == getattr(dep, key), key
+    a = simulate_counts(dep, np.random.default_rng(1))
+    b = simulate_counts(back, np.random.default_rng(1))
+    np.testing.assert_array_equal(a, b)
+    save_deployment(back, tmp_path / "again.json")
+    assert (tmp_path / "again.json").read_bytes() == path.read_bytes()
