@@ -315,3 +315,47 @@ def test_deployment_file_round_trip_is_exact(tmp_path, policy):
     np.testing.assert_array_equal(a, b)
     save_deployment(back, tmp_path / "again.json")
     assert (tmp_path / "again.json").read_bytes() == path.read_bytes()
+
+
+def test_deployment_objects_check_their_shapes():
+    """A Deployment built in code (not from a file): per-device arrays of different lengths used to
+    be truncated silently to the shortest by to_dict; now the constructor names the field."""
+    from aiotlib.model.deployment import Deployment
+
+    ok = dict(region_m=10.0, sensor=Sensor(90.0, 2.0, 1.0), window_tti=10, x_m=np.array([1.0, 2.0]),
+              y_m=np.array([1.0, 2.0]), orientation_deg=np.array([0.0, 90.0]), duty_cycle=np.array([0.1, 0.1]))
+    assert Deployment(**ok).n_devices == 2
+    for change, needle in [
+        (dict(y_m=np.array([1.0])), r"Deployment.y_m has shape \(1,\), but x_m has \(2,\)"),
+        (dict(duty_cycle=np.array([[0.1, 0.1]])), r"Deployment.duty_cycle must be a non-empty 1-D array"),
+        (dict(x_m=np.zeros(0), y_m=np.zeros(0), orientation_deg=np.zeros(0), duty_cycle=np.zeros(0)),
+         "Deployment.x_m must be a non-empty 1-D array"),
+        (dict(activity_counts=np.zeros((3, 4), dtype=int)), r"activity_counts must have shape \(N=2, K >= 1\)"),
+        (dict(activity_counts=np.zeros(2, dtype=int)), r"activity_counts must have shape"),
+    ]:
+        with pytest.raises(ConfigError, match=needle):
+            Deployment(**{**ok, **change})
+
+
+@pytest.mark.parametrize("change, needle", [
+    (dict(x_m=np.array([20.0])), r"devices\[0\] at \(20.0, 1.0\) is outside the region"),
+    (dict(duty_cycle=np.array([0.5])), r"devices\[0\].duty_cycle=0.5 exceeds energy.f_max=0.1"),
+    (dict(duty_cycle=np.array([-0.1])), r"devices\[0\].duty_cycle=-0.1 is outside \[0, 1\]"),
+    (dict(activity_counts=np.array([[11]])), r"activity_counts\[0\]\[0\]=11 is outside \[0, 10\]"),
+    (dict(activity_counts=np.array([[1, 2, 3]]), horizon_tti=50), "activity_counts has K=3 windows, but horizon_tti=50"),
+    (dict(schedule_policy="always"), "schedule.policy='always' must be one of"),
+    (dict(t_on_tti=0), "schedule.t_on_tti=0 must be >= 1"),
+    (dict(window_tti=0), "window_tti=0 must be >= 1"),
+])
+def test_save_refuses_what_load_would_refuse(tmp_path, change, needle):
+    """save_deployment checks a deployment as load_deployment will, so that no file is written that
+    could not be read back; nothing is written on refusal."""
+    from aiotlib.model.deployment import Deployment
+
+    ok = dict(region_m=10.0, sensor=Sensor(90.0, 2.0, 1.0), window_tti=10, x_m=np.array([1.0]), y_m=np.array([1.0]),
+              orientation_deg=np.array([0.0]), duty_cycle=np.array([0.1]), energy=EnergyModel(0.1, 0.1, 10))
+    save_deployment(Deployment(**ok), tmp_path / "ok.json")
+    assert load_deployment(tmp_path / "ok.json").n_devices == 1
+    with pytest.raises(ConfigError, match="cannot save .*bad.json: " + needle):
+        save_deployment(Deployment(**{**ok, **change}), tmp_path / "bad.json")
+    assert not (tmp_path / "bad.json").exists()

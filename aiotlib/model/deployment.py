@@ -16,7 +16,8 @@ A deployment file is one JSON object::
     }
 
 Unknown or missing keys, wrong shapes, devices outside the region, NaNs and duty cycles above
-``energy.f_max`` are rejected with a :class:`~aiotlib.errors.ConfigError` naming the field.
+``energy.f_max`` are rejected with a :class:`~aiotlib.errors.ConfigError` naming the field, on
+reading (:func:`load_deployment`) and on writing (:func:`save_deployment`) alike.
 """
 
 from __future__ import annotations
@@ -82,6 +83,23 @@ class Deployment:
     method: str | None = None
     config: dict[str, Any] | None = None
     reported: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        """Shapes only, cheap enough for every deployment a method builds: the per-device arrays
+        are 1-D with one length N >= 1, and ``activity_counts`` is ``(N, K)``. The values are
+        checked where a file is written (:func:`save_deployment`) or read (:func:`load_deployment`)."""
+        n = np.shape(self.x_m)
+        for name in DEVICE_KEYS:
+            shape = np.shape(getattr(self, name))
+            if len(shape) != 1 or shape[0] < 1:
+                raise ConfigError(f"Deployment.{name} must be a non-empty 1-D array (one entry per device), "
+                                  f"got shape {shape}")
+            if shape != n:
+                raise ConfigError(f"Deployment.{name} has shape {shape}, but x_m has {n}: one entry per device")
+        if self.activity_counts is not None:
+            shape = np.shape(self.activity_counts)
+            if len(shape) != 2 or shape[0] != n[0] or shape[1] < 1:
+                raise ConfigError(f"Deployment.activity_counts must have shape (N={n[0]}, K >= 1), got {shape}")
 
     @property
     def n_devices(self) -> int:
@@ -333,9 +351,16 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 
 
 def save_deployment(dep: Deployment, path: str | os.PathLike[str]) -> None:
-    """Write a deployment file atomically."""
+    """Write a deployment file atomically, after checking it as :func:`load_deployment` will: a
+    deployment that would not load back (a device outside the region, a duty cycle above
+    ``energy.f_max``, counts that do not fit the horizon, ...) raises a ConfigError naming the
+    field, and nothing is written."""
     try:
         text = json.dumps(dep.to_dict(), indent=1, allow_nan=False) + "\n"
     except ValueError:
         raise ConfigError(f"cannot save {path}: the deployment holds NaN or inf values") from None
+    try:
+        deployment_from_dict(json.loads(text))
+    except ConfigError as exc:
+        raise ConfigError(f"cannot save {path}: {exc}") from None
     atomic_write_text(path, text)
