@@ -4,6 +4,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -198,7 +199,8 @@ def test_nan_and_broken_json(tmp_path):
         ("profile.resolution_m=0.0001", "GiB"),
         ("method.lattice=hexagonal", "method.lattice"),
         ("method.duty_cycle_fraction=2", "method.duty_cycle_fraction"),
-        ("method=nonexistent", "Could not find 'method/nonexistent'; available: decay_greedy, grid, lp, lp_rl, rl"),
+        ("method=nonexistent", "Could not find 'method/nonexistent'; available: "  # every conf/method/*.yaml
+         + ", ".join(sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "method").glob("*.yaml")))),
         ("scenario.fov=60", "scenario.fov is not a key of scenario; its keys: battery_capacity_e_act, density,"),
         ("sed=0", "sed is not a key of the optimize config; its keys: method, output, profile, scenario, seed"),
         ("scenario.fov_deg", "Error parsing override 'scenario.fov_deg': missing EQUAL"),

@@ -239,3 +239,23 @@ def test_the_driver_has_a_help_and_asks_for_encrypted_kernels(capsys):
     assert all(name in out for name in [*run_figures.FIGURES, *run_figures.TABLES])
     manager = run_figures.curve_kernel_manager_class()(kernel_name="aiot-coverage")
     assert manager.transport_encryption == "auto"
+
+
+def test_a_method_without_a_style_gets_its_own_colour():
+    """A method a user adds without a METHOD_STYLE entry: labelled with its name, dashed, in a colour
+    no listed method uses (matplotlib's first colour is close to the grid's blue), the same one in
+    every call; the listed methods keep theirs."""
+    import matplotlib
+
+    from aiotlib.plotting import EXTRA_COLOURS, METHOD_STYLE, method_style
+
+    listed = {st["color"] for st in METHOD_STYLE.values()}
+    assert not listed & set(EXTRA_COLOURS)
+    for name in ("random", "my_method", "x"):
+        st = method_style(name)
+        assert st["label"] == name and st["linestyle"] == "--" and st["color"] in EXTRA_COLOURS
+        assert method_style(name) == st
+    assert len({method_style(n)["color"] for n in ("random", "my_method", "x", "annealing", "greedy2")}) > 1
+    assert method_style("grid") is METHOD_STYLE["grid"]
+    grid_rgb = matplotlib.colors.to_rgb(METHOD_STYLE["grid"]["color"])
+    assert all(max(abs(a - b) for a, b in zip(matplotlib.colors.to_rgb(c), grid_rgb)) > 0.15 for c in EXTRA_COLOURS)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import platform
 import subprocess
+import zlib
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
@@ -44,6 +45,22 @@ METHOD_STYLE: dict[str, dict[str, Any]] = {
     "upper_bound": {"label": "Upper bound (paper)", "color": "black", "marker": None, "linestyle": "--"},
     "decay_bound": {"label": "Upper bound (decay-aware, ours)", "color": "0.5", "marker": None, "linestyle": "-."},
 }
+
+#: Colours for methods that ``METHOD_STYLE`` does not name (a method a user added): the rest of the
+#: Okabe-Ito palette and two greys, none of them a listed method's, so an unstyled curve never looks
+#: like the grid's; dashed, with a cross.
+EXTRA_COLOURS = ("#56B4E9", "#F0E442", "#882255", "#44AA99", "0.35", "0.65")
+
+
+def method_style(name: str) -> dict[str, Any]:
+    """The plotting style of method ``name``: its ``METHOD_STYLE`` entry, or for a method without
+    one a colour of ``EXTRA_COLOURS`` chosen from the name (the same in every figure and run), a
+    dashed line, a cross marker and the name as label."""
+    if name in METHOD_STYLE:
+        return METHOD_STYLE[name]
+    colour = EXTRA_COLOURS[zlib.crc32(name.encode()) % len(EXTRA_COLOURS)]
+    return {"label": name, "short": name, "color": colour, "marker": "x", "linestyle": "--"}
+
 
 RC = {
     "font.family": "serif",
@@ -102,7 +119,7 @@ def plot_density_panels(
                     d = panel[panel.method == m].sort_values("density")
                     if d.empty:
                         continue
-                    st = METHOD_STYLE.get(m, {"label": m, "color": None, "marker": "x"})
+                    st = method_style(m)
                     # learning methods: open markers and their own dashes, so a curve on top of its
                     # starting method (grid or LP) stays visible
                     ax.plot(d.density, d["mean"], label=st["label"], color=st["color"], marker=st["marker"],

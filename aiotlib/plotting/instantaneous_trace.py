@@ -15,7 +15,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
-    from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, RC, journal_style
+    from aiotlib.plotting import COLUMN_WIDTH_IN, RC, journal_style, method_style
 
     fig_cfg = cfg.figure_configs[FIGURE]
     run = int(fig_cfg.plot_run)
@@ -29,7 +29,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                                  figsize=(COLUMN_WIDTH_IN, 0.5 + 0.78 * len(methods)))
         for ax, name in zip(axes[:, 0], methods):
             d = shown[shown.method == name].sort_values("tti")
-            st = METHOD_STYLE.get(name, {"label": name, "color": None})
+            st = method_style(name)
             ax.plot((d.t_s - start) * 1e3, d.coverage, color=st["color"], linewidth=0.7, drawstyle="steps-post")
             mean = float(d.coverage.mean())
             ax.axhline(mean, color="black", linestyle="--", linewidth=0.6)

@@ -15,7 +15,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle, Wedge
 
-    from aiotlib.plotting import METHOD_STYLE, RC, TEXT_WIDTH_IN, _fmax_label, journal_style
+    from aiotlib.plotting import RC, TEXT_WIDTH_IN, _fmax_label, journal_style, method_style
 
     fig_cfg = cfg.figure_configs[FIGURE]
     methods = list(fig_cfg.methods)
@@ -34,7 +34,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                               left=0.085, right=0.905, top=0.93, bottom=0.09, wspace=0.12, hspace=0.28)
         image = None
         for c, name in enumerate(methods):
-            style = METHOD_STYLE.get(name, {"label": name, "color": "0.3"})
+            style = method_style(name)
             for r in range(n_rows):
                 ax = fig.add_subplot(gs[r, c])
                 ax.set_xlim(0, region)

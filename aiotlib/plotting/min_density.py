@@ -28,7 +28,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     from matplotlib.patches import Patch
     from matplotlib.ticker import FixedLocator, NullLocator, StrMethodFormatter
 
-    from aiotlib.plotting import METHOD_STYLE, RC, TEXT_WIDTH_IN, _fmax_label, journal_style
+    from aiotlib.plotting import RC, TEXT_WIDTH_IN, _fmax_label, journal_style, method_style
 
     fig_cfg = cfg.figure_configs[FIGURE]
     table = derived(df, cfg)
@@ -57,7 +57,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                     d = panel[panel.method == m].sort_values("target")
                     if d.empty:
                         continue
-                    st = METHOD_STYLE.get(m, {"label": m, "color": None, "marker": "x"})
+                    st = method_style(m)
                     marker = st["marker"] or "_"
                     ok = d[d.reached]
                     ax.plot(ok.target, ok.min_density, color=st["color"], marker=st["marker"],
@@ -87,7 +87,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
             for ax in row:
                 for h, lab in zip(*ax.get_legend_handles_labels()):
                     seen.setdefault(lab, h)
-        order = [METHOD_STYLE.get(m, {"label": m})["label"] for m in curves]
+        order = [method_style(m)["label"] for m in curves]
         handles = [seen[lab] for lab in order if lab in seen]
         labels = [lab for lab in order if lab in seen]
         handles.append(Patch(facecolor="0.93", edgecolor="0.7", hatch="////", linewidth=0))

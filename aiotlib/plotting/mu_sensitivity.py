@@ -16,7 +16,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FixedLocator, NullLocator, StrMethodFormatter
 
-    from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, RC, journal_style
+    from aiotlib.plotting import COLUMN_WIDTH_IN, RC, journal_style, method_style
 
     fig_cfg = _fig(cfg)
     summary = summarise(df)
@@ -31,16 +31,16 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         curves, refs = {}, {}
         for name in names:
             d = summary[summary.method == name].sort_values("mu")
-            st = METHOD_STYLE.get(name, {"label": name, "color": None, "marker": "o"})
+            st = method_style(name)
             curves[name] = ax.errorbar(d.mu * dodge[name], d["mean"], yerr=d["std"], color=st["color"], marker=st["marker"],
                         linestyle=st.get("linestyle", "-"), fillstyle=st.get("fillstyle", "full"),
                         capsize=2.0, elinewidth=0.7, capthick=0.7, label=st["label"], zorder=3)
         learner_of = {STARTS[n]: n for n in names if n in STARTS}
         for _, ref in references(df).iterrows():
-            st = METHOD_STYLE.get(ref.method, {"label": ref.method, "color": "0.5"})
+            st = method_style(ref.method)
             of = learner_of.get(ref.method)
             short = st["label"].split(" + ")[0]  # "Grid + static DC" -> "Grid": the legend fits the column
-            label = short + (f" (start of {METHOD_STYLE.get(of, {'label': of})['label']})" if of else "")
+            label = short + (f" (start of {method_style(of)['label']})" if of else "")
             refs[ref.method] = ax.axhline(ref["mean"], color=st["color"], linestyle=(0, (1, 1.5)), linewidth=0.8,
                                           zorder=2, label=label)
         ax.set_xscale("log")

@@ -16,7 +16,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     import matplotlib.pyplot as plt
 
     from aiotlib.methods.rl import smooth
-    from aiotlib.plotting import COLUMN_WIDTH_IN, METHOD_STYLE, RC, journal_style
+    from aiotlib.plotting import COLUMN_WIDTH_IN, RC, journal_style, method_style
 
     summary = summarise(df, cfg)
     smoothing = int(cfg.methods.rl.smoothing_window) if "rl" in cfg.methods else 16
@@ -26,7 +26,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         x = np.arange(len(summary))
         ours = summary.median_s.to_numpy()
         err = np.vstack([ours - summary.min_s.to_numpy(), summary.max_s.to_numpy() - ours])
-        colours = [METHOD_STYLE.get(m, {}).get("color", "0.5") for m in summary.method]
+        colours = [method_style(m).get("color", "0.5") for m in summary.method]
         ax.bar(x - 0.2, ours, 0.38, yerr=err, color=colours, edgecolor="black", linewidth=0.4, capsize=1.5,
                error_kw={"linewidth": 0.6}, label="ours (this machine)")
         ax.bar(x + 0.2, summary.paper_s, 0.38, color="white", edgecolor=colours, hatch="////", linewidth=0.8,
@@ -36,7 +36,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                 ax.text(xi, max(o, p) * 1.6, f"{p / o:.0f}×" if p / o >= 10 else f"{p / o:.1f}×",
                         ha="center", va="bottom", fontsize=RC["legend.fontsize"] - 1)
         ax.set_yscale("log")
-        ax.set_xticks(x, [METHOD_STYLE.get(m, {}).get("short", m) for m in summary.method])
+        ax.set_xticks(x, [method_style(m).get("short", m) for m in summary.method])
         ax.set_ylabel("Runtime per scenario (s)")
         lo = np.nanmin(np.concatenate([ours[ours > 0], summary.paper_s.to_numpy()]))
         hi = np.nanmax(np.concatenate([ours, summary.paper_s.to_numpy()]))
@@ -46,7 +46,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         curves = df[df.kind == "curve"]
         for name in [m for m in LEARNING if m in set(curves.method)]:
             c = curves[curves.method == name].sort_values("episode")
-            st = METHOD_STYLE.get(name, {"label": name, "color": None})
+            st = method_style(name)
             r = c.episode_return.to_numpy(dtype=float)
             bx.plot(c.elapsed_s, r, color=st["color"], alpha=0.2, linewidth=0.5)
             conv = df[(df.kind == "runtime") & (df.method == name) & (df.repeat == 0)].iloc[0]
