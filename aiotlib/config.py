@@ -415,7 +415,8 @@ class ProfileConfig:
 def profile_method(methods: Any, profile: Any, name: str, region_m: float) -> Any:
     """Method ``name`` of a figure config (``methods.<name>``) with the profile's overrides applied."""
     if name not in methods:
-        raise ConfigError(f"method {name!r} has no config under methods (add '- method@methods.{name}: {name}')")
+        raise ConfigError(f"method {name!r} has no config under methods (add '- method@methods.{name}: {name}' to the "
+                          f"defaults of conf/figures.yaml)")
     overrides = (profile.get("method_overrides") or {}).get(name, {})
     return method_from(OmegaConf.merge(methods[name], overrides), region_m)
 
@@ -470,7 +471,8 @@ def method_from(node: Any, region_m: float | None = None) -> Any:
     """The method's dataclass (by ``name``); with ``region_m``, also its region-dependent checks."""
     name = node.get("name") if isinstance(node, (dict, DictConfig)) else None
     if name not in METHOD_SCHEMAS:
-        raise ConfigError(f"method={name!r} is not a known method; allowed: {sorted(METHOD_SCHEMAS)}")
+        raise ConfigError(f"method={name!r} is not a known method; allowed: {sorted(METHOD_SCHEMAS)} (a new method "
+                          f"also needs its schema in METHOD_SCHEMAS, aiotlib/config.py: README 'Extending')")
     method = _to_dataclass(METHOD_SCHEMAS[name], node, "method")
     if region_m is not None and hasattr(method, "check_region"):
         method.check_region(region_m)

@@ -359,3 +359,30 @@ def test_save_refuses_what_load_would_refuse(tmp_path, change, needle):
     with pytest.raises(ConfigError, match="cannot save .*bad.json: " + needle):
         save_deployment(Deployment(**{**ok, **change}), tmp_path / "bad.json")
     assert not (tmp_path / "bad.json").exists()
+
+
+def test_a_method_half_registered_names_what_is_missing(monkeypatch):
+    """A method with a conf/method file and a schema but missing from METHODS / DETERMINISTIC used to
+    end in a KeyError traceback; now a ConfigError names the registries and the file. The schema's
+    and the figure defaults' messages name their files too."""
+    from omegaconf import OmegaConf
+
+    import aiotlib.config as config
+    from aiotlib.config import compose, method_from, profile_method, scenario_from
+    from aiotlib.experiments.optimize import optimize_and_evaluate
+    from aiotlib.methods import method_function
+
+    cfg = compose("optimize", ["method=grid", "scenario.n_devices=4", "scenario.region_m=4"])
+    scenario = scenario_from(cfg.scenario)
+    monkeypatch.setitem(config.METHOD_SCHEMAS, "random", config.METHOD_SCHEMAS["grid"])
+    method = method_from({**OmegaConf.to_container(cfg.method), "name": "random"}, 4.0)
+    with pytest.raises(ConfigError, match=r"method='random' has a config but is not in METHODS and DETERMINISTIC "
+                                          r"of aiotlib/methods/__init__.py"):
+        optimize_and_evaluate(scenario, method, 0.5, 0, "t")
+    with pytest.raises(ConfigError, match="not in METHODS and DETERMINISTIC"):
+        method_function("random")
+    monkeypatch.delitem(config.METHOD_SCHEMAS, "random")
+    with pytest.raises(ConfigError, match=r"not a known method; .* needs its schema in METHOD_SCHEMAS, aiotlib/config.py"):
+        method_from({"name": "random"})
+    with pytest.raises(ConfigError, match="to the defaults of conf/figures.yaml"):
+        profile_method({}, {}, "random", 4.0)

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from aiotlib.config import compose, config_hash, evaluation_grid, method_from, profile_from, resolved_dict, scenario_from
 from aiotlib.errors import ConfigError, require_int
-from aiotlib.methods import DETERMINISTIC, METHODS
+from aiotlib.methods import is_deterministic, method_function
 from aiotlib.model.coverage import (
     DEFAULT_MEMORY_BUDGET,
     SPARSE_MAX_POINTS,
@@ -51,11 +51,11 @@ def optimize_and_evaluate(
     profile's ``training_runs``). Neither cache changes a number.
     """
     mkeys = tuple(keys) if method_keys is None else tuple(method_keys)
-    cache_key = "deterministic" if DETERMINISTIC[method.name](method) else mkeys
+    cache_key = "deterministic" if is_deterministic(method) else mkeys
     if result_cache is not None and cache_key in result_cache:
         result = result_cache[cache_key]
     else:
-        result = METHODS[method.name](scenario, method, derive_rng(seed, *mkeys, "method"))
+        result = method_function(method.name)(scenario, method, derive_rng(seed, *mkeys, "method"))
         if result_cache is not None:
             result_cache[cache_key] = result
     dep = copy.copy(result.deployment)

@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from aiotlib.config import evaluation_grid, method_from, resolve_path, resolved_dict, scenario_from
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.store import compute_parts, store_for
-from aiotlib.methods import METHODS
+from aiotlib.methods import method_function
 from aiotlib.model.coverage import evaluate_counts
 from aiotlib.model.deployment import atomic_write_text
 from aiotlib.model.operation import simulate_counts
@@ -61,7 +61,7 @@ def compute_part(cfg: DictConfig, index: int) -> pd.DataFrame:
     rows = []
     for name in table.methods:
         method = method_from(cfg.methods[name], scenario.region_m)
-        result = METHODS[name](scenario, method, derive_rng(int(cfg.seed), NAME, index, name, "method"))
+        result = method_function(name)(scenario, method, derive_rng(int(cfg.seed), NAME, index, name, "method"))
         dep = result.deployment
         counts = simulate_counts(dep, derive_rng(int(cfg.seed), NAME, index, name, "operation"),
                                  phase_mode=getattr(method, "phase", "random"))

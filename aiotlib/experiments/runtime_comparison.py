@@ -74,16 +74,16 @@ def warm_up(name: str, method, scenario) -> None:
     """Run a method once with 4 devices: process start-up costs are not the method's."""
     import dataclasses
 
-    from aiotlib.methods import METHODS
+    from aiotlib.methods import method_function
 
     small = dataclasses.replace(scenario, n_devices=4, density=None)
     fields = {f.name for f in dataclasses.fields(method)}
     quick = dataclasses.replace(method, **{k: v for k, v in (("episodes", 4), ("batch_episodes", 2)) if k in fields})
-    METHODS[name](small, quick, derive_rng(0, "warm-up", name))
+    method_function(name)(small, quick, derive_rng(0, "warm-up", name))
 
 
 def compute_part(cfg: DictConfig, name: str) -> pd.DataFrame:
-    from aiotlib.methods import METHODS
+    from aiotlib.methods import method_function
 
     fig = cfg.figure_configs[FIGURE]
     scenario = _scenario(cfg)
@@ -91,7 +91,7 @@ def compute_part(cfg: DictConfig, name: str) -> pd.DataFrame:
     warm_up(name, method, scenario)
     rows: list[dict[str, Any]] = []
     for repeat in range(int(fig.repeats)):
-        result = METHODS[name](scenario, method, derive_rng(int(cfg.seed), FIGURE, name, repeat))
+        result = method_function(name)(scenario, method, derive_rng(int(cfg.seed), FIGURE, name, repeat))
         row: dict[str, Any] = {"kind": "runtime", "method": name, "repeat": repeat, "runtime_s": result.runtime_s,
                                "n_devices": scenario.devices}
         row.update({k: float(v) for k, v in getattr(result, "runtime_breakdown_s", {}).items()})

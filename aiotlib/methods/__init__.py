@@ -29,4 +29,29 @@ DETERMINISTIC = {
     "decay_greedy": lambda cfg: True,
 }
 
-__all__ = ["DETERMINISTIC", "METHODS", "optimize_decay_greedy", "optimize_grid", "optimize_lp", "optimize_rl"]
+
+
+def _registered(name: str) -> None:
+    """Refuse, naming the registries, a method that has a config and a schema but is missing here."""
+    from aiotlib.errors import ConfigError
+
+    missing = [reg for reg, table in (("METHODS", METHODS), ("DETERMINISTIC", DETERMINISTIC)) if name not in table]
+    if missing:
+        raise ConfigError(f"method={name!r} has a config but is not in {' and '.join(missing)} of "
+                          f"aiotlib/methods/__init__.py; known there: {sorted(METHODS)} (README 'Extending')")
+
+
+def method_function(name: str):
+    """The optimiser of method ``name`` (``METHODS[name]``), or a ConfigError naming the registry."""
+    _registered(name)
+    return METHODS[name]
+
+
+def is_deterministic(method) -> bool:
+    """``DETERMINISTIC[method.name](method)``, or a ConfigError naming the registry."""
+    _registered(method.name)
+    return bool(DETERMINISTIC[method.name](method))
+
+
+__all__ = ["DETERMINISTIC", "METHODS", "is_deterministic", "method_function", "optimize_decay_greedy", "optimize_grid",
+           "optimize_lp", "optimize_rl"]

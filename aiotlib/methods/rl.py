@@ -236,10 +236,10 @@ class RLResult:
 
 def starting_deployment(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator):
     """The grid (RL) or LP (LP+RL) deployment the policy starts from, with that method's runtime."""
-    from aiotlib.methods import METHODS
+    from aiotlib.methods import method_function
 
     init = method_from(method.init, scenario.region_m)
-    result = METHODS[init.name](scenario, init, rng)
+    result = method_function(init.name)(scenario, init, rng)
     return result.deployment, result.runtime_s
 
 
