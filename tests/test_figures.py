@@ -259,3 +259,35 @@ def test_a_method_without_a_style_gets_its_own_colour():
     assert method_style("grid") is METHOD_STYLE["grid"]
     grid_rgb = matplotlib.colors.to_rgb(METHOD_STYLE["grid"]["color"])
     assert all(max(abs(a - b) for a, b in zip(matplotlib.colors.to_rgb(c), grid_rgb)) > 0.15 for c in EXTRA_COLOURS)
+
+
+def test_figures_are_saved_atomically(tmp_path, monkeypatch):
+    """save_figure writes each PDF/PNG through a temporary file: a save that fails part-way leaves
+    the previous figure intact and no temporary file; the bytes are those of a direct savefig."""
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    from aiotlib.plotting import atomic_savefig, save_figure
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    direct = tmp_path / "direct.png"
+    fig.savefig(direct, metadata={"Software": "x"})
+    atomic_savefig(fig, tmp_path / "atomic.png", metadata={"Software": "x"})
+    assert (tmp_path / "atomic.png").read_bytes() == direct.read_bytes()
+    saved = save_figure(fig, tmp_path / "fig", {"config_hash": "abc"})
+    before = {p: p.read_bytes() for p in saved}
+    real = Figure.savefig
+
+    def truncated(self, fname, **kwargs):  # writes half a file, then the process "dies"
+        real(self, fname, **kwargs)
+        data = open(fname, "rb").read()
+        open(fname, "wb").write(data[: len(data) // 2])
+        raise KeyboardInterrupt("killed while saving")
+
+    monkeypatch.setattr(Figure, "savefig", truncated)
+    with pytest.raises(KeyboardInterrupt):
+        save_figure(fig, tmp_path / "fig", {"config_hash": "def"})
+    assert {p: p.read_bytes() for p in saved} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["atomic.png", "direct.png", "fig.json", "fig.pdf", "fig.png"]
+    plt.close(fig)

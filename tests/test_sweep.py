@@ -234,3 +234,37 @@ def test_make_paper_queues_the_heaviest_shards_first():
                                            "layouts_time_maps", "instantaneous_trace"}
     every = {int(j["shard"]) for j in jobs if j["figure"] == "coverage_vs_density"}
     assert every == set(range(8)) and all(j["n_shards"] == "8" for j in jobs)
+
+
+def test_a_killed_job_records_only_the_parts_it_saved(tmp_path, monkeypatch):
+    """A part's time goes to PART_TIMES only once the store has written the part: a job stopped
+    between computing a part and writing it (here: the second write fails) records the first part
+    alone, and the part files are the first one alone; the rerun records the rest."""
+    import aiotlib.experiments.store as store_module
+    from aiotlib.experiments.sweep import PART_TIMES, run_job
+
+    cfg = compose("sweep", ["figure=coverage_vs_density", "shard=0", "n_shards=1", *SMALL, *paths(tmp_path),
+                            "progress=false"])
+    real = store_module.atomic_write_text
+    writes = []
+
+    def fail_second_part(path, text):
+        if "parts" in str(path):
+            writes.append(path)
+            if len(writes) == 2:
+                raise KeyboardInterrupt("killed while writing the second part")
+        return real(path, text)
+
+    monkeypatch.setattr(store_module, "atomic_write_text", fail_second_part)
+    job_dir = tmp_path / "job"
+    job_dir.mkdir()
+    with pytest.raises(KeyboardInterrupt):
+        run_job(cfg, job_dir=job_dir)
+    records = [json.loads(line) for line in (job_dir / PART_TIMES).read_text().splitlines()]
+    saved = sorted(p.stem for p in (tmp_path / "data").rglob("parts/*.csv"))
+    assert len(saved) == 1 and [r["part"] for r in records] == saved
+    monkeypatch.setattr(store_module, "atomic_write_text", real)
+    assert run_job(cfg, job_dir=job_dir)
+    records = [json.loads(line) for line in (job_dir / PART_TIMES).read_text().splitlines()]
+    assert sorted(r["part"] for r in records) == sorted(p.stem for p in (tmp_path / "data").rglob("parts/*.csv"))
+    assert len(records) == 2  # the tiny profile's two densities, each recorded once

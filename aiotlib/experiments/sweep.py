@@ -102,8 +102,10 @@ def check_sweep(argv: list[str]) -> None:
         shard_parts(compose(CONFIG_NAME, overrides))
 
 
-def run_job(cfg: DictConfig) -> list[str]:
+def run_job(cfg: DictConfig, job_dir: Path | None = None) -> list[str]:
     """One job of the sweep: compute this shard's missing parts (no assembly); their ids.
+
+    ``job_dir``: where ``PART_TIMES`` goes (default: the job's Hydra output folder; none outside Hydra).
 
     Nothing is computed (and ``[]`` returned) when nothing was computed here yet and committed
     results match the figure's key exactly: the driver then uses those (``make paper`` on a fresh
@@ -116,24 +118,34 @@ def run_job(cfg: DictConfig) -> list[str]:
         print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: the committed results {exact.folder} match "
               f"the current code and config; nothing to compute", flush=True)
         return []
-    job_dir = Path(HydraConfig.get().runtime.output_dir) if HydraConfig.initialized() else None
+    if job_dir is None and HydraConfig.initialized():
+        job_dir = Path(HydraConfig.get().runtime.output_dir)
     params = module.part_params(cfg)
 
+    pending: list[dict] = []  # the time of the part just computed, recorded once the store has written it
+
+    def record_pending() -> None:
+        if job_dir is not None and pending:
+            with open(job_dir / PART_TIMES, "a", encoding="utf-8") as f:
+                f.write(json.dumps(pending.pop()) + "\n")
+        pending.clear()
+
     def timed_part(pid: str):
-        """The figure's own ``compute_part``, its time appended to the job's ``PART_TIMES``."""
+        """The figure's own ``compute_part``, timed. ``compute_parts`` writes each part before it asks
+        for the next, so the previous part's time is appended to the job's ``PART_TIMES`` here: a job
+        killed mid-part never records a part that was not saved."""
+        record_pending()
         start, t0 = time.time(), time.perf_counter()
         frame = module.compute_part(cfg, *params[pid])
-        if job_dir is not None:
-            record = {"figure": module.FIGURE, "part": pid, "shard": cfg.shard, "n_shards": cfg.n_shards,
-                      "start_unix_s": start, "seconds": time.perf_counter() - t0, "pid": os.getpid(),
-                      "host": socket.gethostname()}
-            with open(job_dir / PART_TIMES, "a", encoding="utf-8") as f:
-                f.write(json.dumps(record) + "\n")
+        pending.append({"figure": module.FIGURE, "part": pid, "shard": cfg.shard, "n_shards": cfg.n_shards,
+                        "start_unix_s": start, "seconds": time.perf_counter() - t0, "pid": os.getpid(),
+                        "host": socket.gethostname()})
         return frame
 
     # the store skips the parts already written, so only the parts computed here are timed
     compute_parts(store, list(params), timed_part, desc=f"{module.FIGURE} [{cfg.profile.name}]",
                   progress=bool(cfg.progress), only=parts, assemble=False)
+    record_pending()  # the last part, written by now
     print(f"[{module.FIGURE}] shard {cfg.shard} of {cfg.n_shards}: {len(parts)} parts in {store.folder}", flush=True)
     return parts
 

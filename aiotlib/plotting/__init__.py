@@ -13,6 +13,7 @@ restyling a figure never makes a committed result stale.
 from __future__ import annotations
 
 import json
+import os
 import platform
 import subprocess
 import zlib
@@ -244,8 +245,20 @@ def save_figure(fig, stem: str | Path, prov: dict[str, Any]) -> list[Path]:
     stem.parent.mkdir(parents=True, exist_ok=True)
     summary = json.dumps(prov, sort_keys=True)
     pdf, png, side = stem.with_suffix(".pdf"), stem.with_suffix(".png"), stem.with_suffix(".json")
-    fig.savefig(pdf, metadata={"Creator": "aiot-coverage", "Producer": None, "CreationDate": None,
-                               "Subject": summary, "Keywords": f"config_hash={prov.get('config_hash')}"})
-    fig.savefig(png, dpi=RC["savefig.dpi"], metadata={"Software": "aiot-coverage", "Description": summary})
+    atomic_savefig(fig, pdf, metadata={"Creator": "aiot-coverage", "Producer": None, "CreationDate": None,
+                                       "Subject": summary, "Keywords": f"config_hash={prov.get('config_hash')}"})
+    atomic_savefig(fig, png, dpi=RC["savefig.dpi"], metadata={"Software": "aiot-coverage", "Description": summary})
     atomic_write_text(side, json.dumps(prov, indent=1, sort_keys=True) + "\n")
     return [pdf, png, side]
+
+
+def atomic_savefig(fig, path: Path, **kwargs: Any) -> None:
+    """``fig.savefig(path)`` through a temporary file in the same folder, renamed over ``path`` once
+    complete: an interrupted save leaves the previous figure (or none), never a truncated one."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        fig.savefig(tmp, format=path.suffix.lstrip("."), **kwargs)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
