@@ -279,10 +279,13 @@ def test_figures_are_saved_atomically(tmp_path, monkeypatch):
     before = {p: p.read_bytes() for p in saved}
     real = Figure.savefig
 
-    def truncated(self, fname, **kwargs):  # writes half a file, then the process "dies"
+    def truncated(self, fname, **kwargs):  # writes half a file (or buffer), then the process "dies"
         real(self, fname, **kwargs)
-        data = open(fname, "rb").read()
-        open(fname, "wb").write(data[: len(data) // 2])
+        if hasattr(fname, "truncate"):
+            fname.truncate(fname.tell() // 2)
+        else:
+            data = open(fname, "rb").read()
+            open(fname, "wb").write(data[: len(data) // 2])
         raise KeyboardInterrupt("killed while saving")
 
     monkeypatch.setattr(Figure, "savefig", truncated)

@@ -12,8 +12,8 @@ restyling a figure never makes a committed result stale.
 
 from __future__ import annotations
 
+import io
 import json
-import os
 import platform
 import subprocess
 import zlib
@@ -29,7 +29,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from aiotlib.model.deployment import atomic_write_text  # noqa: E402
+from aiotlib.model.deployment import atomic_write_bytes, atomic_write_text  # noqa: E402
 
 #: IEEE column and text widths, inches.
 COLUMN_WIDTH_IN = 3.5
@@ -253,12 +253,10 @@ def save_figure(fig, stem: str | Path, prov: dict[str, Any]) -> list[Path]:
 
 
 def atomic_savefig(fig, path: Path, **kwargs: Any) -> None:
-    """``fig.savefig(path)`` through a temporary file in the same folder, renamed over ``path`` once
-    complete: an interrupted save leaves the previous figure (or none), never a truncated one."""
+    """``fig.savefig(path)`` rendered in memory, then written by ``atomic_write_bytes`` (a temporary
+    file in the same folder, renamed over ``path``): an interrupted save leaves the previous figure
+    (or none), never a truncated one."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        fig.savefig(tmp, format=path.suffix.lstrip("."), **kwargs)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=path.suffix.lstrip("."), **kwargs)
+    atomic_write_bytes(path, buffer.getvalue())
