@@ -156,3 +156,23 @@ def test_method_rows_carry_the_coverage_of_their_settings_and_the_markdown_shows
     assert len(table) == 3
     assert f"{rows[1]['coverage_mean']:.4f} ({rows[1]['coverage_min']:.4f}-" in table[1] and "2 runs, h = 10 cm" in table[1]
     assert table[2].split(" | ")[4] == "—"
+
+
+def test_committed_benchmarks_md_is_rendered_for_the_current_code():
+    """The committed ``BENCHMARKS.md`` is what its records render today: each code line says whether
+    its timing is the current code's (after a change of the library: ``make bench-render``)."""
+    assert (REPO_DIR / "BENCHMARKS.md").read_text() == bench.render_benchmarks(), \
+        "BENCHMARKS.md is stale: run make bench-render"
+
+
+def test_bench_render_rewrites_the_code_lines_and_needs_a_record(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(bench, "REPO_DIR", tmp_path)
+    assert bench.main(["render"]) == 2 and "run make bench first" in capsys.readouterr().err
+    data = json.loads((REPO_DIR / "BENCHMARKS.json").read_text())
+    (tmp_path / "BENCHMARKS.json").write_text(json.dumps({**data, "code_version": "0123456789abcdef"}))
+    assert bench.main(["render"]) == 0
+    text = (tmp_path / "BENCHMARKS.md").read_text()
+    assert "Measured with code version `0123456789abcdef`, **not the current**" in text
+    (tmp_path / "BENCHMARKS.json").write_text(json.dumps({**data, "code_version": bench.code_version()}))
+    assert bench.main(["render"]) == 0
+    assert f"Measured with the current code (version `{bench.code_version()}`)." in (tmp_path / "BENCHMARKS.md").read_text()

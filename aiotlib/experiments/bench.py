@@ -594,15 +594,26 @@ def write_markdown(data: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def render_benchmarks() -> str | None:
+    """``BENCHMARKS.md`` as :func:`write_markdown` renders it now from the last ``make bench``
+    (``BENCHMARKS.json``) and the records beside it, timing nothing; None without a ``BENCHMARKS.json``.
+    Each section's code line compares its record's code version with the code of this call, so the
+    committed file is re-rendered after every change of the library (``make bench-render``, tested)."""
+    data_path = REPO_DIR / "BENCHMARKS.json"
+    if not data_path.exists():
+        return None
+    return write_markdown(json.loads(data_path.read_text()))
+
+
 def keep_record(name: str, record: dict[str, Any]) -> str:
     """Write a timing record (``BENCHMARKS.<what>.json``, read by :func:`write_markdown`) and rewrite
     ``BENCHMARKS.md`` from the last ``make bench`` (``BENCHMARKS.json``) and the records beside it,
     timing nothing, so that the new record shows at once; returns what was done."""
     atomic_write_text(REPO_DIR / name, json.dumps(record, indent=1) + "\n")
-    data_path = REPO_DIR / "BENCHMARKS.json"
-    if not data_path.exists():
+    text = render_benchmarks()
+    if text is None:
         return f"recorded in {name}; BENCHMARKS.md not written (no BENCHMARKS.json yet): `make bench` writes both"
-    atomic_write_text(REPO_DIR / "BENCHMARKS.md", write_markdown(json.loads(data_path.read_text())))
+    atomic_write_text(REPO_DIR / "BENCHMARKS.md", text)
     return f"recorded in {name}; BENCHMARKS.md re-rendered with it (the other sections as the last `make bench` measured them)"
 
 
@@ -774,6 +785,8 @@ def main(argv: list[str] | None = None) -> int:
         return reference_main(argv[1:])
     if argv[:1] == ["scaling"]:
         return scaling_main(argv[1:])
+    if argv[:1] == ["render"]:
+        return render_main(argv[1:])
     parser = argparse.ArgumentParser(
         prog="python -m aiotlib.experiments.bench",
         description="The benchmark suite (make bench): kernel, energy simulator and methods -> BENCHMARKS.md/json.",
@@ -781,6 +794,7 @@ def main(argv: list[str] | None = None) -> int:
                "from a timed fraction), sweep-times DIR (a multirun's recorded part times; --record keeps them), "
                "figures-time (make bench-figures: the quick profile's make figures from empty), "
                "scaling (make bench-scaling: the kernel's and the methods' scaling in N and P, Sec. IV-E), "
+               "render (make bench-render: BENCHMARKS.md re-rendered from the records, timing nothing), "
                "reference (the machine reference alone, a few seconds: is the VM slow today?)")
     parser.add_argument("--repeat", type=int, default=3, help="timed calls per case (median reported)")
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
@@ -828,6 +842,22 @@ def scaling_main(argv: list[str]) -> int:
         parser.error(f"--repeat={args.repeat} must be >= 1")
     record = scaling_study(args.repeat)
     print("\n".join(scaling_markdown(record)) + "\n" + keep_record(SCALING_RECORD, record))
+    return 0
+
+
+def render_main(argv: list[str]) -> int:
+    """``bench render`` (``make bench-render``, a second): re-render ``BENCHMARKS.md`` from the kept
+    records with the current code version in its code lines, timing nothing."""
+    argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench render",
+                            description="Re-render BENCHMARKS.md from BENCHMARKS*.json, timing nothing "
+                                        "(after a change of the library: its code lines then say which "
+                                        "records are not the current code's).").parse_args(argv)
+    text = render_benchmarks()
+    if text is None:
+        print("error: no BENCHMARKS.json: run make bench first", file=sys.stderr)
+        return 2
+    atomic_write_text(REPO_DIR / "BENCHMARKS.md", text)
+    print(f"BENCHMARKS.md re-rendered for the code {code_version()}")
     return 0
 
 
