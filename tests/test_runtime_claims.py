@@ -107,6 +107,8 @@ def test_claims_table_end_to_end(tiny):
                  "runtime_comparison"):
         assert f"- `{name}`: computed in this checkout" in sources
     assert "other code" not in sources
+    from aiotlib.config import code_version  # named by version, so that the page stays true after a change
+    assert sources.count(f"(code version `{code_version()}`, the code that wrote this page)") == 6
 
 
 def test_resolution_claim_flips_with_the_data():

@@ -541,7 +541,7 @@ def source_lines(cfg: DictConfig) -> list[str]:
         else:
             exact, _ = _committed(FIGURES[name], cfg)  # an exact match has the same key as data/'s store
             where = "committed" if exact is not None else "computed in this checkout (not committed)"
-            lines.append(f"- `{name}`: {where}, `{src['results_key']}` (current code, version `{code_version()}`)")
+            lines.append(f"- `{name}`: {where}, `{src['results_key']}` (code version `{code_version()}`, the code that wrote this page)")
     return lines
 
 
