@@ -666,8 +666,11 @@ def figures_time_main(argv: list[str]) -> int:
     keep it in ``BENCHMARKS.figures.json`` and re-render ``BENCHMARKS.md`` with it."""
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench figures-time")
     parser.add_argument("--profile", default="quick")
+    parser.add_argument("--figures-dir", default=None,
+                        help="where the timed run writes its figures (default: a temporary folder, the "
+                             "repository's figures/ left as they are; 'figures' regenerates them while timing)")
     args = parser.parse_args(argv)
-    record = time_figures(args.profile)
+    record = time_figures(args.profile, None if args.figures_dir is None else Path(args.figures_dir).resolve())
     print(f"make figures PROFILE={args.profile}: {record['wall_s'] / 60:.1f} min; " + keep_record(FIGURES_RECORD, record))
     return 0
 
