@@ -226,13 +226,16 @@ def warm_up_torch() -> None:
 
 #: The methods table's rows on the representative scenario: (label, method, overrides). The coarse LP
 #: is an option, not the default: a 2 m lattice with orientations every FoV (60 deg here) is faster at no
-#: loss of coverage where it has at least N candidates (README "LP method", "Cheaper candidate sets").
+#: loss of coverage where it has at least N candidates (README "LP method", "Cheaper candidate sets");
+#: the LP+RL row after it starts the hybrid from that LP (``method.init.*``).
 METHOD_ROWS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("grid", "grid", ()),
     ("lp", "lp", ()),
     ("lp, 2 m lattice, 60° step", "lp", ("method.candidate_spacing_m=2.0", "method.orientation_step_deg=60")),
     ("rl", "rl", ()),
     ("lp_rl", "lp_rl", ()),
+    ("lp_rl, its LP on the 2 m lattice, 60° step", "lp_rl",
+     ("method.init.candidate_spacing_m=2.0", "method.init.orientation_step_deg=60")),
     ("decay_greedy", "decay_greedy", ()),
 )
 #: Each row's coverage: one more optimisation per seed (not timed), evaluated once on this grid (m).
