@@ -21,7 +21,7 @@ STRIDE      ?= 9
 PROFILE_ESTIMATE ?= paper
 COMMIT      ?= false
 
-.PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-scaling bench-render bench-paper lock clean-figures
+.PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-scaling bench-render bench-candidates bench-paper lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
@@ -94,6 +94,9 @@ bench-figures: $(STAMP) ## time the quick profile's make figures from an empty r
 
 bench-scaling: $(STAMP) ## the kernel's and the methods' scaling in N and P beside Sec. IV-E (a few minutes; also in make bench) -> BENCHMARKS.scaling.json, figures/scaling.png
 	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench scaling
+
+bench-candidates: $(STAMP) ## the LP's and LP+RL's coarse candidate set against their defaults over the quick coverage grid (about 6 minutes, resumable) -> BENCHMARKS.candidates.json and BENCHMARKS.md
+	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench candidates
 
 bench-render: $(STAMP) ## re-render BENCHMARKS.md from the kept records, timing nothing (after a change of the library)
 	$(PY) -m aiotlib.experiments.bench render

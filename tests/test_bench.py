@@ -176,3 +176,65 @@ def test_bench_render_rewrites_the_code_lines_and_needs_a_record(tmp_path, monke
     (tmp_path / "BENCHMARKS.json").write_text(json.dumps({**data, "code_version": bench.code_version()}))
     assert bench.main(["render"]) == 0
     assert f"Measured with the current code (version `{bench.code_version()}`)." in (tmp_path / "BENCHMARKS.md").read_text()
+
+
+def _cell(setting, fov, f_max, rho, seed, coverage=None, runtime_s=None, method="lp"):
+    c = {"method": method, "setting": setting, "fov_deg": fov, "f_max": f_max, "density": rho, "seed": seed,
+         "n_devices": round(rho * 400), "candidates": 600, "refused": coverage is None}
+    return c if coverage is None else {**c, "coverage": coverage, "runtime_s": runtime_s}
+
+
+def test_candidate_summary_pairs_the_settings_per_scenario_against_hand_computed_numbers():
+    cells = [
+        _cell("default", 60.0, 0.1, 0.25, 0, 0.80, 1.0), _cell("default", 60.0, 0.1, 0.25, 1, 0.90, 1.0),
+        _cell("coarse", 60.0, 0.1, 0.25, 0, 0.86, 0.2), _cell("coarse", 60.0, 0.1, 0.25, 1, 0.88, 0.2),  # +0.02
+        _cell("default", 180.0, 0.01, 0.1, 0, 0.50, 1.0), _cell("coarse", 180.0, 0.01, 0.1, 0, 0.49, 0.5),  # -0.01
+        _cell("default", 60.0, 0.001, 0.05, 0, 0.30, 2.0), _cell("coarse", 60.0, 0.001, 0.05, 0, 0.301, 2.0),
+        _cell("default", 360.0, 0.1, 1.0, 0, 0.99, 1.0), _cell("coarse", 360.0, 0.1, 1.0, 0),  # refused
+        _cell("default", 60.0, 0.1, 0.25, 0, 0.5, 1.0, method="lp_rl"), _cell("coarse", 60.0, 0.1, 0.25, 0, method="lp_rl"),
+    ]
+    s = bench.candidate_summary(cells)
+    lp = s["lp"]
+    assert (lp["compared"], lp["refused"], lp["lower"], lp["higher"]) == (3, 1, 1, 1)
+    assert lp["mean_change"] == pytest.approx((0.02 - 0.01 + 0.001) / 3)
+    assert lp["min_change"] == pytest.approx(-0.01) and lp["max_change"] == pytest.approx(0.02)
+    assert lp["median_time_ratio"] == pytest.approx(0.5)
+    rep = lp["representative"]
+    assert rep["runs"] == 2 and rep["coverage"]["default"] == pytest.approx(0.85)
+    assert rep["coverage"]["coarse"] == pytest.approx(0.87) and rep["runtime_s"]["coarse"] == pytest.approx(0.2)
+    assert s["lp_rl"]["compared"] == 0 and s["lp_rl"]["representative"] is None and s["lp_rl"]["mean_change"] is None
+    text = "\n".join(bench.candidates_markdown({"summary": s, "seeds": [0, 1], "scenarios": 4, "profile": "quick",
+                                                "resolution_m": 0.1, "code_version": "0" * 16}))
+    assert "| lp | 3 | 1 | +0.0037 (-0.0100 … +0.0200) | 1 / 1 (margin 0.005) | 0.50 |" in text
+    assert "| lp_rl | 0 | 1 | — |" in text and "**not the current**" in text
+
+
+def test_candidate_study_refuses_too_few_candidates_and_resumes_from_its_partial_file(tmp_path, monkeypatch):
+    """A coarse set with M < N is not run; the cells are written as they finish, and a rerun with the
+    file computes only what is missing (a torn last line included), with the same numbers."""
+    scenarios = [(60.0, 0.1, 0.05), (360.0, 0.1, 1.0)]  # N = 20; N = 400 > the coarse set's 100 disks
+    partial = tmp_path / "cells.jsonl"
+    first = bench.candidate_study(("lp",), (0,), 0.5, scenarios=scenarios, partial=partial, progress=False)
+    assert [(c["setting"], c["refused"]) for c in first["cells"]] == [
+        ("default", False), ("coarse", False), ("default", False), ("coarse", True)]
+    assert first["cells"][3]["candidates"] == 100 and first["cells"][3]["n_devices"] == 400
+    assert all(0.0 < c["coverage"] <= 1.0 and c["runtime_s"] > 0 for c in first["cells"] if not c["refused"])
+    assert first["summary"]["lp"]["compared"] == 1 and first["summary"]["lp"]["refused"] == 1
+    lines = partial.read_text().splitlines()
+    assert len(lines) == 4
+    partial.write_text("\n".join(lines[:2]) + "\n" + lines[2][:20])  # stopped while writing the third cell
+    calls = []
+    real = bench.candidate_cell
+
+    def counted(*args, **kwargs):
+        calls.append(args[1:5])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(bench, "candidate_cell", counted)
+    again = bench.candidate_study(("lp",), (0,), 0.5, scenarios=scenarios, partial=partial, progress=False)
+    assert calls == [("default", 360.0, 0.1, 1.0), ("coarse", 360.0, 0.1, 1.0)]
+
+    def untimed(cells):
+        return [{k: v for k, v in c.items() if k != "runtime_s"} for c in cells]
+
+    assert untimed(again["cells"]) == untimed(first["cells"])

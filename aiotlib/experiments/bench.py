@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
-from aiotlib.config import REPO_DIR, code_version, compose, method_from, scenario_from
+from aiotlib.config import REPO_DIR, code_version, compose, config_hash, method_from, scenario_from
 from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts, footprint_bytes, footprints
 from aiotlib.model.deployment import atomic_write_text
 from aiotlib.model.energy import EnergyModel, window_counts
@@ -591,6 +591,9 @@ def write_markdown(data: dict[str, Any]) -> str:
     sweep = REPO_DIR / SWEEP_RECORD
     if sweep.exists():
         lines += sweep_markdown(json.loads(sweep.read_text()))
+    candidates = REPO_DIR / CANDIDATES_RECORD
+    if candidates.exists():
+        lines += candidates_markdown(json.loads(candidates.read_text()))
     estimate = REPO_DIR / ESTIMATE_RECORD
     if estimate.exists():
         lines += estimate_markdown(json.loads(estimate.read_text()))
@@ -768,6 +771,195 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
     return lines
 
 
+# ----------------------------------------------------------------------------------------------
+# The candidate-set study (make bench-candidates): what the coarse LP candidates cost in coverage
+# ----------------------------------------------------------------------------------------------
+
+#: Where ``bench candidates`` (``make bench-candidates``) keeps its study (read by :func:`write_markdown`).
+CANDIDATES_RECORD = "BENCHMARKS.candidates.json"
+#: The coarse candidate set of README "LP method" ("Cheaper candidate sets") as overrides of each
+#: method's LP: a 2 m lattice with one orientation per FoV (``{fov}``: the scenario's FoV in degrees).
+COARSE_CANDIDATES: dict[str, tuple[str, ...]] = {
+    "lp": ("method.candidate_spacing_m=2.0", "method.orientation_step_deg={fov}"),
+    "lp_rl": ("method.init.candidate_spacing_m=2.0", "method.init.orientation_step_deg={fov}"),
+}
+#: Each method's random keys (those of the README's studies, which the study therefore reproduces).
+CANDIDATE_KEYS = {"lp": "lpset", "lp_rl": "lprlset"}
+CANDIDATE_SEEDS = (0, 1)
+#: A scenario's coverage change beyond this margin counts as lower or higher in the summary.
+CANDIDATE_MARGIN = 0.005
+#: The paper's representative scenario in the study's grid: (FoV in degrees, f_max, density); N = 100.
+REPRESENTATIVE_SCENARIO = (60.0, 0.1, 0.25)
+
+
+def candidate_scenarios(profile: str = "quick") -> list[tuple[float, float, float]]:
+    """(FoV, f_max, density) of every part of ``profile``'s coverage figure (81 for ``quick``)."""
+    from aiotlib.experiments import coverage_vs_density
+
+    return list(coverage_vs_density.part_params(compose("figures", [f"profile={profile}"])).values())
+
+
+def candidate_cell(method_name: str, setting: str, fov_deg: float, f_max: float, density: float, seed: int,
+                   resolution_m: float = COVERAGE_RESOLUTION_M) -> dict[str, Any]:
+    """One cell of the study: ``method_name`` ("lp" or "lp_rl") with its default (``setting="default"``)
+    or its coarse candidate set (``"coarse"``, :data:`COARSE_CANDIDATES`) on one scenario, optimised with
+    ``seed`` and evaluated once at ``resolution_m`` from empty batteries (the operation's draws depend
+    on the seed and density only, so both settings of a scenario see the same). A set with fewer
+    candidates M than devices N, which the LP refuses, is not run (``refused``)."""
+    from aiotlib.experiments.optimize import optimize_and_evaluate
+    from aiotlib.methods.lp import make_candidates
+
+    if setting not in ("default", "coarse"):
+        raise ValueError(f"setting={setting!r} must be 'default' or 'coarse'")
+    extra = [o.format(fov=f"{fov_deg:g}") for o in COARSE_CANDIDATES[method_name]] if setting == "coarse" else []
+    cfg = compose("optimize", [f"method={method_name}", f"scenario.density={density}", f"scenario.fov_deg={fov_deg}",
+                               f"scenario.f_max={f_max}", *extra])
+    scenario = scenario_from(cfg.scenario)
+    method = method_from(cfg.method, scenario.region_m)
+    lp = method_from(method.init, scenario.region_m) if hasattr(method, "init") else method  # LP+RL's LP start
+    m = make_candidates(scenario.region_m, lp.candidate_spacing_m, scenario.fov_deg, lp.orientation_step_deg).size
+    cell = {"method": method_name, "setting": setting, "fov_deg": float(fov_deg), "f_max": float(f_max),
+            "density": float(density), "seed": int(seed), "n_devices": scenario.devices, "candidates": m}
+    if m < scenario.devices:
+        return {**cell, "refused": True}
+    out = optimize_and_evaluate(scenario, method, resolution_m, seed, CANDIDATE_KEYS[method_name], density)
+    return {**cell, "refused": False, "coverage": out.coverage.mean_effective_coverage, "runtime_s": out.runtime_s}
+
+
+def candidate_summary(cells: list[dict[str, Any]], margin: float = CANDIDATE_MARGIN,
+                      representative: tuple[float, float, float] = REPRESENTATIVE_SCENARIO) -> dict[str, dict[str, Any]]:
+    """Per method: the scenarios where both settings ran (each setting's mean over the seeds), those
+    refused, the coverage change (coarse minus default) per scenario as mean, min and max, how many
+    changes are below ``-margin`` and above ``margin``, the median of the time ratios coarse / default,
+    and both settings' coverage and time at ``representative`` (None where it was not run)."""
+    out: dict[str, dict[str, Any]] = {}
+    for name in sorted({c["method"] for c in cells}):
+        by: dict[tuple, dict[str, list]] = {}
+        for c in cells:
+            if c["method"] == name:
+                by.setdefault((c["fov_deg"], c["f_max"], c["density"]), {"default": [], "coarse": []})[c["setting"]].append(c)
+        refused = {k for k, d in by.items() if any(c["refused"] for s in d.values() for c in s)}
+        changes, ratios, rep = [], [], None
+        for key, d in sorted(by.items()):
+            if key in refused or not d["default"] or not d["coarse"]:
+                continue
+            cov = {s: statistics.fmean(c["coverage"] for c in d[s]) for s in d}
+            sec = {s: statistics.fmean(c["runtime_s"] for c in d[s]) for s in d}
+            changes.append(cov["coarse"] - cov["default"])
+            ratios.append(sec["coarse"] / sec["default"])
+            if key == tuple(float(v) for v in representative):
+                rep = {"coverage": cov, "runtime_s": sec, "runs": len(d["default"])}
+        out[name] = {"compared": len(changes), "refused": len(refused),
+                     "mean_change": statistics.fmean(changes) if changes else None,
+                     "min_change": min(changes, default=None), "max_change": max(changes, default=None),
+                     "lower": sum(c < -margin for c in changes), "higher": sum(c > margin for c in changes),
+                     "margin": margin, "median_time_ratio": statistics.median(ratios) if ratios else None,
+                     "representative": rep}
+    return out
+
+
+def candidate_study(methods: tuple[str, ...] = ("lp", "lp_rl"), seeds: tuple[int, ...] = CANDIDATE_SEEDS,
+                    resolution_m: float = COVERAGE_RESOLUTION_M, profile: str = "quick",
+                    scenarios: list[tuple[float, float, float]] | None = None, partial: Path | None = None,
+                    progress: bool = True) -> dict[str, Any]:
+    """Every cell of ``methods`` x ``scenarios`` (default: ``profile``'s coverage grid) x ``seeds`` x both
+    settings, in one process, and the :func:`candidate_summary`. With ``partial`` (a JSON-lines file),
+    each finished cell is appended there at once and a rerun with the same file skips the cells it
+    holds, so an interrupted study resumes where it stopped (a torn last line is recomputed)."""
+    from tqdm import tqdm
+
+    scenarios = candidate_scenarios(profile) if scenarios is None else [tuple(map(float, s)) for s in scenarios]
+    todo = [(name, setting, *s, int(seed)) for name in methods for s in scenarios for seed in seeds
+            for setting in ("default", "coarse")]
+    done: dict[tuple, dict[str, Any]] = {}
+    if partial is not None and partial.exists():
+        for line in partial.read_text().splitlines():
+            try:
+                c = json.loads(line)
+            except json.JSONDecodeError:  # the line being written when the study was stopped
+                continue
+            done[(c["method"], c["setting"], c["fov_deg"], c["f_max"], c["density"], c["seed"])] = c
+    if "lp_rl" in methods and any(key not in done for key in todo):
+        warm_up_torch()  # torch's first use in a process is not the method's time
+    sink = None
+    if partial is not None:
+        partial.parent.mkdir(parents=True, exist_ok=True)
+        sink = partial.open("a")
+    try:
+        for key in tqdm(todo, desc="candidate study", unit="cell", disable=not progress):
+            if key not in done:
+                done[key] = candidate_cell(*key, resolution_m=resolution_m)
+                if sink is not None:
+                    sink.write(json.dumps(done[key]) + "\n")
+                    sink.flush()
+    finally:
+        if sink is not None:
+            sink.close()
+    cells = [done[key] for key in todo]
+    return {"cells": cells, "summary": candidate_summary(cells), "methods": list(methods), "seeds": list(seeds),
+            "scenarios": len(scenarios), "profile": profile, "resolution_m": resolution_m,
+            "coarse": {k: list(COARSE_CANDIDATES[k]) for k in methods},
+            "code_version": code_version()}
+
+
+def candidates_markdown(record: dict[str, Any]) -> list[str]:
+    """The section of ``BENCHMARKS.md`` for :data:`CANDIDATES_RECORD` (``make bench-candidates``)."""
+    seeds = ", ".join(str(s) for s in record["seeds"])
+    lines = [
+        "",
+        "## The coarse LP candidate set over the coverage grid (`make bench-candidates`)",
+        "",
+        f"The LP method and LP+RL with their default LP candidates (1 m lattice, orientations every FoV/2) and "
+        f"with the coarse set (2 m lattice, one orientation per FoV; for LP+RL its LP start), on the "
+        f"{record['scenarios']} scenarios of the `{record['profile']}` profile's coverage figure, each optimised "
+        f"with seeds {seeds} and evaluated once at h = {record['resolution_m'] * 100:g} cm from empty batteries, "
+        "both settings on the same operation draws, in one process. "
+        "A change is a scenario's coverage with the coarse set minus the default's (means over the seeds); "
+        "a scenario where the coarse set has fewer candidates than devices is not run (the LP refuses it).",
+        "",
+        reference_line(record.get("reference"), "It was timed before and after the study."),
+        "",
+        code_line(record.get("code_version"), "Measured", "`make bench-candidates`"),
+        "",
+        "| method | scenarios compared | not run (M < N) | coverage change: mean (min … max) | "
+        "lower / higher by more than the margin | time coarse / default (median) | "
+        "N = 100, FoV 60°, f_max = 0.1: default → coarse |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, s in record["summary"].items():
+        if not s["compared"]:
+            lines.append(f"| {name} | 0 | {s['refused']} | — | — | — | — |")
+            continue
+        rep = s["representative"]
+        rep_text = "—" if rep is None else (
+            f"{rep['coverage']['default']:.4f} in {rep['runtime_s']['default']:.2f} s → "
+            f"{rep['coverage']['coarse']:.4f} in {rep['runtime_s']['coarse']:.2f} s ({rep['runs']} runs each)")
+        lines.append(f"| {name} | {s['compared']} | {s['refused']} | {s['mean_change']:+.4f} "
+                     f"({s['min_change']:+.4f} … {s['max_change']:+.4f}) | {s['lower']} / {s['higher']} "
+                     f"(margin {s['margin']:g}) | {s['median_time_ratio']:.2f} | {rep_text} |")
+    return lines
+
+
+def candidates_main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench candidates",
+                                     description="The LP's coarse candidate set against its defaults over a profile's "
+                                                 f"coverage grid -> {CANDIDATES_RECORD} and BENCHMARKS.md (resumable).")
+    parser.add_argument("--methods", nargs="+", default=["lp", "lp_rl"], choices=sorted(COARSE_CANDIDATES))
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(CANDIDATE_SEEDS))
+    parser.add_argument("--profile", default="quick", help="whose coverage grid (scenarios) the study runs")
+    parser.add_argument("--resolution-m", type=float, default=COVERAGE_RESOLUTION_M, help="evaluation grid (m)")
+    args = parser.parse_args(argv)
+    key = config_hash({"methods": args.methods, "seeds": args.seeds, "profile": args.profile,
+                       "resolution_m": args.resolution_m, "code_version": code_version()})
+    partial = REPO_DIR / "data" / "bench" / f"candidates-{key}.jsonl"  # git-ignored; resumed by the same command
+    before = machine_reference()
+    record = candidate_study(tuple(args.methods), tuple(args.seeds), args.resolution_m, args.profile, partial=partial)
+    record["reference"] = merge_references(before, machine_reference())
+    print(keep_record(CANDIDATES_RECORD, record))
+    partial.unlink()
+    return 0
+
+
 def code_line(version: str | None, verb: str, rerun: str) -> str:
     """Which code a recorded timing measured, against the current code (``verb``: "Timed" or
     "Measured"; ``rerun``: what to run again to time the current code)."""
@@ -793,6 +985,8 @@ def main(argv: list[str] | None = None) -> int:
         return scaling_main(argv[1:])
     if argv[:1] == ["render"]:
         return render_main(argv[1:])
+    if argv[:1] == ["candidates"]:
+        return candidates_main(argv[1:])
     parser = argparse.ArgumentParser(
         prog="python -m aiotlib.experiments.bench",
         description="The benchmark suite (make bench): kernel, energy simulator and methods -> BENCHMARKS.md/json.",
@@ -801,6 +995,8 @@ def main(argv: list[str] | None = None) -> int:
                "figures-time (make bench-figures: the quick profile's make figures from empty), "
                "scaling (make bench-scaling: the kernel's and the methods' scaling in N and P, Sec. IV-E), "
                "render (make bench-render: BENCHMARKS.md re-rendered from the records, timing nothing), "
+               "candidates (make bench-candidates: the LP's coarse candidate set against its defaults over the "
+               "coverage grid, resumable), "
                "reference (the machine reference alone, a few seconds: is the VM slow today?)")
     parser.add_argument("--repeat", type=int, default=3, help="timed calls per case (median reported)")
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
