@@ -238,3 +238,18 @@ def test_candidate_study_refuses_too_few_candidates_and_resumes_from_its_partial
         return [{k: v for k, v in c.items() if k != "runtime_s"} for c in cells]
 
     assert untimed(again["cells"]) == untimed(first["cells"])
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--resolution-m", "0.3"], "--resolution-m=0.3 does not divide the region"),
+    (["--resolution-m", "0"], "--resolution-m=0.0 must be in (0, region_m=20.0]"),
+    (["--seeds", "0", "-1"], "--seeds: -1 is negative"),
+    (["--profile", "nope"], "Could not find 'profile/nope'; available: paper, quick, tiny"),
+    (["--methods", "grid"], "argument --methods: invalid choice: 'grid'"),
+])
+def test_candidate_study_refuses_bad_arguments_before_any_work(argv, needle, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(bench, "REPO_DIR", tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        bench.main(["candidates", *argv])
+    assert exc.value.code == 2 and needle in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())

@@ -40,8 +40,9 @@ from typing import Any
 import numpy as np
 from omegaconf import OmegaConf
 
-from aiotlib.config import REPO_DIR, code_version, compose, config_hash, method_from, scenario_from
+from aiotlib.config import REPO_DIR, code_version, compose, config_hash, method_from, profile_from, scenario_from
 from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts, footprint_bytes, footprints
+from aiotlib.errors import ConfigError
 from aiotlib.model.deployment import atomic_write_text
 from aiotlib.model.energy import EnergyModel, window_counts
 from aiotlib.model.geometry import EvaluationGrid, Sensor, detection_probability
@@ -949,6 +950,14 @@ def candidates_main(argv: list[str]) -> int:
     parser.add_argument("--profile", default="quick", help="whose coverage grid (scenarios) the study runs")
     parser.add_argument("--resolution-m", type=float, default=COVERAGE_RESOLUTION_M, help="evaluation grid (m)")
     args = parser.parse_args(argv)
+    if min(args.seeds) < 0:
+        parser.error(f"--seeds: {min(args.seeds)} is negative; seeds are integers >= 0")
+    try:  # before any work: the grid of scenarios, and an evaluation grid that divides the region
+        candidate_scenarios(args.profile)
+        region_m = scenario_from(compose("optimize", []).scenario).region_m
+        profile_from(compose("optimize", [f"profile.resolution_m={args.resolution_m}"]).profile, region_m, sweep=False)
+    except ConfigError as exc:
+        parser.error(str(exc).replace("profile.resolution_m=", "--resolution-m=", 1))
     key = config_hash({"methods": args.methods, "seeds": args.seeds, "profile": args.profile,
                        "resolution_m": args.resolution_m, "code_version": code_version()})
     partial = REPO_DIR / "data" / "bench" / f"candidates-{key}.jsonl"  # git-ignored; resumed by the same command
@@ -1104,7 +1113,6 @@ def estimate_main(argv: list[str]) -> int:
 def sweep_times_main(argv: list[str]) -> int:
     """``bench sweep-times DIR``: what a multirun's jobs recorded (``make paper`` or ``make sweep``):
     its wall time, the sum of its part times per figure, its processes and its longest part."""
-    from aiotlib.errors import ConfigError
     from aiotlib.experiments.sweep import part_times, summarize_part_times
 
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench sweep-times")
