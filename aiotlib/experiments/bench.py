@@ -41,8 +41,8 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from aiotlib.config import REPO_DIR, code_version, compose, config_hash, method_from, profile_from, scenario_from
-from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts, footprint_bytes, footprints
 from aiotlib.errors import ConfigError
+from aiotlib.model.coverage import Layout, device_boxes, evaluate_counts, footprint_bytes, footprints
 from aiotlib.model.deployment import atomic_write_text
 from aiotlib.model.energy import EnergyModel, window_counts
 from aiotlib.model.geometry import EvaluationGrid, Sensor, detection_probability
@@ -520,8 +520,7 @@ def scaling_markdown(record: dict[str, Any] | None, old_kernel_fits: dict[str, f
             papers[1] = "— (no grid)"
         lines.append(f"| {name} | {cell(series['N'].get(name))} | {exps[0]} | {papers[0]} | "
                      f"{cell(series['P'].get(name))} | {exps[1]} | {papers[1]} |")
-    lines += ["", reference_line(record.get("reference"), "It was timed before and after the study."),
-              "", code_line(record.get("code_version"), "Measured", "`make bench-scaling`")]
+    lines += ["", *provenance_lines(record, "It was timed before and after the study.", "`make bench-scaling`")]
     return lines
 
 
@@ -538,9 +537,7 @@ def write_markdown(data: dict[str, Any]) -> str:
         "",
         "`decay_greedy` is this project's method (not in the paper).",
         "",
-        reference_line(data.get("reference"), "It was timed at the start and at the end of the run."),
-        "",
-        code_line(data.get("code_version"), "Measured", "`make bench`"),
+        *provenance_lines(data, "It was timed at the start and at the end of the run.", "`make bench`"),
         "",
         "`coverage`: mean effective coverage (min-max) of the row's settings over one more optimisation and "
         "one operation run per seed (not timed), evaluated on a grid of the spacing given; — in a record from "
@@ -640,9 +637,7 @@ def figures_markdown(record: dict[str, Any]) -> list[str]:
         f"Every figure, table and notebook of the `{record['profile']}` profile from an empty results folder "
         f"(nothing cached), one process: **{record['wall_s'] / 60:.1f} min** wall.",
         "",
-        reference_line(record.get("reference"), "It was timed before and after the run."),
-        "",
-        code_line(record.get("code_version"), "Measured", "`make bench-figures`"),
+        *provenance_lines(record, "It was timed before and after the run.", "`make bench-figures`"),
     ]
     return lines
 
@@ -706,8 +701,8 @@ def sweep_markdown(record: dict[str, Any]) -> list[str]:
     for figure, seconds in sorted(record["sum_by_figure_s"].items(), key=lambda kv: -kv[1]):
         wall = f"{walls[figure] / 60:.1f}" if figure in walls else "—"
         lines.append(f"| {figure} | {wall} | {seconds / 60:.1f} |")
-    lines += ["", reference_line(record.get("reference"), "It was timed when the record was kept, after the sweep."),
-              "", code_line(record.get("code_version"), "Measured", "the sweep and `bench sweep-times DIR --record`")]
+    lines += ["", *provenance_lines(record, "It was timed when the record was kept, after the sweep.",
+                                    "the sweep and `bench sweep-times DIR --record`")]
     return lines
 
 
@@ -918,9 +913,7 @@ def candidates_markdown(record: dict[str, Any]) -> list[str]:
         "A change is a scenario's coverage with the coarse set minus the default's (means over the seeds); "
         "a scenario where the coarse set has fewer candidates than devices is not run (the LP refuses it).",
         "",
-        reference_line(record.get("reference"), "It was timed before and after the study."),
-        "",
-        code_line(record.get("code_version"), "Measured", "`make bench-candidates`"),
+        *provenance_lines(record, "It was timed before and after the study.", "`make bench-candidates`"),
         "",
         "| method | scenarios compared | not run (M < N) | coverage change: mean (min … max) | "
         "lower / higher by more than the margin | time coarse / default (median) | "
@@ -954,8 +947,8 @@ def candidates_main(argv: list[str]) -> int:
         parser.error(f"--seeds: {min(args.seeds)} is negative; seeds are integers >= 0")
     try:  # before any work: the grid of scenarios, and an evaluation grid that divides the region
         candidate_scenarios(args.profile)
-        region_m = scenario_from(compose("optimize", []).scenario).region_m
-        profile_from(compose("optimize", [f"profile.resolution_m={args.resolution_m}"]).profile, region_m, sweep=False)
+        cfg = compose("optimize", [f"profile.resolution_m={args.resolution_m}"])
+        profile_from(cfg.profile, scenario_from(cfg.scenario).region_m, sweep=False)
     except ConfigError as exc:
         parser.error(str(exc).replace("profile.resolution_m=", "--resolution-m=", 1))
     key = config_hash({"methods": args.methods, "seeds": args.seeds, "profile": args.profile,
@@ -967,6 +960,12 @@ def candidates_main(argv: list[str]) -> int:
     print(keep_record(CANDIDATES_RECORD, record))
     partial.unlink()
     return 0
+
+
+def provenance_lines(record: dict[str, Any], when: str, rerun: str) -> list[str]:
+    """A measured record's machine reference (``when`` it was timed) and its code line, a blank line
+    between: what every timed section of ``BENCHMARKS.md`` says of where and with what it was measured."""
+    return [reference_line(record.get("reference"), when), "", code_line(record.get("code_version"), "Measured", rerun)]
 
 
 def code_line(version: str | None, verb: str, rerun: str) -> str:
