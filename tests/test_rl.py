@@ -244,3 +244,27 @@ def test_nearest_index_wraps_angles():
     got = nearest_index(orients, np.array([350.0, 359.0, -10.0, 14.0, 16.0, 725.0]), period=360.0)
     np.testing.assert_array_equal(got, [0, 0, 0, 0, 1, 0])  # 350 -> 0 (10 deg away), not 330 (20 deg)
     assert nearest_index(orients, np.array([350.0])).tolist() == [11]  # without a period: plain distance
+
+
+def test_torch_lazy_import_happens_before_the_timer():
+    """The first optimiser of a process imports torch._dynamo (over a second); runtime_s must not
+    hold it, so optimize_rl imports it before _train starts its clock (checked in a fresh process,
+    where nothing has imported it yet)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import tests.test_rl as t\n"
+        "from aiotlib.methods import rl\n"
+        "from aiotlib.rng import derive_rng\n"
+        "seen = []\n"
+        "real = rl._train\n"
+        "rl._train = lambda *a: (seen.append('torch._dynamo' in sys.modules), real(*a))[1]\n"
+        "assert 'torch._dynamo' not in sys.modules\n"
+        "scenario, method = t.tiny('rl', 'method.episodes=16')\n"
+        "rl.optimize_rl(scenario, method, derive_rng(0, 'lazy'))\n"
+        "print(seen)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[True]"

@@ -266,10 +266,22 @@ def check_training_horizon(scenario: ScenarioConfig, method: RLMethodConfig) -> 
                           f"(scenario.t_ev_s={scenario.t_ev_s}): an episode would score nothing")
 
 
+def import_torch_lazy_modules() -> None:
+    """Import what torch loads only on first use, so that no run's ``runtime_s`` holds it.
+
+    Building the first ``torch.optim`` optimiser of a process imports ``torch._dynamo`` (1.2-1.5 s
+    on this project's VM); like ``import torch`` itself, that is start-up, not optimisation, and
+    the first RL run of each process would otherwise carry it. Idempotent and cheap after the first call.
+    """
+    import torch._dynamo  # noqa: F401
+
+
 def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator) -> RLResult:
     """Train the policy from its starting deployment and return the fixed final deployment
-    (with ``method.torch_threads`` torch threads)."""
+    (with ``method.torch_threads`` torch threads). The timed region starts after the one-off
+    imports of :func:`import_torch_lazy_modules`."""
     check_training_horizon(scenario, method)
+    import_torch_lazy_modules()
     with torch_threads(method.torch_threads):
         return _train(scenario, method, rng)
 
