@@ -266,5 +266,8 @@ def test_torch_lazy_import_happens_before_the_timer():
         "rl.optimize_rl(scenario, method, derive_rng(0, 'lazy'))\n"
         "print(seen)\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])  # where `tests.test_rl` imports from
     assert out.stdout.strip() == "[True]"

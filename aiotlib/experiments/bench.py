@@ -218,7 +218,9 @@ def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
 
 
 def warm_up_torch() -> None:
-    """A 4-episode RL run: torch's first use in a process costs about a second that is not the method's."""
+    """A 4-episode RL run, so that a process's first-use costs are not timed as the method's: the RL
+    environment's compiled kernels load from numba's cache (about 0.3 s), and torch's first calls warm up
+    (``optimize_rl`` itself imports ``torch._dynamo`` before its clock, ``aiotlib.methods.rl.import_torch_lazy_modules``)."""
     from aiotlib.methods import METHODS
 
     warm = compose("optimize", ["method=rl", "scenario.n_devices=4", "method.episodes=4", "method.batch_episodes=2"])
