@@ -37,8 +37,18 @@ Takes Hydra overrides of conf/optimize.yaml:
   seed=S                seed of the method and of the evaluation's operation (default 0)
   output=FILE.json      where to write the deployment (default deployment.json)
 
-Prints one JSON line: output, mean_effective_coverage, runtime_s. Bad input exits with status 2.
+Prints one JSON line: output, mean_effective_coverage, runtime_s. runtime_s is the method's own
+time; RL, LP+RL and decay_greedy first run once on 4 devices in a small region, untimed, so that it
+holds no one-off start-up (compiled kernels loading from numba's cache), as in the runtime figure
+and make bench. Bad input exits with status 2.
 """
+
+#: Methods whose first run in a process loads compiled kernels (numba's cache, torch's first calls):
+#: the CLI runs them once, small and untimed, before the run it reports (:func:`warm_up`).
+WARM_UP_METHODS = frozenset({"rl", "lp_rl", "decay_greedy"})
+#: Side (m) of the warm-up's region, or the scenario's own where that is smaller or does not divide
+#: the method's grids; the warm-up's cost then does not grow with the user's region.
+WARM_UP_REGION_M = 8.0
 
 
 def optimize_help() -> str:
@@ -119,6 +129,48 @@ def _evaluate(argv: list[str]) -> int:
     return 0
 
 
+def warm_up(argv: list[str]) -> bool:
+    """Run the method of ``optimize`` overrides ``argv`` once, untimed, on 4 devices in a small region
+    (``WARM_UP_REGION_M``; RL and LP+RL for 4 episodes), so that the reported ``runtime_s`` holds no
+    first-use cost of the process: numba loading the compiled kernels from its cache (about 0.3 s for
+    the RL environment, more for decay_greedy). The runtime figure warms up the same way
+    (``runtime_comparison.warm_up``, 4 devices in the scenario's region). Only ``WARM_UP_METHODS``
+    have such costs. It draws from its own generator, so the reported run is the same to the bit.
+
+    Best effort: where the overrides are bad, or the small copy is refused, it does nothing and the
+    run itself names the problem. Returns whether it ran.
+    """
+    import dataclasses
+
+    from aiotlib.config import compose, method_from, profile_from, scenario_from
+    from aiotlib.errors import require_int
+    from aiotlib.methods import method_function
+    from aiotlib.rng import derive_rng
+
+    try:
+        cfg = compose("optimize", argv)
+        scenario = scenario_from(cfg.scenario)
+        profile_from(cfg.profile, scenario.region_m, sweep=False)  # what the run checks before its method
+        require_int(cfg.seed, "seed", 0)
+        name = str(cfg.method.name)
+    except ConfigError:
+        return False
+    if name not in WARM_UP_METHODS:
+        return False
+    for region_m in dict.fromkeys((min(WARM_UP_REGION_M, scenario.region_m), scenario.region_m)):
+        try:
+            small = dataclasses.replace(scenario, region_m=region_m, n_devices=4, density=None)
+            method = method_from(cfg.method, region_m)
+            fields = {f.name for f in dataclasses.fields(method)}
+            method = dataclasses.replace(method, **{k: v for k, v in (("episodes", 4), ("batch_episodes", 2))
+                                                    if k in fields})
+            method_function(name)(small, method, derive_rng(0, "warm-up", name))
+        except ConfigError:  # the small copy is refused (e.g. a spacing that does not divide it)
+            continue
+        return True
+    return False
+
+
 def _optimize(argv: list[str]) -> int:
     from aiotlib.experiments.optimize import run_optimize
 
@@ -128,6 +180,7 @@ def _optimize(argv: list[str]) -> int:
     for arg in argv:
         if arg.startswith("-"):
             raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")
+    warm_up(argv)
     outcome, path = run_optimize(argv)
     print(json.dumps({
         "output": path,

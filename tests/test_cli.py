@@ -326,3 +326,60 @@ def test_evaluate_says_when_a_seed_is_unused_and_the_bare_command_prints_usage_a
     assert bare.returncode == 2 and bare.stdout == "" and "usage: python -m aiotlib" in bare.stderr
     helped = cli("--help")
     assert helped.returncode == 0 and "usage: python -m aiotlib" in helped.stdout and helped.stderr == ""
+
+
+def test_optimize_warms_up_before_the_run_it_reports(tmp_path):
+    """In a fresh process the RL environment's compiled kernels load from numba's cache on first
+    call (about 0.3 s); the CLI's warm-up run loads them before the reported run's clock starts, so
+    the second ``_train`` of the process (the reported one) finds them loaded, the first (the
+    warm-up) does not."""
+    out = tmp_path / "w.json"
+    code = (
+        "import aiotlib.__main__ as cli\n"
+        "from aiotlib.methods import rl\n"
+        "from aiotlib.model import jit\n"
+        "seen = []\n"
+        "real = rl._train\n"
+        "rl._train = lambda *a: (seen.append(bool(jit.periodic_window_counts.signatures)), real(*a))[1]\n"
+        f"assert cli.main(['optimize', 'method=rl', 'scenario.n_devices=4', 'method.episodes=8', "
+        f"'method.batch_episodes=4', 'profile=tiny', 'output={out}']) == 0\n"
+        "print(seen)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert res.stdout.strip().splitlines()[-1] == "[False, True]", res.stdout
+
+
+def test_warm_up_leaves_the_reported_run_unchanged(tmp_path):
+    from aiotlib.__main__ import main
+
+    args = ["method=lp_rl", "scenario.n_devices=6", "method.episodes=8", "method.batch_episodes=4", "profile=tiny",
+            "seed=3"]
+    run_optimize([*args, f"output={tmp_path / 'cold.json'}"])
+    assert main(["optimize", *args, f"output={tmp_path / 'warm.json'}"]) == 0
+    cold, warm = (json.loads((tmp_path / f"{name}.json").read_text()) for name in ("cold", "warm"))
+    for data in (cold, warm):
+        data["reported"].pop("runtime_s"), data["reported"].pop("runtime_breakdown_s")
+        data["reported"]["method"].pop("convergence_time_s")
+        data["config"].pop("output")
+    assert cold["devices"] == warm["devices"] and cold["activity_counts"] == warm["activity_counts"]
+    assert cold == warm
+
+
+def test_warm_up_runs_only_where_a_first_run_loads_kernels(monkeypatch):
+    import aiotlib.__main__ as cli
+    import aiotlib.methods as methods
+
+    calls = []
+    monkeypatch.setattr(methods, "method_function", lambda name: lambda scenario, method, rng: calls.append(
+        (name, scenario.region_m, scenario.devices, getattr(method, "episodes", None))))
+    assert not cli.warm_up(["method=grid"]) and not cli.warm_up(["method=lp"])
+    assert not cli.warm_up(["method=rl", "scenario.fov_deg=0"]) and not cli.warm_up(["method=rl", "seed=x"])
+    assert calls == []
+    assert cli.warm_up(["method=rl", "method.episodes=500"])
+    assert calls.pop() == ("rl", cli.WARM_UP_REGION_M, 4, 4)  # small: 4 devices, 4 episodes, an 8 m region
+    assert cli.warm_up(["method=decay_greedy", "scenario.region_m=6"])
+    assert calls.pop() == ("decay_greedy", 6.0, 4, None)  # a region smaller than 8 m is kept
+    # a 5 m lattice does not divide 8 m: the warm-up falls back to the scenario's own region
+    assert cli.warm_up(["method=decay_greedy", "method.candidate_spacing_m=5"])
+    assert calls.pop() == ("decay_greedy", 20.0, 4, None)
