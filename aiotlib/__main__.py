@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from aiotlib.errors import ConfigError
@@ -40,7 +41,8 @@ Takes Hydra overrides of conf/optimize.yaml:
 Prints one JSON line: output, mean_effective_coverage, runtime_s. runtime_s is the method's own
 time; RL, LP+RL and decay_greedy first run once on 4 devices in a small region, untimed, so that it
 holds no one-off start-up (compiled kernels loading from numba's cache), as in the runtime figure
-and make bench. Bad input exits with status 2.
+and make bench. Where the LP method's relaxation (or LP+RL's) may take minutes, a note on stderr
+says so first, with smaller settings (README "Larger regions"). Bad input exits with status 2.
 """
 
 #: Methods whose first run in a process loads compiled kernels (numba's cache, torch's first calls):
@@ -171,6 +173,67 @@ def warm_up(argv: list[str]) -> bool:
     return False
 
 
+#: ``optimize`` says, before solving, that the LP method may be slow where its relaxation (eq. 13)
+#: is large, at least this many expected non-zeros in the coverage matrix (candidates M times the
+#: optimisation points in a sector; about 91,000 on the paper's 20 m region with FoV 60 deg) ...
+LP_NOTICE_NONZEROS = 150_000
+#: ... and its N sectors about cover the region once, ``N * sector area / L^2`` in this range: there
+#: HiGHS is slowest (README "Larger regions": at 50 m with FoV 60 deg, 1.2 s at 0.28, 13 s at 0.85,
+#: 12 min at 0.94, 11 min at 1.05, 38 s at 1.18; FoV 360 deg, 7.1: 0.9 s).
+LP_NOTICE_COVER = (0.5, 1.5)
+
+
+def coarse_spacing_m(region_m: float) -> float:
+    """The coarse candidate lattice's spacing for a region: 2 m (README "Cheaper candidate sets"),
+    else the nearest larger one that divides the region."""
+    from aiotlib.model.geometry import whole_cells
+
+    for spacing in (2.0, 2.5, 4.0, 5.0):
+        try:
+            whole_cells(region_m, spacing, "spacing")
+            return spacing
+        except ConfigError:
+            continue
+    return region_m / max(1, math.floor(region_m / 2.0))
+
+
+def lp_notice(argv: list[str]) -> str | None:
+    """One line for stderr where the LP method (or the LP start of LP+RL) of ``optimize`` overrides
+    ``argv`` solves a relaxation that may take minutes (``LP_NOTICE_NONZEROS``, ``LP_NOTICE_COVER``),
+    with the settings that make it smaller; None otherwise, or where the input is bad (the run
+    itself names the problem)."""
+    from aiotlib.config import check_candidate_spacing, compose, method_from, scenario_from
+    from aiotlib.methods.lp import default_orientation_step_deg
+    from aiotlib.model.geometry import orientation_set, whole_cells
+
+    try:
+        cfg = compose("optimize", argv)
+        scenario = scenario_from(cfg.scenario)
+        name = str(cfg.method.name)
+        if name not in ("lp", "lp_rl"):
+            return None
+        prefix = "method." if name == "lp" else "method.init."
+        lp = method_from(cfg.method if name == "lp" else cfg.method.init, scenario.region_m)
+        step = default_orientation_step_deg(scenario.fov_deg) if lp.orientation_step_deg is None else lp.orientation_step_deg
+        m = check_candidate_spacing(scenario.region_m, lp.candidate_spacing_m) ** 2 * orientation_set(scenario.fov_deg, step).size
+        p = whole_cells(scenario.region_m, lp.optimisation_resolution_m, "resolution_m") ** 2
+    except ConfigError:
+        return None
+    area = scenario.sensor.sector_area_m2
+    nonzeros = m * min(p, area / lp.optimisation_resolution_m**2)
+    cover = scenario.devices * area / scenario.region_m**2
+    if nonzeros < LP_NOTICE_NONZEROS or not LP_NOTICE_COVER[0] <= cover <= LP_NOTICE_COVER[1]:
+        return None
+    coarse = (f"{prefix}candidate_spacing_m={coarse_spacing_m(scenario.region_m):g} "
+              f"{prefix}orientation_step_deg={min(scenario.fov_deg, 360.0):g}")
+    return (f"note: the LP relaxation may take minutes: it is large (M = {m:,} candidates, P = {p:,} points, about "
+            f"{round(nonzeros, -3):,.0f} non-zeros) and its {scenario.devices} sectors about cover the region once "
+            f"(N x sector area / L^2 = {cover:.2f}; HiGHS is slowest near 1: on this project's 2-core VM, at 50 m "
+            f"with FoV 60 deg, 13 s at 0.85, 12 min at 0.94, 11 min at 1.05, 38 s at 1.18). Smaller: {coarse} (a coarser "
+            f"candidate set), a coarser {prefix}optimisation_resolution_m, or method=decay_greedy (README \"Larger "
+            f"regions\")")
+
+
 def _optimize(argv: list[str]) -> int:
     from aiotlib.experiments.optimize import run_optimize
 
@@ -180,6 +243,9 @@ def _optimize(argv: list[str]) -> int:
     for arg in argv:
         if arg.startswith("-"):
             raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")
+    notice = lp_notice(argv)
+    if notice:
+        print(notice, file=sys.stderr)
     warm_up(argv)
     outcome, path = run_optimize(argv)
     print(json.dumps({

@@ -383,3 +383,45 @@ def test_warm_up_runs_only_where_a_first_run_loads_kernels(monkeypatch):
     # a 5 m lattice does not divide 8 m: the warm-up falls back to the scenario's own region
     assert cli.warm_up(["method=decay_greedy", "method.candidate_spacing_m=5"])
     assert calls.pop() == ("decay_greedy", 20.0, 4, None)
+
+
+def test_a_slow_lp_is_announced_with_the_settings_that_shrink_it():
+    from aiotlib.__main__ import LP_NOTICE_COVER, LP_NOTICE_NONZEROS, lp_notice
+
+    assert lp_notice(["method=lp"]) is None  # the paper's 20 m region: about 91,000 non-zeros
+    assert lp_notice(["method=grid", "scenario.region_m=30", "scenario.n_devices=180"]) is None
+    assert lp_notice(["method=lp", "scenario.region_m=30", "scenario.n_devices=180", "scenario.fov_deg=0"]) is None
+    note = lp_notice(["method=lp", "scenario.region_m=30", "scenario.n_devices=180"])
+    # 30 x 30 positions x 12 orientations; 60 x 60 points; a 60 deg sector of 3 m: 4.71 m^2, 18.8 points;
+    # 180 sectors of 4.71 m^2 on 900 m^2
+    assert "M = 10,800 candidates, P = 3,600 points, about 204,000 non-zeros" in note and "L^2 = 0.94;" in note
+    assert "method.candidate_spacing_m=2 method.orientation_step_deg=60" in note and "method=decay_greedy" in note
+    note = lp_notice(["method=lp_rl", "scenario.region_m=50", "scenario.n_devices=166", "scenario.fov_deg=180"])
+    assert "M = 10,000 candidates" in note and "method.init.orientation_step_deg=180" in note
+    # large, but far from one cover (150 sectors on 2,500 m^2: 0.28; FoV 360 deg, 625 devices: 7.1)
+    assert lp_notice(["method=lp", "scenario.region_m=50", "scenario.n_devices=150"]) is None
+    assert lp_notice(["method=lp", "scenario.region_m=50", "scenario.n_devices=625", "scenario.fov_deg=360"]) is None
+    # one cover, but the coarse candidate set: 625 x 6 x 18.8 = 71,000 non-zeros
+    assert lp_notice(["method=lp", "scenario.region_m=50", "scenario.n_devices=500", "method.candidate_spacing_m=2",
+                      "method.orientation_step_deg=60"]) is None
+    assert 91_000 < LP_NOTICE_NONZEROS < 204_000 and LP_NOTICE_COVER[0] < 0.94 < LP_NOTICE_COVER[1]
+
+
+def test_optimize_prints_the_large_lp_note_on_stderr(tmp_path, cli_in_process, monkeypatch):
+    import aiotlib.__main__ as cli
+
+    monkeypatch.setattr(cli, "LP_NOTICE_NONZEROS", 1)  # any LP near one cover: the notice path without a slow LP
+    monkeypatch.setattr(cli, "LP_NOTICE_COVER", (0.0, 10.0))
+    res = cli_in_process("optimize", "method=lp", "scenario.n_devices=10", "profile=tiny", f"output={tmp_path / 'l.json'}")
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.startswith("note: the LP relaxation may take minutes") and len(res.stderr.strip().splitlines()) == 1
+    assert json.loads(res.stdout)["output"].endswith("l.json")  # stdout keeps its one JSON line
+
+
+def test_the_coarse_spacing_hint_divides_the_region():
+    from aiotlib.__main__ import coarse_spacing_m
+    from aiotlib.model.geometry import whole_cells
+
+    for region_m, spacing_m in ((20, 2.0), (25, 2.5), (30, 2.0), (44, 2.0), (45, 2.5), (7, 7 / 3)):
+        assert coarse_spacing_m(region_m) == pytest.approx(spacing_m)
+        whole_cells(region_m, coarse_spacing_m(region_m), "spacing")  # raises where it does not divide
