@@ -197,14 +197,27 @@ def coarse_spacing_m(region_m: float) -> float:
     return region_m / max(1, math.floor(region_m / 2.0))
 
 
+def lp_relaxation_size(scenario, lp) -> tuple[int, int, float]:
+    """``(M, P, expected non-zeros)`` of the LP relaxation (eq. 13) that LP method config ``lp`` builds
+    for ``scenario`` (a :class:`~aiotlib.config.ScenarioConfig`), as ``aiotlib.methods.lp.check_model_size``
+    counts them (candidates times the optimisation points in a sector), without building it.
+    Raises ConfigError where the lattice or the grid does not divide the region."""
+    from aiotlib.config import check_candidate_spacing
+    from aiotlib.methods.lp import default_orientation_step_deg
+    from aiotlib.model.geometry import orientation_set, whole_cells
+
+    step = default_orientation_step_deg(scenario.fov_deg) if lp.orientation_step_deg is None else lp.orientation_step_deg
+    m = check_candidate_spacing(scenario.region_m, lp.candidate_spacing_m) ** 2 * orientation_set(scenario.fov_deg, step).size
+    p = whole_cells(scenario.region_m, lp.optimisation_resolution_m, "resolution_m") ** 2
+    return m, p, m * min(p, scenario.sensor.sector_area_m2 / lp.optimisation_resolution_m**2)
+
+
 def lp_notice(argv: list[str]) -> str | None:
     """One line for stderr where the LP method (or the LP start of LP+RL) of ``optimize`` overrides
     ``argv`` solves a relaxation that may take minutes (``LP_NOTICE_NONZEROS``, ``LP_NOTICE_COVER``),
     with the settings that make it smaller; None otherwise, or where the input is bad (the run
     itself names the problem)."""
-    from aiotlib.config import check_candidate_spacing, compose, method_from, scenario_from
-    from aiotlib.methods.lp import default_orientation_step_deg
-    from aiotlib.model.geometry import orientation_set, whole_cells
+    from aiotlib.config import compose, method_from, scenario_from
 
     try:
         cfg = compose("optimize", argv)
@@ -214,13 +227,10 @@ def lp_notice(argv: list[str]) -> str | None:
             return None
         prefix = "method." if name == "lp" else "method.init."
         lp = method_from(cfg.method if name == "lp" else cfg.method.init, scenario.region_m)
-        step = default_orientation_step_deg(scenario.fov_deg) if lp.orientation_step_deg is None else lp.orientation_step_deg
-        m = check_candidate_spacing(scenario.region_m, lp.candidate_spacing_m) ** 2 * orientation_set(scenario.fov_deg, step).size
-        p = whole_cells(scenario.region_m, lp.optimisation_resolution_m, "resolution_m") ** 2
+        m, p, nonzeros = lp_relaxation_size(scenario, lp)
     except ConfigError:
         return None
     area = scenario.sensor.sector_area_m2
-    nonzeros = m * min(p, area / lp.optimisation_resolution_m**2)
     cover = scenario.devices * area / scenario.region_m**2
     if nonzeros < LP_NOTICE_NONZEROS or not LP_NOTICE_COVER[0] <= cover <= LP_NOTICE_COVER[1]:
         return None

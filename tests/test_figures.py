@@ -294,3 +294,29 @@ def test_figures_are_saved_atomically(tmp_path, monkeypatch):
     assert {p: p.read_bytes() for p in saved} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["atomic.png", "direct.png", "fig.json", "fig.pdf", "fig.png"]
     plt.close(fig)
+
+
+def test_the_driver_notes_large_lp_relaxations_before_it_computes(monkeypatch, capsys):
+    from aiotlib.config import compose
+    from aiotlib.experiments import runtime_comparison
+    from aiotlib.experiments.run_figures import FIGURES, slow_lp_note
+
+    for profile in ("tiny", "quick", "paper"):  # the paper's 20 m region: about 91,000 non-zeros at most
+        assert slow_lp_note(compose("figures", [f"profile={profile}"]), list(FIGURES)) is None
+    note = slow_lp_note(compose("figures", ["scenario.region_m=40"]), ["coverage_vs_density", "runtime_comparison"])
+    # 40 x 40 positions x 12 orientations at FoV 60 deg, 18.8 optimisation points per sector: 362,000
+    assert "about 362,000 non-zeros in coverage_vs_density, runtime_comparison:" in note
+    assert slow_lp_note(compose("figures", ["profile=tiny", "scenario.region_m=40"]), list(FIGURES)) is None  # 1 m LP grid
+    # only figures with an LP: mu_sensitivity draws LP as a reference line
+    assert "mu_sensitivity" in slow_lp_note(compose("figures", ["scenario.region_m=40"]), ["mu_sensitivity"])
+
+    class Stop(Exception):
+        pass
+
+    def stop(cfg):
+        raise Stop
+
+    monkeypatch.setattr(runtime_comparison, "load_or_compute", stop)
+    with pytest.raises(Stop):
+        run(["figures=[runtime_comparison]", "tables=[]", "scenario.region_m=40"], execute_notebooks=False)
+    assert capsys.readouterr().err.startswith("note: LP relaxations of up to about 362,000 non-zeros in runtime_comparison")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Sequence
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
@@ -57,6 +58,9 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
         FIGURES[name].validate(cfg)
     for name in tables:
         TABLES[name].validate(cfg)
+    note = slow_lp_note(cfg, names)
+    if note:
+        print(note, file=sys.stderr, flush=True)
     profile = str(cfg.profile.name)
     passed = [o for o in overrides if not o.startswith(("profile=", "figures="))]
     done = []
@@ -79,6 +83,39 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
         print(f"[{name}] {time.perf_counter() - t0:.1f} s -> {resolve_path(cfg.paths.figures_dir)}", flush=True)
         done.append(name)
     return done
+
+
+def slow_lp_note(cfg, names: list[str]) -> str | None:
+    """One line where a figure of ``names`` has an LP method, or LP+RL's LP start, that builds a
+    relaxation of at least ``aiotlib.__main__.LP_NOTICE_NONZEROS`` expected non-zeros (with the
+    profile's method overrides, at any of the figure's FoVs): its parts near one cover may take
+    minutes each, as ``optimize`` says for one scenario (README "Larger regions"). None on the paper's
+    20 m region with the shipped profiles."""
+    import dataclasses
+
+    from aiotlib.__main__ import LP_NOTICE_NONZEROS, lp_relaxation_size
+    from aiotlib.config import method_from, profile_method, scenario_from
+
+    scenario = scenario_from(cfg.scenario)
+    largest: dict[str, float] = {}
+    for name in names:
+        fig = cfg.figure_configs[name]
+        fovs = fig.get("fov_deg", (fig.get("scenario") or {}).get("fov_deg", scenario.fov_deg))
+        fovs = [float(f) for f in (fovs if isinstance(fovs, Sequence) else [fovs])]
+        for method in dict.fromkeys(m for m in (*fig.get("methods", ()), *fig.get("references", ()))
+                                    if m in ("lp", "lp_rl")):
+            lp = profile_method(cfg.methods, cfg.profile, method, scenario.region_m)
+            if method == "lp_rl":
+                lp = method_from(lp.init, scenario.region_m)
+            for fov in fovs:
+                _, _, nonzeros = lp_relaxation_size(dataclasses.replace(scenario, fov_deg=fov), lp)
+                if nonzeros >= LP_NOTICE_NONZEROS:
+                    largest[name] = max(largest.get(name, 0.0), nonzeros)
+    if not largest:
+        return None
+    return (f"note: LP relaxations of up to about {round(max(largest.values()), -3):,.0f} non-zeros in "
+            f"{', '.join(largest)}: their LP and LP+RL parts where the N sectors about cover the region once may "
+            f"take minutes each (README \"Larger regions\")")
 
 
 def execute_notebook(cfg, name: str, profile: str, overrides: list[str], expected_key: str) -> None:
