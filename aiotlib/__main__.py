@@ -42,7 +42,8 @@ Prints one JSON line: output, mean_effective_coverage, runtime_s. runtime_s is t
 time; RL, LP+RL and decay_greedy first run once on 4 devices in a small region, untimed, so that it
 holds no one-off start-up (compiled kernels loading from numba's cache), as in the runtime figure
 and make bench. Where the LP method's relaxation (or LP+RL's) may take minutes, a note on stderr
-says so first, with smaller settings (README "Larger regions"). Bad input exits with status 2.
+says so first, with smaller settings (README "Larger regions"); Ctrl-C ends the command within
+about 2 s (status 130), even inside the LP solver. Bad input exits with status 2.
 """
 
 #: Methods whose first run in a process loads compiled kernels (numba's cache, torch's first calls):
@@ -281,7 +282,44 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
+
+
+#: Exit status after Ctrl-C (128 + SIGINT, as a shell reports a process ended by it).
+INTERRUPTED = 130
+
+
+def exit_promptly_on_interrupt(grace_s: float = 2.0) -> None:
+    """Let Ctrl-C end the command even inside a solver's compiled code: HiGHS runs an LP relaxation
+    for minutes without returning to Python (README "Larger regions"), and Python raises
+    KeyboardInterrupt only when it does. A watchdog thread, woken by the signal through
+    ``signal.set_wakeup_fd``, gives the main thread ``grace_s`` seconds to stop by itself (it does
+    wherever it runs Python code), then ends the process with status ``INTERRUPTED``. HiGHS releases
+    the GIL, so the thread runs; files are written atomically, so no half-written file stays.
+    Installed by ``python -m aiotlib`` only, not by :func:`main` (tests call it in their process)."""
+    import os
+    import signal
+    import socket
+    import threading
+    import time
+
+    reader, writer = socket.socketpair()
+    writer.setblocking(False)
+    signal.set_wakeup_fd(writer.fileno(), warn_on_full_buffer=False)
+
+    def watch() -> None:
+        _ = writer  # the wakeup fd's socket lives as long as the thread (closed when collected)
+        while True:
+            if signal.SIGINT in reader.recv(64):
+                time.sleep(grace_s)
+                print("interrupted", file=sys.stderr, flush=True)
+                os._exit(INTERRUPTED)
+
+    threading.Thread(target=watch, name="interrupt-watchdog", daemon=True).start()
 
 
 if __name__ == "__main__":
+    exit_promptly_on_interrupt()
     sys.exit(main())

@@ -425,3 +425,39 @@ def test_the_coarse_spacing_hint_divides_the_region():
     for region_m, spacing_m in ((20, 2.0), (25, 2.5), (30, 2.0), (44, 2.0), (45, 2.5), (7, 7 / 3)):
         assert coarse_spacing_m(region_m) == pytest.approx(spacing_m)
         whole_cells(region_m, coarse_spacing_m(region_m), "spacing")  # raises where it does not divide
+
+
+def test_ctrl_c_ends_optimize_inside_the_lp_solver(tmp_path):
+    """HiGHS runs a large LP relaxation for minutes without returning to Python, where KeyboardInterrupt
+    would wait for it (the LP below takes about 4 min on the project's VM); ``python -m aiotlib``
+    ends within its grace period after SIGINT, with status 130, one line and no file."""
+    import signal
+
+    out = tmp_path / "never.json"
+    proc = subprocess.Popen([sys.executable, "-m", "aiotlib", "optimize", "method=lp", "scenario.region_m=40",
+                             "scenario.n_devices=320", f"output={out}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        note = proc.stderr.readline()  # printed just before the method starts
+        assert note.startswith("note: the LP relaxation may take minutes"), note
+        import time
+
+        time.sleep(1.0)  # into the relaxation (the matrix takes 0.06 s)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and stdout == ""
+    assert stderr.strip() == "interrupted", stderr
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_ctrl_c_in_python_code_is_one_line_too(cli_in_process, monkeypatch):
+    import aiotlib.experiments.optimize as optimize
+
+    def interrupted(argv):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(optimize, "run_optimize", interrupted)
+    res = cli_in_process("optimize", "method=grid")
+    assert res.returncode == 130 and res.stderr == "interrupted\n" and res.stdout == ""
