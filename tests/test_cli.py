@@ -437,6 +437,10 @@ def test_ctrl_c_ends_optimize_inside_the_lp_solver(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "aiotlib", "optimize", "method=lp", "scenario.region_m=40",
                              "scenario.n_devices=320", f"output={out}"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    import threading
+
+    guard = threading.Timer(120.0, proc.kill)  # readline has no timeout: never hang the suite
+    guard.start()
     try:
         note = proc.stderr.readline()  # printed just before the method starts
         assert note.startswith("note: the LP relaxation may take minutes"), note
@@ -446,6 +450,7 @@ def test_ctrl_c_ends_optimize_inside_the_lp_solver(tmp_path):
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
+        guard.cancel()
         proc.kill()
     assert proc.returncode == 130 and stdout == ""
     assert stderr.strip() == "interrupted", stderr
