@@ -132,26 +132,25 @@ def _evaluate(argv: list[str]) -> int:
     return 0
 
 
-def warm_up(argv: list[str]) -> bool:
-    """Run the method of ``optimize`` overrides ``argv`` once, untimed, on 4 devices in a small region
+def warm_up(cfg) -> bool:
+    """Run the method of the composed ``optimize`` config ``cfg`` once, untimed, on 4 devices in a small region
     (``WARM_UP_REGION_M``; RL and LP+RL for 4 episodes), so that the reported ``runtime_s`` holds no
     first-use cost of the process: numba loading the compiled kernels from its cache (about 0.3 s for
     the RL environment, more for decay_greedy). The runtime figure warms up the same way
     (``runtime_comparison.warm_up``, 4 devices in the scenario's region). Only ``WARM_UP_METHODS``
     have such costs. It draws from its own generator, so the reported run is the same to the bit.
 
-    Best effort: where the overrides are bad, or the small copy is refused, it does nothing and the
+    Best effort: where the config is bad, or the small copy is refused, it does nothing and the
     run itself names the problem. Returns whether it ran.
     """
     import dataclasses
 
-    from aiotlib.config import compose, method_from, profile_from, scenario_from
+    from aiotlib.config import method_from, profile_from, scenario_from
     from aiotlib.errors import require_int
     from aiotlib.methods import method_function
     from aiotlib.rng import derive_rng
 
     try:
-        cfg = compose("optimize", argv)
         scenario = scenario_from(cfg.scenario)
         profile_from(cfg.profile, scenario.region_m, sweep=False)  # what the run checks before its method
         require_int(cfg.seed, "seed", 0)
@@ -213,15 +212,14 @@ def lp_relaxation_size(scenario, lp) -> tuple[int, int, float]:
     return m, p, m * min(p, scenario.sensor.sector_area_m2 / lp.optimisation_resolution_m**2)
 
 
-def lp_notice(argv: list[str]) -> str | None:
-    """One line for stderr where the LP method (or the LP start of LP+RL) of ``optimize`` overrides
-    ``argv`` solves a relaxation that may take minutes (``LP_NOTICE_NONZEROS``, ``LP_NOTICE_COVER``),
+def lp_notice(cfg) -> str | None:
+    """One line for stderr where the LP method (or the LP start of LP+RL) of the composed ``optimize``
+    config ``cfg`` solves a relaxation that may take minutes (``LP_NOTICE_NONZEROS``, ``LP_NOTICE_COVER``),
     with the settings that make it smaller; None otherwise, or where the input is bad (the run
     itself names the problem)."""
-    from aiotlib.config import compose, method_from, scenario_from
+    from aiotlib.config import method_from, scenario_from
 
     try:
-        cfg = compose("optimize", argv)
         scenario = scenario_from(cfg.scenario)
         name = str(cfg.method.name)
         if name not in ("lp", "lp_rl"):
@@ -246,6 +244,7 @@ def lp_notice(argv: list[str]) -> str | None:
 
 
 def _optimize(argv: list[str]) -> int:
+    from aiotlib.config import compose
     from aiotlib.experiments.optimize import run_optimize
 
     if any(arg in ("-h", "--help") for arg in argv):
@@ -254,10 +253,15 @@ def _optimize(argv: list[str]) -> int:
     for arg in argv:
         if arg.startswith("-"):
             raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")
-    notice = lp_notice(argv)
-    if notice:
-        print(notice, file=sys.stderr)
-    warm_up(argv)
+    try:  # composed once for the note and the warm-up; run_optimize composes its own and names any error
+        cfg = compose("optimize", argv)
+    except ConfigError:
+        cfg = None
+    if cfg is not None:
+        notice = lp_notice(cfg)
+        if notice:
+            print(notice, file=sys.stderr)
+        warm_up(cfg)
     outcome, path = run_optimize(argv)
     print(json.dumps({
         "output": path,

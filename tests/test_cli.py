@@ -369,24 +369,34 @@ def test_warm_up_leaves_the_reported_run_unchanged(tmp_path):
 def test_warm_up_runs_only_where_a_first_run_loads_kernels(monkeypatch):
     import aiotlib.__main__ as cli
     import aiotlib.methods as methods
+    from aiotlib.config import compose
+
+    def warm_up(overrides):
+        return cli.warm_up(compose("optimize", overrides))
 
     calls = []
     monkeypatch.setattr(methods, "method_function", lambda name: lambda scenario, method, rng: calls.append(
         (name, scenario.region_m, scenario.devices, getattr(method, "episodes", None))))
-    assert not cli.warm_up(["method=grid"]) and not cli.warm_up(["method=lp"])
-    assert not cli.warm_up(["method=rl", "scenario.fov_deg=0"]) and not cli.warm_up(["method=rl", "seed=x"])
+    assert not warm_up(["method=grid"]) and not warm_up(["method=lp"])
+    assert not warm_up(["method=rl", "scenario.fov_deg=0"]) and not warm_up(["method=rl", "seed=x"])
     assert calls == []
-    assert cli.warm_up(["method=rl", "method.episodes=500"])
+    assert warm_up(["method=rl", "method.episodes=500"])
     assert calls.pop() == ("rl", cli.WARM_UP_REGION_M, 4, 4)  # small: 4 devices, 4 episodes, an 8 m region
-    assert cli.warm_up(["method=decay_greedy", "scenario.region_m=6"])
+    assert warm_up(["method=decay_greedy", "scenario.region_m=6"])
     assert calls.pop() == ("decay_greedy", 6.0, 4, None)  # a region smaller than 8 m is kept
     # a 5 m lattice does not divide 8 m: the warm-up falls back to the scenario's own region
-    assert cli.warm_up(["method=decay_greedy", "method.candidate_spacing_m=5"])
+    assert warm_up(["method=decay_greedy", "method.candidate_spacing_m=5"])
     assert calls.pop() == ("decay_greedy", 20.0, 4, None)
 
 
 def test_a_slow_lp_is_announced_with_the_settings_that_shrink_it():
-    from aiotlib.__main__ import LP_NOTICE_COVER, LP_NOTICE_NONZEROS, lp_notice
+    from aiotlib.__main__ import LP_NOTICE_COVER, LP_NOTICE_NONZEROS
+    from aiotlib.__main__ import lp_notice as notice_of
+    from aiotlib.config import compose
+
+    def lp_notice(overrides):
+        return notice_of(compose("optimize", overrides))
+
 
     assert lp_notice(["method=lp"]) is None  # the paper's 20 m region: about 91,000 non-zeros
     assert lp_notice(["method=grid", "scenario.region_m=30", "scenario.n_devices=180"]) is None
