@@ -84,8 +84,8 @@ def _evaluate(argv: list[str]) -> int:
     parser.add_argument("--resolution-m", type=float, default=None,
                         help="evaluation grid spacing h in metres (default: the file's reported resolution, else 0.05)")
     parser.add_argument("--seed", type=int, default=None,
-                        help="seed of the simulated operation (default 0; files without activity_counts, "
-                             "which are evaluated as recorded)")
+                        help="seed of the simulated operation of a file without activity_counts (default 0); a "
+                             "file with them is evaluated as recorded, and the seed is unused")
     parser.add_argument("--precision", choices=PRECISIONS, default="float64",
                         help="arithmetic of the coverage kernel: float64 (default) or float32, about twice as fast "
                              "at fine resolution, within about 1e-6 (README, Benchmarks)")
@@ -197,19 +197,19 @@ def coarse_spacing_m(region_m: float) -> float:
     return region_m / max(1, math.floor(region_m / 2.0))
 
 
-def lp_relaxation_size(scenario, lp) -> tuple[int, int, float]:
+def lp_relaxation_size(scenario, lp, checked: bool = False) -> tuple[int, int, float]:
     """``(M, P, expected non-zeros)`` of the LP relaxation (eq. 13) that LP method config ``lp`` builds
-    for ``scenario`` (a :class:`~aiotlib.config.ScenarioConfig`), as ``aiotlib.methods.lp.check_model_size``
-    counts them (candidates times the optimisation points in a sector), without building it.
-    Raises ConfigError where the lattice or the grid does not divide the region."""
-    from aiotlib.config import check_candidate_spacing
-    from aiotlib.methods.lp import default_orientation_step_deg
-    from aiotlib.model.geometry import orientation_set, whole_cells
+    for ``scenario`` (a :class:`~aiotlib.config.ScenarioConfig`): ``aiotlib.methods.lp.relaxation_size``,
+    the count ``check_model_size`` refuses by, at the config's orientation step. Raises ConfigError
+    where the lattice or the grid does not divide the region, and with ``checked`` where
+    ``check_model_size`` would refuse the model."""
+    from aiotlib.methods.lp import check_model_size, default_orientation_step_deg, relaxation_size
 
     step = default_orientation_step_deg(scenario.fov_deg) if lp.orientation_step_deg is None else lp.orientation_step_deg
-    m = check_candidate_spacing(scenario.region_m, lp.candidate_spacing_m) ** 2 * orientation_set(scenario.fov_deg, step).size
-    p = whole_cells(scenario.region_m, lp.optimisation_resolution_m, "resolution_m") ** 2
-    return m, p, m * min(p, scenario.sensor.sector_area_m2 / lp.optimisation_resolution_m**2)
+    if checked:
+        check_model_size(scenario, lp.candidate_spacing_m, step, lp.optimisation_resolution_m)
+    _, m, p, nonzeros = relaxation_size(scenario, lp.candidate_spacing_m, step, lp.optimisation_resolution_m)
+    return m, p, nonzeros
 
 
 def lp_notice(cfg) -> str | None:
@@ -226,7 +226,7 @@ def lp_notice(cfg) -> str | None:
             return None
         prefix = "method." if name == "lp" else "method.init."
         lp = method_from(cfg.method if name == "lp" else cfg.method.init, scenario.region_m)
-        m, p, nonzeros = lp_relaxation_size(scenario, lp)
+        m, p, nonzeros = lp_relaxation_size(scenario, lp, checked=True)  # a refused model: the run says why
     except ConfigError:
         return None
     area = scenario.sensor.sector_area_m2

@@ -298,6 +298,10 @@ class DecayGreedyMethodConfig:
 
 
 DEVICES = ("cpu", "auto")
+#: What an RL step scores (``method.reward_step``): ``window``, our reading of eq. (11) per event
+#: window with EffCov(w) and gamma per window; ``tti``, eq. (11) as the paper writes it, per TTI with
+#: Cov(t) of eq. (9) and gamma per TTI (README "RL and LP+RL").
+REWARD_STEPS = ("window", "tti")
 
 
 @dataclass
@@ -308,6 +312,7 @@ class RLMethodConfig:
     init: Any = MISSING
     mu: float = MISSING
     gamma: float = MISSING
+    reward_step: str = MISSING
     episodes: int = MISSING
     batch_episodes: int = MISSING
     early_stop: bool = MISSING
@@ -332,6 +337,8 @@ class RLMethodConfig:
         _require(self.name in ("rl", "lp_rl"), f"method.name={self.name!r} must be rl or lp_rl for this schema")
         _require(_finite(self.mu) and self.mu > 0, f"method.mu={self.mu} must be > 0 (eq. 11)")
         _require(_finite(self.gamma) and 0 < self.gamma <= 1, f"method.gamma={self.gamma} is outside the allowed range (0, 1]")
+        _require(self.reward_step in REWARD_STEPS,
+                 f"method.reward_step={self.reward_step!r} must be one of {list(REWARD_STEPS)}")
         _require(self.episodes >= 1, f"method.episodes={self.episodes} must be >= 1")
         _require(self.batch_episodes >= 2, f"method.batch_episodes={self.batch_episodes} must be >= 2 (baseline)")
         _require(_finite(self.learning_rate) and self.learning_rate > 0, f"method.learning_rate={self.learning_rate} must be > 0")
@@ -505,17 +512,56 @@ def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
     from hydra.errors import HydraException
 
     overrides = list(overrides or [])
+    check_additions(config_name, overrides)
     try:
-        return _hydra_compose(config_name, overrides)
+        cfg = _hydra_compose(config_name, overrides)
+        OmegaConf.to_container(cfg, resolve=True)  # an interpolation that fails (${oc.env:UNSET}) fails here
     except (HydraException, OmegaConfBaseException) as exc:
         message = hydra_error_message(exc)
-        key = getattr(exc.__cause__, "full_key", None)
+        key = getattr(exc.__cause__, "full_key", None) or getattr(exc, "full_key", None)
         if "is not in struct" in str(exc.__cause__) and key:  # a typo in a key: list the real ones
             keys = _keys_beside(config_name, overrides, key)
             if keys is not None:
                 parent = key.rsplit(".", 1)[0] if "." in key else f"the {config_name} config"
                 message = f"{key} is not a key of {parent}; its keys: {', '.join(keys)}"
+        elif key and not message.startswith(str(key)):
+            message = f"{key}: {message}"
         raise ConfigError(message) from None
+    except ValueError as exc:  # Hydra's "Config group override must be a string or a list. Got int" (method=5)
+        raise ConfigError(f"{exc} (a config group such as method= names one of its files, e.g. method=lp)") from None
+    return cfg
+
+
+#: Config maps whose keys are open (a profile's name, a method's): ``+...densities_for_profile.mine=[...]``
+#: adds an entry; everywhere else the keys are fixed, and ``+`` adding one is a typo.
+OPEN_MAPS = frozenset({"densities_for_profile", "method_overrides", "figures_dir_of_profile"})
+
+
+def check_additions(config_name: str, overrides: list[str]) -> None:
+    """Refuse ``+key=...`` / ``++key=...`` adding a key the config does not have (``+seedd=3`` or
+    ``+figure_configs.min_density.targetz=[0.5]`` would pass silently, change nothing but the
+    results' key, and start a recompute), except inside ``OPEN_MAPS``; and ``~key`` removing a
+    top-level key the config has (it needs them all). Schemas check the rest."""
+    edits = [(o.split("=", 1)[0], o) for o in overrides if o.startswith(("+", "~"))]
+    if not edits:
+        return
+    base = _hydra_compose(config_name, [])
+    for name, override in edits:
+        key = name.lstrip("+~")
+        parent, _, leaf = key.rpartition(".")
+        if name.startswith("~"):
+            if not parent and key in base:
+                raise ConfigError(f"{override} removes {key}, which the {config_name} config needs; set it instead ({key}=...)")
+            continue
+        if OPEN_MAPS & set(key.split(".")[:-1]) or OmegaConf.select(base, key, default=_ABSENT) is not _ABSENT:
+            continue
+        node = OmegaConf.select(base, parent, default=None) if parent else base
+        if isinstance(node, DictConfig):
+            where = parent or f"the {config_name} config"
+            raise ConfigError(f"{key} is not a key of {where}; its keys: {', '.join(sorted(map(str, node.keys())))}")
+
+
+_ABSENT = object()
 
 
 def _keys_beside(config_name: str, overrides: list[str], key: str) -> list[str] | None:
@@ -537,7 +583,8 @@ def _keys_beside(config_name: str, overrides: list[str], key: str) -> list[str] 
 def hydra_error_message(exc: BaseException) -> str:
     """One line from a Hydra/OmegaConf error: its first line, the cause's where that says more, and
     the available options of a config group (``method=nope``)."""
-    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    lines = [line.strip() for line in str(exc).splitlines()
+             if line.strip() and not line.strip().startswith(("full_key:", "object_type="))]  # OmegaConf's context
     message = lines[0] if lines else type(exc).__name__
     if len(lines) > 1 and not lines[1].startswith(("See ", "Available options", "Config search path")):
         message += f": {lines[1]}"  # e.g. the parser's "missing EQUAL at '<EOF>'"

@@ -68,5 +68,22 @@ def check_memory(need_bytes: float, what: str, advice: str, budget_bytes: int | 
     if budget_bytes is None:
         budget_bytes = physical_memory_bytes() // 2
     if need_bytes > budget_bytes:
-        raise ConfigError(f"{what} and needs {need_bytes / 2**30:.1f} GiB, more than the {budget_bytes / 2**30:.1f} GiB "
+        raise ConfigError(f"{what} and needs {gib_text(need_bytes)}, more than the {budget_bytes / 2**30:.1f} GiB "
                           f"allowed on this machine; {advice}")
+
+
+def count_text(n: int) -> str:
+    """A count for a message: ``"1,600"``; from 10^15 on ``"4e+302"`` (a tiny grid spacing's points)."""
+    return f"{n:,}" if n < 10**15 else f"{n:.3g}" if n < 1e300 else "more than 1e300"
+
+
+def gib_text(n_bytes: float) -> str:
+    """``n_bytes`` in GiB for a message: ``"3.2 GiB"``, ``"4.1e+12 GiB"``, or beyond a float's range
+    (a Python int from a tiny grid spacing, or inf) ``"more than 1e300 GiB"``."""
+    try:
+        gib = float(n_bytes) / 2**30
+    except OverflowError:
+        gib = float("inf")
+    if gib < 1e6:
+        return f"{gib:.1f} GiB"
+    return f"{gib:.2g} GiB" if gib < 1e300 else "more than 1e300 GiB"

@@ -205,14 +205,82 @@ def test_nan_and_broken_json(tmp_path):
         ("sed=0", "sed is not a key of the optimize config; its keys: method, output, profile, scenario, seed"),
         ("scenario.fov_deg", "Error parsing override 'scenario.fov_deg': missing EQUAL"),
         ("scenario.fov_deg=wide", "scenario.fov_deg"),
+        # top-level edits with + and ~, and what Hydra refuses with a ValueError or at resolution
+        ("+seedd=3", "seedd is not a key of the optimize config; its keys: method, output, profile, scenario, seed"),
+        ("++outptu=y.json", "outptu is not a key of the optimize config"),
+        ("~seed", "~seed removes seed, which the optimize config needs"),
+        ("~scenario", "~scenario removes scenario, which the optimize config needs"),
+        ("method=5", "Config group override must be a string or a list. Got int (a config group such as method="),
+        ("method=null", "Got NoneType"),
+        ("seed=${oc.env:AIOT_SURELY_UNSET}", "seed: KeyError raised while resolving interpolation"),
+        # absurdly fine grids: a named error with a readable size, never an OverflowError or ZeroDivisionError
+        ("profile.resolution_m=1e-300", "profile.resolution_m=1e-300 gives more than 1e300 evaluation points and "
+                                        "needs more than 1e300 GiB"),
+        ("method=lp method.optimisation_resolution_m=1e-200", "the coverage matrix of 4800 candidates at "
+                                                             "method.optimisation_resolution_m=1e-200"),
+        ("method=rl method.training_resolution_m=1e-300", "method.training_resolution_m=1e-300 gives more than 1e300"),
     ],
 )
 def test_optimize_rejects_bad_config(tmp_path, override, needle, cli_in_process):
-    res = cli_in_process("optimize", override, f"output={tmp_path / 'x.json'}")
+    res = cli_in_process("optimize", *override.split(" "), f"output={tmp_path / 'x.json'}")
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], res.stderr
     assert not (tmp_path / "x.json").exists()
+
+
+def test_output_never_replaces_a_device_or_fifo_and_writes_through_a_link(tmp_path, cli_in_process):
+    """A rename over the target would turn /dev/null (for every user, as root) or a FIFO into a plain
+    file: both are refused before any work; a symbolic link stays a link and its target is written."""
+    from aiotlib.model.deployment import atomic_write_bytes
+
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    for target in (os.devnull, str(fifo)):
+        res = cli_in_process("optimize", "scenario.n_devices=4", f"output={target}")
+        assert res.returncode == 2 and res.stderr.strip().splitlines() == [
+            f"error: output={target!r} exists and is not a regular file (a device, a FIFO or a socket); writing it "
+            f"atomically would replace it, so give a file name"], res.stderr
+        with pytest.raises(ConfigError, match="not a regular file"):
+            atomic_write_bytes(target, b"{}")
+    assert Path(os.devnull).is_char_device() and fifo.is_fifo()
+    real = tmp_path / "sub" / "real.json"
+    real.parent.mkdir()
+    link = tmp_path / "link.json"
+    link.symlink_to(real)  # dangling until written
+    res = cli_in_process("optimize", "scenario.n_devices=4", f"output={link}", "profile.resolution_m=0.5")
+    assert res.returncode == 0, res.stderr
+    assert link.is_symlink() and load_deployment(real).n_devices == 4
+    assert not list(tmp_path.glob(".*.tmp")) and not list(real.parent.glob(".*.tmp"))
+
+
+def test_deployment_files_refuse_what_they_cannot_mean(tmp_path):
+    from aiotlib.config import MAX_HORIZON_TTI, MAX_WINDOW_TTI
+
+    for extra, needle in [
+        ({"window_tti": MAX_WINDOW_TTI + 1}, "window_tti=1e+07 is more than the 1e+07 TTIs"),
+        ({"horizon_tti": MAX_HORIZON_TTI * 10}, "horizon_tti=1e+10 is more than the 1e+09 TTIs"),
+    ]:
+        with pytest.raises(ConfigError, match=needle.replace("+", "\\+")):
+            deployment_from_dict(small_file(**extra))
+    data = small_file()
+    data["devices"][0]["orientation_deg"] = 1e300  # 1e300 mod 360 is rounding noise
+    with pytest.raises(ConfigError, match=r"devices\[0\].orientation_deg=1e\+300 is outside \[-360, 360\]"):
+        deployment_from_dict(data)
+    data["devices"][0]["orientation_deg"] = -360.0
+    assert deployment_from_dict(data).orientation_deg[0] == -360.0
+    with pytest.raises(ConfigError, match="/dev/zero is not a regular file"):
+        load_deployment("/dev/zero")  # read to its end, it would never end
+    with pytest.raises(ConfigError, match=f"deployment file {tmp_path} is not a regular file"):
+        load_deployment(tmp_path)
+
+
+def test_messages_give_readable_sizes():
+    from aiotlib.errors import count_text, gib_text
+
+    assert gib_text(3 * 2**30) == "3.0 GiB" and gib_text(4e18 * 2**30) == "4e+18 GiB"
+    assert gib_text(10**400) == "more than 1e300 GiB" and gib_text(float("inf")) == "more than 1e300 GiB"
+    assert count_text(1600) == "1,600" and count_text(4 * 10**20) == "4e+20" and count_text(10**400) == "more than 1e300"
 
 
 def test_density_sets_device_count(tmp_path):

@@ -190,6 +190,10 @@ def test_mu_sensitivity_tables_and_mu_reaches_the_method(tiny):
     ("min_density", "+figure_configs.min_density.densities_for_profile.tiny=[-1]",
      "figure_configs.min_density.densities_for_profile.tiny"),
     ("min_density", "figure_configs.min_density.t_ev_s=[0.0005]", "scenario.t_ev_s"),
+    # a key added with + that the figure does not have: a typo, which would only start a recompute
+    ("min_density", "+figure_configs.min_density.targetz=[0.5]",
+     "figure_configs.min_density.targetz is not a key of figure_configs.min_density; its keys: densities_for_profile"),
+    ("min_density", "++profile.mc_runz=2", "profile.mc_runz is not a key of profile"),
     ("mu_sensitivity", "figure_configs.mu_sensitivity.mu=[1.0,-2.0]", r"figure_configs.mu_sensitivity.mu.*> 0"),
     ("mu_sensitivity", "figure_configs.mu_sensitivity.mu=[0.0]", "figure_configs.mu_sensitivity.mu"),
     ("mu_sensitivity", "figure_configs.mu_sensitivity.methods=[grid]", "figure_configs.mu_sensitivity.methods"),

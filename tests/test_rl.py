@@ -218,6 +218,63 @@ def test_run_episodes_scores_eq_10_on_the_moved_devices():
     assert mean_cov[1:].min() > 0
 
 
+def test_run_episodes_tti_reward_is_eq_11_as_written():
+    """``reward_step: tti``, written out: delta_j(t) replayed from the same generator state (whose
+    window sums are the window reading's counts, draw for draw), Cov(t) of eq. (9) from the tiled
+    kernel on one-TTI windows, and sum_t gamma^t [(1 - mean_j delta_j(t)) + mu Cov(t)]; the
+    reported coverage is still the episode's mean EffCov over its aligned windows."""
+    from aiotlib.methods.rl import FootprintBank, run_episodes, starting_deployment
+    from aiotlib.model.coverage import Layout, evaluate_counts, instantaneous_coverage
+    from aiotlib.model.energy import simulate_periodic_counts
+    from aiotlib.model.operation import draw_phases
+
+    scenario, method = tiny("rl", "method.gamma=0.999", "method.reward_step=tti", "scenario.f_max=0.2")
+    start, _ = starting_deployment(scenario, method, derive_rng(0, "bank"))
+    space = action_space(scenario, method)
+    grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
+    bank = FootprintBank(start, space, scenario, grid)
+    g = np.random.default_rng(6)
+    b, n = 5, start.n_devices
+    moves = g.integers(0, len(space.offsets_m), size=(b, n))
+    orients = g.integers(0, len(space.orientations_deg), size=(b, n))
+    levels = g.integers(1, len(space.duty_levels), size=(b, n))
+    levels[0] = 0  # all devices off in episode 0
+    returns, mean_cov = run_episodes(bank, moves, orients, levels, scenario, method, np.random.default_rng(9))
+
+    horizon, w = int(round(method.training_horizon_s / scenario.tti_s)), scenario.window_tti
+    replay = np.random.default_rng(9)
+    phases = draw_phases(b * n, method.phase, replay)
+    duty = space.duty_levels[levels].ravel()
+    sensed = simulate_periodic_counts(duty, phases, horizon, 1, scenario.energy, replay, method.t_on_tti).reshape(b, n, -1)
+    assert sensed.shape[2] == horizon == 500 and set(np.unique(sensed)) <= {0, 1}
+    again = np.random.default_rng(9)
+    windows = simulate_periodic_counts(duty, draw_phases(b * n, method.phase, again), horizon, w, scenario.energy, again,
+                                       method.t_on_tti).reshape(b, n, -1)
+    np.testing.assert_array_equal(sensed.reshape(b, n, -1, w).sum(axis=3), windows)  # the same draws, per TTI
+    for e in range(1, b):
+        layout = Layout(np.minimum(np.maximum(start.x_m + space.offsets_m[moves[e], 0], 0.0), scenario.region_m),
+                        np.minimum(np.maximum(start.y_m + space.offsets_m[moves[e], 1], 0.0), scenario.region_m),
+                        space.orientations_deg[orients[e]], scenario.sensor)
+        cov_t = instantaneous_coverage(layout, sensed[e].T, grid)
+        assert cov_t.max() > 0 and cov_t.mean() < evaluate_counts(layout, windows[e], grid).mean_effective_coverage
+        expected = np.sum(method.gamma ** np.arange(horizon) * ((1.0 - sensed[e].mean(axis=0)) + method.mu * cov_t))
+        assert returns[e] == pytest.approx(expected, rel=1e-12)
+        assert mean_cov[e] == pytest.approx(evaluate_counts(layout, windows[e], grid).mean_effective_coverage, rel=1e-12)
+    assert mean_cov[0] == 0.0 and returns[0] == pytest.approx((1 - 0.999 ** horizon) / (1 - 0.999), rel=1e-13)
+
+
+def test_reward_step_is_checked():
+    from aiotlib.errors import ConfigError
+    from aiotlib.methods.rl import check_training_horizon
+
+    with pytest.raises(ConfigError, match="method.reward_step='ttis' must be one of"):
+        tiny("rl", "method.reward_step=ttis")
+    scenario, method = tiny("rl", "method.reward_step=tti", "method.training_horizon_s=100000")
+    with pytest.raises(ConfigError, match="method.reward_step='tti' keeps delta_j.t. of 16 episodes x 4 devices"):
+        check_training_horizon(scenario, method)
+    check_training_horizon(*tiny("rl", "method.training_horizon_s=100000"))  # the window reading keeps no such array
+
+
 def test_plateaued_is_eq_16_on_the_latest_window():
     """The online form of eq. (16) (``early_stop``): no verdict before final_window + patience
     episodes; then the last ``patience`` smoothed returns must lie within ``tolerance`` of the mean

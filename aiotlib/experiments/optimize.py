@@ -20,7 +20,7 @@ from aiotlib.model.coverage import (
     footprints,
     pack_footprints,
 )
-from aiotlib.model.deployment import Deployment, save_deployment
+from aiotlib.model.deployment import Deployment, save_deployment, write_target
 from aiotlib.model.operation import simulate_counts
 from aiotlib.rng import derive_rng
 
@@ -93,6 +93,10 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
     out_path = Path(output)  # relative to the working directory, as the file is written
     if out_path.is_dir():
         raise ConfigError(f"output={output!r} is a folder; give a file name, e.g. output={output.rstrip('/')}/deployment.json")
+    try:  # a symbolic link: its target is written (and must be writable); /dev/null or a FIFO: refused
+        out_path = write_target(out_path)
+    except ConfigError as exc:
+        raise ConfigError(f"output={exc}") from None
     if not out_path.parent.is_dir():
         what = "is not a folder" if out_path.parent.exists() else "does not exist"
         raise ConfigError(f"output={output!r}: {out_path.parent} {what}")

@@ -43,7 +43,7 @@ from aiotlib.config import LPMethodConfig, ScenarioConfig, check_candidate_spaci
 from aiotlib.errors import ConfigError, SolverError, check_memory
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.coverage import device_boxes
-from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, orientation_set
+from aiotlib.model.geometry import EvaluationGrid, Sensor, in_sector, orientation_set, whole_cells
 
 # ----------------------------------------------------------------------------------------------
 # 1-2. Candidates and the sparse coverage matrix
@@ -414,19 +414,30 @@ class LPResult:
 MAX_POSITIONS = 10**6
 
 
+def relaxation_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float,
+                    resolution_m: float) -> tuple[int, int, int, float]:
+    """``(positions, candidates M, points P, expected non-zeros)`` of ``a_{i,m}`` and so of the LP
+    relaxation of eq. (13), without building it: the non-zeros are M times the optimisation-grid
+    points in a sector (at most P). Raises ConfigError where the lattice or the grid does not
+    divide the region."""
+    n_side = check_candidate_spacing(scenario.region_m, spacing_m)
+    m = n_side**2 * orientation_set(scenario.fov_deg, float(step_deg)).size
+    cells = whole_cells(scenario.region_m, resolution_m, "method.optimisation_resolution_m")
+    per_sector = scenario.sensor.sector_area_m2 / resolution_m / resolution_m  # inf for an absurdly fine grid
+    return n_side**2, m, cells**2, float(m) * min(float(cells) * float(cells), per_sector)
+
+
 def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float, resolution_m: float) -> None:
     """Refuse, naming the setting, a candidate lattice or coverage matrix that would not fit:
-    at most ``MAX_POSITIONS`` positions, and the matrix's expected non-zeros (candidates times the
-    optimisation-grid points in a sector, about 32 bytes each through the LP) within half the memory."""
-    n_side = check_candidate_spacing(scenario.region_m, spacing_m)
-    if n_side**2 > MAX_POSITIONS:
-        raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {n_side**2:.3g} candidate "
+    at most ``MAX_POSITIONS`` positions, and the matrix's expected non-zeros
+    (:func:`relaxation_size`, about 32 bytes each through the LP) within half the memory."""
+    positions, m, _, nonzeros = relaxation_size(scenario, spacing_m, step_deg, resolution_m)
+    if positions > MAX_POSITIONS:
+        raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {positions:.3g} candidate "
                           f"positions; at most {MAX_POSITIONS:.0e}")
-    n_orient = orientation_set(scenario.fov_deg, float(step_deg)).size
-    per_sector = scenario.sensor.sector_area_m2 / resolution_m**2
-    check_memory(32.0 * n_side**2 * n_orient * per_sector,
-                 f"method.optimisation_resolution_m={resolution_m} with {n_side**2 * n_orient} candidates: the "
-                 f"coverage matrix", "use a coarser resolution or fewer candidates")
+    check_memory(32.0 * nonzeros,
+                 f"the coverage matrix of {m} candidates at method.optimisation_resolution_m={resolution_m} has "
+                 f"about {nonzeros:.3g} non-zeros", "use a coarser resolution or fewer candidates")
 
 
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:

@@ -13,9 +13,12 @@ One readable file, top to bottom (cleanrl style):
 * **Environment.** An episode samples one configuration, operates it for ``training_horizon_s``
   with the paper's model (static pattern at the sampled duty cycles, random phases, Bernoulli
   harvests, batteries from empty, no sensing without energy) and scores each event window ``w``
-  with eq. (11) on the coarse training grid: ``r_w = (1 - mean_j n_j(w) / W) + mu EffCov(w)``, the
-  energy term being the mean fraction of TTIs devices spent asleep. The return is
-  ``G = sum_w gamma^w r_w`` (eq. 12).
+  with our reading of eq. (11) on the coarse training grid (``reward_step: window``, the default):
+  ``r_w = (1 - mean_j n_j(w) / W) + mu EffCov(w)``, the energy term being the mean fraction of TTIs
+  devices spent asleep, and the return ``G = sum_w gamma^w r_w`` (eq. 12). ``reward_step: tti``
+  scores eq. (11) as the paper writes it, per TTI, ``r(t) = (1 - mean_j delta_j(t)) + mu Cov(t)``
+  with the instantaneous coverage of eq. (9), and ``G = sum_t gamma^t r(t)``: the same energy term,
+  but a coverage term about 50 times smaller than EffCov at the paper's scenarios (README).
 * **Learning.** ``batch_episodes`` episodes per step are simulated at once (one vectorised
   energy simulation of all their devices); REINFORCE with the batch-mean return as baseline:
   loss ``= -mean_b (G_b - mean G) sum log pi(a_b)``, gradients by autograd, ``torch.optim.Adam``.
@@ -35,7 +38,7 @@ import numpy as np
 import torch
 
 from aiotlib.config import RLMethodConfig, ScenarioConfig, evaluation_grid, method_from
-from aiotlib.errors import ConfigError
+from aiotlib.errors import ConfigError, check_memory
 from aiotlib.model.coverage import product_factors, sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.energy import simulate_periodic_counts
@@ -194,15 +197,23 @@ def run_episodes(
     w = scenario.window_tti
     f = bank.space.duty_levels[levels]
     phases = draw_phases(b * n, method.phase, rng)
-    counts = simulate_periodic_counts(f.ravel(), phases, horizon, w, scenario.energy, rng, method.t_on_tti)
-    counts = counts.reshape(b, n, -1)  # (B, N, K)
+    step = 1 if method.reward_step == "tti" else w  # the TTIs one reward step spans
+    counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, scenario.energy, rng, method.t_on_tti)
+    counts = counts.reshape(b, n, -1)  # (B, N, K) windows, or (B, N, T) delta_j(t) per TTI
     slots = bank.slots(moves, orients)
-    eff = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, bank.miss, bank.inverse, bank.deepest,
-                                  counts, bank.grid.n_points)  # (B, K)
-    energy_term = 1.0 - counts.mean(axis=1) / w  # eq. (11), first term, per window: (B, K)
+
+    def coverage(c: np.ndarray) -> np.ndarray:  # EffCov of each column of counts; Cov(t) for one-TTI columns
+        return batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, bank.miss, bank.inverse,
+                                       bank.deepest, c, bank.grid.n_points)
+
+    cov = coverage(counts)  # (B, K) EffCov(w), or (B, T) Cov(t) of eq. (9)
+    energy_term = 1.0 - counts.mean(axis=1) / step  # eq. (11), first term, per step: (B, K) or (B, T)
     discount = method.gamma ** np.arange(counts.shape[2])
-    returns = ((energy_term + method.mu * eff) * discount).sum(axis=1)
-    return returns, eff.mean(axis=1)
+    returns = ((energy_term + method.mu * cov) * discount).sum(axis=1)
+    if step == 1:  # report the episode's EffCov all the same: its aligned windows of delta_j(t)
+        k = horizon // w
+        cov = coverage(np.ascontiguousarray(counts[:, :, :k * w].reshape(b, n, k, w).sum(axis=3)))
+    return returns, cov.mean(axis=1)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -264,6 +275,11 @@ def check_training_horizon(scenario: ScenarioConfig, method: RLMethodConfig) -> 
     if round(ratio) < scenario.window_tti:
         raise ConfigError(f"method.training_horizon_s={method.training_horizon_s} is shorter than one event window "
                           f"(scenario.t_ev_s={scenario.t_ev_s}): an episode would score nothing")
+    if method.reward_step == "tti":  # delta_j(t) of a batch, (B, N, T) int64, and a window-summed copy
+        check_memory(2 * 8 * method.batch_episodes * scenario.devices * round(ratio),
+                     f"method.reward_step='tti' keeps delta_j(t) of {method.batch_episodes} episodes x "
+                     f"{scenario.devices} devices x {round(ratio):,} TTIs",
+                     "use a shorter method.training_horizon_s, fewer method.batch_episodes or reward_step=window")
 
 
 def import_torch_lazy_modules() -> None:

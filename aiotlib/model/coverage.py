@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aiotlib.errors import ConfigError, check_memory, require_instance, require_vector
+from aiotlib.errors import ConfigError, check_memory, count_text, require_instance, require_vector
 from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance
 from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
 
@@ -155,7 +155,7 @@ def check_grid_memory(grid: EvaluationGrid, budget_bytes: int | None = None, nam
     The kernels need at least two float64 arrays of P points (the accumulator of one window and a
     temporary); anything beyond half of the physical memory is refused up front.
     """
-    check_memory(2 * 8 * grid.n_points, f"{name}={grid.resolution_m!r} gives {grid.n_points:,} evaluation points",
+    check_memory(2 * 8 * grid.n_points, f"{name}={grid.resolution_m!r} gives {count_text(grid.n_points)} evaluation points",
                  f"use a coarser {name}", budget_bytes)
 
 

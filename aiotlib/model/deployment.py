@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from aiotlib.errors import ConfigError
+from aiotlib.errors import ConfigError, check_memory
 from aiotlib.model.coverage import Layout
 from aiotlib.model.energy import EnergyModel
 from aiotlib.model.geometry import Sensor
@@ -179,9 +179,13 @@ def deployment_from_dict(data: Any) -> Deployment:
         raise ConfigError(f"region_m must be a positive square [L, L], got {region!r}")
     s = _keys(data["sensor"], "sensor", SENSOR_KEYS)
     sensor = Sensor(*(_number(s[k], f"sensor.{k}") for k in SENSOR_KEYS))
+    from aiotlib.config import MAX_HORIZON_TTI, MAX_WINDOW_TTI
+
     window = _number(data["window_tti"], "window_tti", integer=True)
     if window < 1:
         raise ConfigError(f"window_tti={int(window)} must be >= 1")
+    if window > MAX_WINDOW_TTI:
+        raise ConfigError(f"window_tti={window:.6g} is more than the {MAX_WINDOW_TTI:.0e} TTIs this library handles")
     devices = data["devices"]
     if not isinstance(devices, list) or not devices:
         raise ConfigError("devices must be a non-empty list of {x_m, y_m, orientation_deg, duty_cycle}")
@@ -195,6 +199,8 @@ def deployment_from_dict(data: Any) -> Deployment:
             raise ConfigError(f"devices[{j}] at ({x}, {y}) is outside the region [0, {lx}] x [0, {ly}]")
         if not 0.0 <= d <= 1.0:
             raise ConfigError(f"devices[{j}].duty_cycle={d} is outside [0, 1]")
+        if not -360.0 <= cols["orientation_deg"][-1] <= 360.0:  # 1e300 mod 360 would be rounding noise
+            raise ConfigError(f"devices[{j}].orientation_deg={cols['orientation_deg'][-1]} is outside [-360, 360]")
     n = len(devices)
     energy = None
     if "energy" in data:
@@ -243,6 +249,8 @@ def deployment_from_dict(data: Any) -> Deployment:
     horizon = None
     if "horizon_tti" in data:
         horizon = int(_number(data["horizon_tti"], "horizon_tti", integer=True))
+        if horizon > MAX_HORIZON_TTI:
+            raise ConfigError(f"horizon_tti={horizon:.6g} is more than the {MAX_HORIZON_TTI:.0e} TTIs this library handles")
         if horizon < window:
             raise ConfigError(f"horizon_tti={horizon} is shorter than one window (window_tti={int(window)})")
         if counts is not None and counts.shape[1] != horizon // window:
@@ -284,6 +292,11 @@ def deployment_from_dict(data: Any) -> Deployment:
 def load_deployment(path: str | os.PathLike[str]) -> Deployment:
     """Read and validate a deployment file; errors name the file and the field."""
     p = Path(path)
+    if p.exists() and not p.is_file():  # a folder, /dev/zero, a FIFO: nothing to read to its end
+        raise ConfigError(f"deployment file {p} is not a regular file")
+    if p.is_file():  # json holds a file's text as Python objects: about 16 bytes per character at most
+        check_memory(16 * p.stat().st_size, f"deployment file {p} has {p.stat().st_size:,} bytes",
+                     "a deployment file holds N devices and N x K activity counts")
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
@@ -332,10 +345,26 @@ def _umask() -> int:
     return mask
 
 
+def write_target(path: str | os.PathLike[str]) -> Path:
+    """The file an atomic write of ``path`` creates or replaces: ``path``, or the file a symbolic link
+    there points to (the link stays a link). Raises ConfigError for a folder, or for an existing
+    file that is not a regular one (``/dev/null``, a FIFO, a socket), which a rename would replace."""
+    p = Path(path)
+    if p.is_symlink():
+        p = Path(os.path.realpath(p))
+    if p.is_dir():
+        raise ConfigError(f"{os.fspath(path)!r} is a folder; give a file name")
+    if p.exists() and not p.is_file():
+        raise ConfigError(f"{os.fspath(path)!r} exists and is not a regular file (a device, a FIFO or a socket); "
+                          f"writing it atomically would replace it, so give a file name")
+    return p
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename), with the
-    permissions ``open`` would give a new file (``0666`` less the umask)."""
-    p = Path(path)
+    permissions ``open`` would give a new file (``0666`` less the umask); through a symbolic link, to
+    the file it points to, and never over a device or FIFO (:func:`write_target`)."""
+    p = write_target(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:

@@ -139,7 +139,7 @@ def draw_harvest_times(energy: EnergyModel, n_tti: int, n_devices: int, rng: np.
                        block: int | None = None) -> np.ndarray:
     """The TTIs in which each device harvests, ascending per device, padded with the sentinel ``T``.
 
-    Independent Bernoulli(lambda) harvests in every TTI (eq. 5) are drawn as their inter-arrival
+    Independent Bernoulli(lambda) harvests in every TTI (Sec. II-B) are drawn as their inter-arrival
     times, ``Geometric(lambda)`` (the same law, about ``lambda T`` draws per device instead of
     ``T``): device j's k-th harvest is in TTI ``g_1 + ... + g_k - 1``. The draws fill an
     ``(N, M)`` block (``M = block``, by default the mean count plus 8 standard deviations), then

@@ -1,7 +1,10 @@
 # Shared settings of the RL method and the LP+RL hybrid (paper Secs. IV-B, IV-D). The paper gives
 # the algorithm, not these numbers; each is ours (README "RL and LP+RL").
 mu: 1.0                      # reward weight of coverage, eq. (11)
-gamma: 0.99                  # discount over the event windows of an episode, eq. (12)
+gamma: 0.99                  # discount per step of reward_step, eq. (12)
+reward_step: window          # window: r_w = (1 - mean_j n_j(w)/W) + mu EffCov(w) per event window, gamma per window (our
+                             # reading, the figures' metric); tti: eq. (11) as written, r(t) = (1 - mean_j delta_j(t))
+                             # + mu Cov(t) per TTI, gamma per TTI (Cov(t) is about 1/50 of EffCov: README "RL and LP+RL")
 episodes: 960                # at most this many episodes (early_stop may end sooner)
 batch_episodes: 16           # episodes simulated together per gradient step (baseline = their mean return)
 early_stop: false            # true: stop once eq. (16) holds on the latest final_window; with 1 % it fires at once (README)
