@@ -60,6 +60,7 @@ def test_driver_executes_notebook_and_writes_figures(tmp_path, tiny_results, cap
     assert "| grid |" in runtime and "| lp |" in runtime and "1.845" in runtime
     table_iii = (fig_dir / "table_III.md").read_text()
     assert "0.5 m (profile tiny)" in table_iii and "| r_max | 3 m |" in table_iii  # from the resolved config
+    assert "| t_ev | 1 s (min_density: 1 s, 100 ms, 10 ms) |" in table_iii  # the swept windows too
     for name in ("table_I", "table_II", "table_III"):
         tex = (fig_dir / f"{name}.tex").read_text()
         assert tex.count(r"\\") >= 3 and "°" not in tex and "µ" not in tex and "λ" not in tex
@@ -320,3 +321,20 @@ def test_the_driver_notes_large_lp_relaxations_before_it_computes(monkeypatch, c
     with pytest.raises(Stop):
         run(["figures=[runtime_comparison]", "tables=[]", "scenario.region_m=40"], execute_notebooks=False)
     assert capsys.readouterr().err.startswith("note: LP relaxations of up to about 362,000 non-zeros in runtime_comparison")
+
+
+def test_bare_figure_and_table_names_are_lists_and_ctrl_c_is_one_line(monkeypatch, capsys):
+    """``figures=min_density`` named the letters m, i, n, ... as figures; Ctrl-C printed a traceback."""
+    from aiotlib.experiments import run_figures
+
+    assert run_figures.bracket_lists(["figures=min_density", "tables=claims", "figures=[a]", "+tables=a,b", "x=y"]) == [
+        "figures=[min_density]", "tables=[claims]", "figures=[a]", "+tables=[a,b]", "x=y"]
+    assert run_figures.main(["profile=tiny", "figures=no_such", "tables=[]"]) == 2
+    assert "figures=['no_such'] not known" in capsys.readouterr().err
+
+    def interrupted(argv, execute_notebooks=True):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_figures, "run", interrupted)
+    assert run_figures.main(["profile=tiny"]) == 130
+    assert capsys.readouterr().err == "interrupted\n"

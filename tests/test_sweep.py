@@ -268,3 +268,45 @@ def test_a_killed_job_records_only_the_parts_it_saved(tmp_path, monkeypatch):
     records = [json.loads(line) for line in (job_dir / PART_TIMES).read_text().splitlines()]
     assert sorted(r["part"] for r in records) == sorted(p.stem for p in (tmp_path / "data").rglob("parts/*.csv"))
     assert len(records) == 2  # the tiny profile's two densities, each recorded once
+
+
+def test_ctrl_c_ends_a_basic_launcher_sweep_and_keeps_its_finished_parts(tmp_path):
+    """Hydra's basic launcher runs the jobs one after the other in this process. A Ctrl-C inside
+    compiled code reached Python as a SystemError, which Hydra took for one failed job before it went
+    on to the next shard (hours on the paper profile). The watchdog ends the whole multirun within its
+    grace period: status 130, the one line "interrupted", the first shard's parts kept, the last
+    shard never started; the same command then resumes and computes only what is missing."""
+    import signal
+    import threading
+    import time
+
+    config = ["profile=tiny", "figure_configs.coverage_vs_density.fov_deg=[60,180]",
+              "figure_configs.coverage_vs_density.f_max=[0.1]",
+              "figure_configs.coverage_vs_density.methods=[grid,decay_greedy]", *paths(tmp_path)]
+    args = ["-m", "figure=coverage_vs_density", "shard=0,1,2", "n_shards=3", *config, "progress=false"]
+    proc = sweep(*args)
+    guard = threading.Timer(240.0, proc.kill)  # readline has no timeout: never hang the suite
+    guard.start()
+    try:
+        line = ""
+        while "shard 0 of 3" not in line:  # the first job has written its parts
+            line = proc.stdout.readline()
+            assert line, proc.stderr.read()
+        proc.send_signal(signal.SIGINT)  # during the second job
+        t0 = time.perf_counter()
+        _, stderr = proc.communicate(timeout=60)
+        waited = time.perf_counter() - t0
+    finally:
+        guard.cancel()
+        proc.kill()
+    assert proc.returncode == 130 and stderr.strip().splitlines()[-1] == "interrupted", stderr
+    assert waited < 30
+    store = results_store(exp, compose("figures", config))
+    done = {p.stem for p in store.folder.glob("parts/*.csv")}
+    params = list(exp.part_params(compose("sweep", ["figure=coverage_vs_density", *config])))
+    first, last = set(params[0::3]), set(params[2::3])
+    assert first <= done and not last & done  # shard 0 kept, shard 2 never started
+    resumed = sweep(*args)
+    _, err = resumed.communicate(timeout=240)
+    assert resumed.returncode == 0, err
+    assert {p.stem for p in store.folder.glob("parts/*.csv")} == set(params)

@@ -178,7 +178,7 @@ def runtime_claims(results: pd.DataFrame, table: DictConfig, paper_s: dict[str, 
         out.append(Claim(
             "Absolute runtimes Grid 0.091 s, LP 1.845 s, RL 21.508 s, LP+RL 2.373 s", "Sec. V-D",
             ", ".join(f"{m} {paper_s[m]:.3f} s" for m in order_paper),
-            ", ".join(f"{m} {med[m]:.4f} s" for m in order_paper),
+            ", ".join(f"{m} {med[m]:.3g} s" for m in order_paper),  # 3 significant digits: the grid takes 5e-05 s
             "MATLAB on another laptop vs Python here: only the order of magnitude compares", "not comparable"))
     return out
 

@@ -53,13 +53,24 @@ def table_iii_rows(cfg: DictConfig) -> list[list[str]]:
         ["N (density)", f"[{min(dens):g}, {max(dens):g}] per m² ({len(dens)} values)"],
         ["p(d)", "exp(-η d)"],
         ["r_max", f"{s.r_max_m:g} m"],
-        ["t_ev", f"{s.t_ev_s:g} s"],
+        ["t_ev", t_ev_text(s.t_ev_s, [float(t) for t in cfg.figure_configs.min_density.t_ev_s])],
         ["TTI", f"{s.tti_s * 1e3:g} ms"],
         ["E_max (MODEL.md)", f"{s.battery_capacity_e_act:g} E_act"],
         ["horizon T (MODEL.md)", f"{s.horizon_s:g} s"],
         ["evaluation resolution h", f"{float(cfg.profile.resolution_m):g} m (profile {cfg.profile.name})"],
         ["Monte Carlo runs", f"{int(cfg.profile.mc_runs)}"],
     ]
+
+
+def t_ev_text(default_s: float, swept_s: list[float]) -> str:
+    """``1 s (min_density: 1 s, 100 ms, 10 ms)``: the scenario's window, as in the paper's Table III,
+    and the windows the minimum-density figure sweeps, where they differ from it."""
+    def fmt(t: float) -> str:
+        return f"{t:g} s" if t >= 1 else f"{t * 1e3:g} ms"
+
+    if set(swept_s) <= {default_s}:
+        return fmt(default_s)
+    return f"{fmt(default_s)} (min_density: {', '.join(fmt(t) for t in swept_s)})"
 
 
 def load_or_compute(cfg: DictConfig, progress: bool = True) -> None:

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
+from aiotlib.__main__ import INTERRUPTED, exit_promptly_on_interrupt
 from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
 from aiotlib.experiments import instantaneous_trace, layouts_time_maps, min_density, mu_sensitivity
 from aiotlib.experiments import claims, resolution_study, runtime_comparison
@@ -41,7 +42,20 @@ TABLES = {
 }
 
 
+def bracket_lists(overrides: list[str]) -> list[str]:
+    """``figures=min_density`` as ``figures=[min_density]`` (and ``tables=``, ``figures=a,b``): a bare
+    name would be a string, whose letters would be taken for names."""
+    out = []
+    for override in overrides:
+        key, eq, value = override.partition("=")
+        if eq and key.lstrip("+") in ("figures", "tables") and value.strip() and not value.strip().startswith("["):
+            override = f"{key}=[{value.strip()}]"
+        out.append(override)
+    return out
+
+
 def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
+    overrides = bracket_lists(overrides)
     cfg = compose("figures", overrides)
     names = list(cfg.figures)
     tables = list(cfg.tables)
@@ -176,8 +190,12 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: one line; every result and figure is written atomically
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
     return 0
 
 
 if __name__ == "__main__":
+    exit_promptly_on_interrupt()  # also inside compiled code, which turns KeyboardInterrupt into SystemError
     sys.exit(main())

@@ -44,6 +44,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 
+from aiotlib.__main__ import INTERRUPTED, exit_promptly_on_interrupt
 from aiotlib.config import compose, conf_dir, hydra_error_message, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import _committed, results_store
@@ -186,12 +187,19 @@ def main() -> int:
     """``python -m aiotlib.experiments.sweep [-m] k=v ...``: check every job, then run Hydra."""
     try:
         check_sweep(sys.argv[1:])
+        hydra_app()
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    hydra_app()
+    except KeyboardInterrupt:  # Ctrl-C: one line; the finished parts are on disk, a rerun resumes
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
     return 0
 
 
 if __name__ == "__main__":
+    # Ctrl-C ends the whole multirun within about 2 s, even inside compiled code (numba turns the
+    # KeyboardInterrupt into a SystemError, which Hydra's basic launcher took for one failed job and
+    # went on to the next shard); the part being computed is lost, every finished one is kept.
+    exit_promptly_on_interrupt()
     sys.exit(main())

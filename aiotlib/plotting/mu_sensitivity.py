@@ -53,7 +53,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         lo = float(np.nanmin([*(summary["mean"] - summary["std"]), *references(df)["mean"]]))
         hi = float(np.nanmax([*(summary["mean"] + summary["std"]), *references(df)["mean"]]))
         pad = max(0.02, 0.15 * (hi - lo))
-        ax.set_ylim(max(0.0, lo - pad), min(1.0, hi + pad))
+        ax.set_ylim(max(0.0, lo - pad), min(1.0 + 0.25 * pad, hi + pad))  # a line at 0.999 stays inside the frame
         # one legend column per learning method, its starting method below it, the other references
         # at the bottom of the first columns: matplotlib fills columns in order, the first ones longest
         columns = [[h for h in (curves[n], refs.get(STARTS.get(n))) if h is not None] for n in names]

@@ -52,11 +52,14 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
             conv = df[(df.kind == "runtime") & (df.method == name) & (df.repeat == 0)].iloc[0]
             label = st["label"]
             if conv.convergence_episode >= 0:  # the episode in the legend, where it hides no curve
-                bx.axvline(conv.convergence_time_s, color=st["color"], linestyle=":", linewidth=0.8)
+                # from above the legend's band (below), so that no line runs through its text
+                bx.axvline(conv.convergence_time_s, ymin=0.3, color=st["color"], linestyle=":", linewidth=0.8)
                 label += f" (dotted: eq. (16), ep. {int(conv.convergence_episode)})"
             bx.plot(c.elapsed_s, smooth(r, smoothing), color=st["color"], label=label)
         bx.set_xlabel("Wall time since start (s), including the starting method")
         bx.set_ylabel(r"Episode return $\sum_w \gamma^w r_w$")
+        y0, y1 = bx.get_ylim()
+        bx.set_ylim(y0 - 0.45 * (y1 - y0), y1)  # an empty band at the bottom for the legend: it hides no curve
         bx.legend(frameon=False, loc="lower right")
         bx.set_title("(b) learning curves, repeat 0")
         fig.text(0.995, 0.002, f"N = {int(df.n_devices.dropna().iloc[0])}, profile {cfg.profile.name}, "
