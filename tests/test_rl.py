@@ -52,6 +52,31 @@ def coverage(dep, seed=3):
     return evaluate_deployment(dep, EvaluationGrid(6.0, 0.1), derive_rng(seed, "eval")).mean_effective_coverage
 
 
+def random_episodes(scenario, method, b, seed, lowest_level):
+    """The grid start, its action space, the training grid, its footprint bank, and b episodes of
+    random actions (duty levels from ``lowest_level``; episode 0 has every device off)."""
+    from aiotlib.methods.rl import FootprintBank, starting_deployment
+
+    start, _ = starting_deployment(scenario, method, derive_rng(0, "bank"))
+    space = action_space(scenario, method)
+    grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
+    g, n = np.random.default_rng(seed), start.n_devices
+    moves = g.integers(0, len(space.offsets_m), size=(b, n))
+    orients = g.integers(0, len(space.orientations_deg), size=(b, n))
+    levels = g.integers(lowest_level, len(space.duty_levels), size=(b, n))
+    levels[0] = 0  # all devices off in episode 0: no activity, no coverage
+    return start, space, grid, FootprintBank(start, space, scenario, grid), moves, orients, levels
+
+
+def moved_layout(start, space, scenario, moves, orients):
+    """One episode's devices placed by hand: start + offset, clipped to the region."""
+    from aiotlib.model.coverage import Layout
+
+    x = np.minimum(np.maximum(start.x_m + space.offsets_m[moves, 0], 0.0), scenario.region_m)
+    y = np.minimum(np.maximum(start.y_m + space.offsets_m[moves, 1], 0.0), scenario.region_m)
+    return Layout(x, y, space.orientations_deg[orients], scenario.sensor)
+
+
 def test_rl_improves_on_its_grid_start_and_is_seeded():
     scenario, method = tiny()
     a = optimize_rl(scenario, method, derive_rng(0, "rl"))
@@ -176,22 +201,15 @@ def test_run_episodes_scores_eq_10_on_the_moved_devices():
     episode's devices placed by hand (start + offset, clipped to the region), their coverage from
     the tiled kernel (not the batched sparse one the environment uses), and the discounted return
     sum_w gamma^w [(1 - mean_j n_j(w) / W) + mu EffCov(w)] (eqs. 10-11)."""
-    from aiotlib.methods.rl import FootprintBank, run_episodes, starting_deployment
-    from aiotlib.model.coverage import Layout, evaluate_counts
+    from aiotlib.methods.rl import run_episodes
+    from aiotlib.model.coverage import evaluate_counts
     from aiotlib.model.energy import simulate_periodic_counts
     from aiotlib.model.operation import draw_phases
 
     scenario, method = tiny("rl", "method.gamma=0.9", "method.max_offset_steps=4")  # moves of 2 m reach the edge
-    start, _ = starting_deployment(scenario, method, derive_rng(0, "bank"))
-    space = action_space(scenario, method)
-    grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
-    bank = FootprintBank(start, space, scenario, grid)
-    g = np.random.default_rng(5)
-    b, n = 6, start.n_devices
-    moves = g.integers(0, len(space.offsets_m), size=(b, n))
-    orients = g.integers(0, len(space.orientations_deg), size=(b, n))
-    levels = g.integers(0, len(space.duty_levels), size=(b, n))
-    levels[0] = 0  # all devices off in episode 0: no activity, no coverage
+    b = 6
+    start, space, grid, bank, moves, orients, levels = random_episodes(scenario, method, b, seed=5, lowest_level=0)
+    n = start.n_devices
     returns, mean_cov = run_episodes(bank, moves, orients, levels, scenario, method, np.random.default_rng(9))
 
     replay = np.random.default_rng(9)
@@ -203,10 +221,9 @@ def test_run_episodes_scores_eq_10_on_the_moved_devices():
     assert k == 5  # 0.5 s of 100 ms windows
     clipped = 0
     for e in range(b):
-        x = np.minimum(np.maximum(start.x_m + space.offsets_m[moves[e], 0], 0.0), scenario.region_m)
-        y = np.minimum(np.maximum(start.y_m + space.offsets_m[moves[e], 1], 0.0), scenario.region_m)
+        layout = moved_layout(start, space, scenario, moves[e], orients[e])
+        x, y = layout.x_m, layout.y_m
         clipped += int(np.sum((x == 0) | (x == scenario.region_m) | (y == 0) | (y == scenario.region_m)))
-        layout = Layout(x, y, space.orientations_deg[orients[e]], scenario.sensor)
         eff = evaluate_counts(layout, counts[e], grid).window_effective_coverage
         expected = sum(method.gamma ** t * ((1.0 - counts[e, :, t].sum() / (n * w)) + method.mu * eff[t]) for t in range(k))
         assert returns[e] == pytest.approx(expected, rel=1e-12, abs=1e-12)
@@ -223,22 +240,15 @@ def test_run_episodes_tti_reward_is_eq_11_as_written():
     window sums are the window reading's counts, draw for draw), Cov(t) of eq. (9) from the tiled
     kernel on one-TTI windows, and sum_t gamma^t [(1 - mean_j delta_j(t)) + mu Cov(t)]; the
     reported coverage is still the episode's mean EffCov over its aligned windows."""
-    from aiotlib.methods.rl import FootprintBank, run_episodes, starting_deployment
-    from aiotlib.model.coverage import Layout, evaluate_counts, instantaneous_coverage
+    from aiotlib.methods.rl import run_episodes
+    from aiotlib.model.coverage import evaluate_counts, instantaneous_coverage
     from aiotlib.model.energy import simulate_periodic_counts
     from aiotlib.model.operation import draw_phases
 
     scenario, method = tiny("rl", "method.gamma=0.999", "method.reward_step=tti", "scenario.f_max=0.2")
-    start, _ = starting_deployment(scenario, method, derive_rng(0, "bank"))
-    space = action_space(scenario, method)
-    grid = EvaluationGrid(scenario.region_m, method.training_resolution_m)
-    bank = FootprintBank(start, space, scenario, grid)
-    g = np.random.default_rng(6)
-    b, n = 5, start.n_devices
-    moves = g.integers(0, len(space.offsets_m), size=(b, n))
-    orients = g.integers(0, len(space.orientations_deg), size=(b, n))
-    levels = g.integers(1, len(space.duty_levels), size=(b, n))
-    levels[0] = 0  # all devices off in episode 0
+    b = 5
+    start, space, grid, bank, moves, orients, levels = random_episodes(scenario, method, b, seed=6, lowest_level=1)
+    n = start.n_devices
     returns, mean_cov = run_episodes(bank, moves, orients, levels, scenario, method, np.random.default_rng(9))
 
     horizon, w = int(round(method.training_horizon_s / scenario.tti_s)), scenario.window_tti
@@ -252,9 +262,7 @@ def test_run_episodes_tti_reward_is_eq_11_as_written():
                                        method.t_on_tti).reshape(b, n, -1)
     np.testing.assert_array_equal(sensed.reshape(b, n, -1, w).sum(axis=3), windows)  # the same draws, per TTI
     for e in range(1, b):
-        layout = Layout(np.minimum(np.maximum(start.x_m + space.offsets_m[moves[e], 0], 0.0), scenario.region_m),
-                        np.minimum(np.maximum(start.y_m + space.offsets_m[moves[e], 1], 0.0), scenario.region_m),
-                        space.orientations_deg[orients[e]], scenario.sensor)
+        layout = moved_layout(start, space, scenario, moves[e], orients[e])
         cov_t = instantaneous_coverage(layout, sensed[e].T, grid)
         assert cov_t.max() > 0 and cov_t.mean() < evaluate_counts(layout, windows[e], grid).mean_effective_coverage
         expected = np.sum(method.gamma ** np.arange(horizon) * ((1.0 - sensed[e].mean(axis=0)) + method.mu * cov_t))
