@@ -154,6 +154,9 @@ def test_reward_curve_can_be_plotted(tmp_path):
     assert (tmp_path / "curve.png").stat().st_size > 1000
     ax = fig.axes[0]
     assert len(ax.lines) >= 2 and len(ax.lines[0].get_xdata()) == res.episode_returns.size
+    assert ax.get_ylabel() == r"Return $\sum_w \gamma^w r_w$"
+    tti = plot_reward_curve(res.episode_returns, method.smoothing_window, reward_step="tti")
+    assert tti.axes[0].get_ylabel() == r"Return $\sum_t \gamma^t r_t$"  # eq. (11) as written: over TTIs
 
 
 def test_footprint_bank_grows_with_its_product_factors():

@@ -86,6 +86,11 @@ def test_runtime_figure_end_to_end(tiny):
     curves = df[df.kind == "curve"]
     assert set(curves.method) == {"rl", "lp_rl"}
     assert (np.diff(curves[curves.method == "rl"].elapsed_s.to_numpy()) >= 0).all()  # wall time grows
+    from aiotlib.plotting.runtime_comparison import plot
+
+    assert plot(df, cfg).axes[1].get_ylabel() == r"Episode return $\sum_w \gamma^w r_w$"
+    tti = figure_config("tiny", [*overrides, "methods.rl.reward_step=tti"])  # the label follows the RL config
+    assert plot(df, tti).axes[1].get_ylabel() == r"Episode return $\sum_t \gamma^t r_t$"
     key = runtime_comparison.results_store(cfg).key
     execute_notebook(cfg, "runtime_comparison", "tiny", overrides, key)
     assert (d / "figures" / "runtime_comparison.png").stat().st_size > 1000

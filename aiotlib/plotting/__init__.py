@@ -146,9 +146,18 @@ def plot_density_panels(
     return fig
 
 
+def return_symbol(reward_step: str = "window") -> str:
+    """The episode return of an RL method's ``reward_step`` (eq. 11): a sum over event windows w or TTIs t."""
+    step = {"window": "w", "tti": "t"}[str(reward_step)]
+    return rf"$\sum_{step} \gamma^{step} r_{step}$"
+
+
 def plot_reward_curve(episode_returns, smoothing_window: int = 16, convergence_episode: int | None = None,
-                      label: str = "", ax=None):
-    """Episode returns (light), their moving average (eq. 16's smoothed reward) and the convergence episode."""
+                      label: str = "", ax=None, reward_step: str = "window"):
+    """Episode returns (light), their moving average (eq. 16's smoothed reward) and the convergence episode.
+
+    ``reward_step`` is the method's (``window``: the return sums over event windows w, ``tti``: over
+    TTIs t, eq. 11 as the paper writes it); it names the sum on the y axis."""
     import numpy as np
 
     from aiotlib.methods.rl import smooth
@@ -162,7 +171,7 @@ def plot_reward_curve(episode_returns, smoothing_window: int = 16, convergence_e
         if convergence_episode is not None:
             ax.axvline(convergence_episode, color=line.get_color(), linestyle=":", linewidth=0.8)
         ax.set_xlabel("Episode")
-        ax.set_ylabel(r"Return $\sum_w \gamma^w r_w$")
+        ax.set_ylabel(f"Return {return_symbol(reward_step)}")
         if label:
             ax.legend(frameon=False)
     return ax.figure
