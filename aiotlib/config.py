@@ -13,7 +13,7 @@ import hashlib
 import json
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Optional
 
@@ -22,7 +22,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from aiotlib.errors import ConfigError
 from aiotlib.model.coverage import check_grid_memory
-from aiotlib.model.energy import EnergyModel
+from aiotlib.model.energy import EnergyModel, check_t_on_tti
 from aiotlib.model.geometry import EvaluationGrid, Sensor, whole_cells
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -46,10 +46,17 @@ MAX_HORIZON_TTI = 10**9
 #: Upper limits of the RL method: duty-cycle levels per device, and the move range k ((2k+1)^2 moves per device).
 MAX_DUTY_LEVELS = 1000
 MAX_OFFSET_STEPS = 50
+#: ... and its training length: at about 1 ms an episode (N = 100), 10^7 episodes are hours.
+MAX_EPISODES = 10**7
 
 
 def _finite(x: float) -> bool:
     return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def _check_t_on(t_on_tti: int) -> None:
+    """A method's static burst length ``t_on_tti`` (TTIs on per period), 1 to ``MAX_T_ON_TTI``."""
+    check_t_on_tti(t_on_tti, "method.t_on_tti")
 
 
 @dataclass
@@ -125,8 +132,10 @@ class ScenarioConfig:
         _require(self.horizon_tti <= MAX_HORIZON_TTI,
                  f"scenario.horizon_s={self.horizon_s} is {self.horizon_tti:.3g} TTIs of tti_s={self.tti_s}; "
                  f"at most {MAX_HORIZON_TTI}")
-        # Energy model validates the rational quanta as well.
-        self.energy  # noqa: B018
+        try:  # the energy model validates the rational quanta as well
+            self.energy  # noqa: B018
+        except ConfigError as exc:  # it names its fields as the model does: say where they are set
+            raise ConfigError(f"scenario.{exc}") from None
 
     @property
     def window_tti(self) -> int:
@@ -183,7 +192,7 @@ class GridMethodConfig:
             _finite(self.duty_cycle_fraction) and 0 < self.duty_cycle_fraction <= 1,
             f"method.duty_cycle_fraction={self.duty_cycle_fraction} is outside the allowed range (0, 1]",
         )
-        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+        _check_t_on(self.t_on_tti)
 
 
 LP_SOLVERS = ("highs-ipm", "highs-ds", "highs")
@@ -240,7 +249,7 @@ class LPMethodConfig:
             _finite(self.k_avg_fraction) and self.k_avg_fraction > 0,
             f"method.k_avg_fraction={self.k_avg_fraction} must be > 0",
         )
-        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+        _check_t_on(self.t_on_tti)
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
 
     def check_region(self, region_m: float) -> None:
@@ -287,7 +296,7 @@ class DecayGreedyMethodConfig:
         _require(_finite(self.selection_margin) and self.selection_margin >= 0,
                  f"method.selection_margin={self.selection_margin} must be >= 0")
         _require(self.schedule in SCHEDULES, f"method.schedule={self.schedule!r} must be one of {list(SCHEDULES)}")
-        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+        _check_t_on(self.t_on_tti)
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
 
     def check_region(self, region_m: float) -> None:
@@ -339,7 +348,8 @@ class RLMethodConfig:
         _require(_finite(self.gamma) and 0 < self.gamma <= 1, f"method.gamma={self.gamma} is outside the allowed range (0, 1]")
         _require(self.reward_step in REWARD_STEPS,
                  f"method.reward_step={self.reward_step!r} must be one of {list(REWARD_STEPS)}")
-        _require(self.episodes >= 1, f"method.episodes={self.episodes} must be >= 1")
+        _require(1 <= self.episodes <= MAX_EPISODES, f"method.episodes={self.episodes} must be >= 1" if self.episodes < 1
+                 else f"method.episodes={self.episodes} must be <= {MAX_EPISODES:,} (hours of training)")
         _require(self.batch_episodes >= 2, f"method.batch_episodes={self.batch_episodes} must be >= 2 (baseline)")
         _require(_finite(self.learning_rate) and self.learning_rate > 0, f"method.learning_rate={self.learning_rate} must be > 0")
         _require(_finite(self.move_step_m) and self.move_step_m > 0, f"method.move_step_m={self.move_step_m} must be > 0")
@@ -365,13 +375,14 @@ class RLMethodConfig:
         for key in ("smoothing_window", "final_window", "patience"):
             _require(getattr(self, key) >= 1, f"method.{key}={getattr(self, key)} must be >= 1")
         _require(_finite(self.tolerance) and self.tolerance > 0, f"method.tolerance={self.tolerance} must be > 0")
-        _require(self.t_on_tti >= 1, f"method.t_on_tti={self.t_on_tti} must be >= 1")
+        _check_t_on(self.t_on_tti)
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
         _require(self.device in DEVICES, f"method.device={self.device!r} must be one of {list(DEVICES)}")
         _require(self.torch_threads >= 0, f"method.torch_threads={self.torch_threads} must be >= 0 (0: torch's default)")
         init = self.init.get("name") if isinstance(self.init, dict) else None
         _require(init == ("grid" if self.name == "rl" else "lp"),
-                 f"method.init.name={init!r}: rl starts from grid, lp_rl from lp")
+                 f"method.init.name={init!r}: rl starts from grid, lp_rl from lp (choose the method with "
+                 f"method={self.name}, which loads its start)")
 
     def check_region(self, region_m: float) -> None:
         evaluation_grid(region_m, self.training_resolution_m, "method.training_resolution_m")
@@ -459,10 +470,28 @@ class PathsConfig:
     committed_dir: str = MISSING
 
 
+def _non_finite(node: Any, where: str) -> str | None:
+    """The first entry of a plain config container that is a float but not finite (``inf``, ``nan``),
+    as ``where.key=value``; no parameter of this library takes one (``null`` says "none" where allowed)."""
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in items:
+        if isinstance(value, (dict, list)):
+            found = _non_finite(value, f"{where}.{key}")
+            if found:
+                return found
+        elif isinstance(value, float) and not math.isfinite(value):
+            return f"{where}.{key}={value}"
+    return None
+
+
 def _to_dataclass(schema: type, node: Any, where: str) -> Any:
-    """Merge ``node`` into the structured ``schema`` (type checks), build the dataclass (range checks)."""
+    """Merge ``node`` into the structured ``schema`` (type checks), refuse non-finite numbers, build
+    the dataclass (range checks)."""
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node)
+        found = _non_finite(OmegaConf.to_container(merged, resolve=True, throw_on_missing=False), where)
+        if found:
+            raise ConfigError(f"{found} must be a finite number")
         return OmegaConf.to_object(merged)
     except OmegaConfBaseException as exc:
         msg = str(exc).splitlines()[0]
@@ -480,6 +509,14 @@ def method_from(node: Any, region_m: float | None = None) -> Any:
     if name not in METHOD_SCHEMAS:
         raise ConfigError(f"method={name!r} is not a known method; allowed: {sorted(METHOD_SCHEMAS)} (a new method "
                           f"also needs its schema in METHOD_SCHEMAS, aiotlib/config.py: README 'Extending')")
+    known = {f.name for f in fields(METHOD_SCHEMAS[name])}
+    foreign = [k for k in node if k not in known]
+    owners = sorted(m for m, schema in METHOD_SCHEMAS.items()
+                    if m != name and foreign and set(foreign) <= {f.name for f in fields(schema)})
+    if owners:  # method.name=lp on the grid's settings: the group was not switched
+        raise ConfigError(f"method.name={name!r} is set on the settings of method {' or '.join(owners)} "
+                          f"(method.{foreign[0]} is not a setting of {name}): choose the method with method={name}, "
+                          f"which loads its settings")
     method = _to_dataclass(METHOD_SCHEMAS[name], node, "method")
     if region_m is not None and hasattr(method, "check_region"):
         method.check_region(region_m)

@@ -219,6 +219,20 @@ def test_nan_and_broken_json(tmp_path):
         ("method=lp method.optimisation_resolution_m=1e-200", "the coverage matrix of 4800 candidates at "
                                                              "method.optimisation_resolution_m=1e-200"),
         ("method=rl method.training_resolution_m=1e-300", "method.training_resolution_m=1e-300 gives more than 1e300"),
+        # numbers that are no numbers, limits, and fields the energy model names without their section
+        ("scenario.region_m=inf", "scenario.region_m=inf must be a finite number"),
+        ("scenario.fov_deg=nan", "scenario.fov_deg=nan must be a finite number"),
+        ("method=rl method.mu=-inf", "method.mu=-inf must be a finite number"),
+        ("method=lp_rl method.init.budget=inf", "method.init.budget=inf must be a finite number"),
+        ("method=rl method.episodes=2199023255552", "method.episodes=2199023255552 must be <= 10,000,000"),
+        ("method.t_on_tti=2199023255552", "method.t_on_tti=2199023255552 must be at most 1000000000"),
+        ("scenario.battery_capacity_e_act=2.5 scenario.f_max=0.2 scenario.harvest_probability=0.1",
+         "scenario.battery_capacity_e_act=2.5 is not a whole number of energy quanta"),
+        # a method's name set on another method's settings: the config group was not switched
+        ("method.name=lp", "method.name='lp' is set on the settings of method grid (method.lattice is not a setting of "
+                           "lp): choose the method with method=lp"),
+        ("method=rl method.name=lp_rl", "method.init.name='grid': rl starts from grid, lp_rl from lp (choose the "
+                                        "method with method=lp_rl"),
     ],
 )
 def test_optimize_rejects_bad_config(tmp_path, override, needle, cli_in_process):
@@ -227,6 +241,17 @@ def test_optimize_rejects_bad_config(tmp_path, override, needle, cli_in_process)
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], res.stderr
     assert not (tmp_path / "x.json").exists()
+
+
+def test_output_may_be_a_number_hydra_reads_as_an_int(tmp_path, cli_in_process, monkeypatch):
+    """``output=123`` is a file named 123 (Hydra reads an int); a float or a boolean would not be the
+    name as typed (``1e3`` reads as 1000.0), so it is refused with the quoting that keeps it."""
+    monkeypatch.chdir(tmp_path)
+    res = cli_in_process("optimize", "scenario.n_devices=4", "output=123")
+    assert res.returncode == 0 and json.loads(res.stdout)["output"] == "123" and (tmp_path / "123").is_file()
+    for value, kind in (("1.5", "a number"), ("true", "a boolean")):
+        res = cli_in_process("optimize", "scenario.n_devices=4", f"output={value}")
+        assert res.returncode == 2 and f"is read as {kind}, not a file name: quote it" in res.stderr
 
 
 def test_output_never_replaces_a_device_or_fifo_and_writes_through_a_link(tmp_path, cli_in_process):

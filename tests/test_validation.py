@@ -345,6 +345,7 @@ def test_deployment_objects_check_their_shapes():
     (dict(activity_counts=np.array([[1, 2, 3]]), horizon_tti=50), "activity_counts has K=3 windows, but horizon_tti=50"),
     (dict(schedule_policy="always"), "schedule.policy='always' must be one of"),
     (dict(t_on_tti=0), "schedule.t_on_tti=0 must be >= 1"),
+    (dict(t_on_tti=2**41), "schedule.t_on_tti=2199023255552 must be at most 1000000000"),
     (dict(window_tti=0), "window_tti=0 must be >= 1"),
 ])
 def test_save_refuses_what_load_would_refuse(tmp_path, change, needle):

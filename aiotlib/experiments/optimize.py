@@ -88,6 +88,11 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
     seed = cfg.seed
     require_int(seed, "seed", 0)
     output = cfg.output
+    if isinstance(output, int) and not isinstance(output, bool):  # output=123: Hydra reads a number
+        output = str(output)
+    elif isinstance(output, (float, bool)):
+        kind = "a boolean" if isinstance(output, bool) else "a number"
+        raise ConfigError(f"output={output!r} is read as {kind}, not a file name: quote it, e.g. output='{output}.json'")
     if not isinstance(output, str) or not output.strip():
         raise ConfigError(f"output={output!r} must be a file name, e.g. output=deployment.json")
     out_path = Path(output)  # relative to the working directory, as the file is written
@@ -120,6 +125,6 @@ def run_optimize(overrides: list[str]) -> tuple[OptimizeOutcome, str]:
         "seed": seed,
         "config_hash": config_hash({k: v for k, v in resolved.items() if k != "output"}),
     }
-    save_deployment(dep, str(cfg.output))
-    return outcome, str(cfg.output)
+    save_deployment(dep, output)
+    return outcome, output
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from aiotlib.errors import ConfigError, check_memory
 from aiotlib.model.coverage import Layout
-from aiotlib.model.energy import EnergyModel
+from aiotlib.model.energy import EnergyModel, check_t_on_tti
 from aiotlib.model.geometry import Sensor
 
 REQUIRED_KEYS = ("region_m", "sensor", "window_tti", "devices")
@@ -261,8 +261,7 @@ def deployment_from_dict(data: Any) -> Deployment:
     if "schedule" in data:
         sch = _keys(data["schedule"], "schedule", (), SCHEDULE_KEYS)
         t_on = int(_number(sch.get("t_on_tti", 1), "schedule.t_on_tti", integer=True))
-        if t_on < 1:
-            raise ConfigError(f"schedule.t_on_tti={t_on} must be >= 1")
+        check_t_on_tti(t_on, "schedule.t_on_tti")
         policy = sch.get("policy", "static")
         if policy not in SCHEDULE_POLICIES:
             raise ConfigError(f"schedule.policy={policy!r} must be one of {list(SCHEDULE_POLICIES)}")

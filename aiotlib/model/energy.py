@@ -231,12 +231,18 @@ def simulate_energy(
 MAX_T_ON_TTI = 10**9
 
 
+def check_t_on_tti(t_on_tti: int, name: str = "t_on_tti") -> None:
+    """A static burst length (TTIs on per period, Sec. II-B): an integer from 1 to ``MAX_T_ON_TTI``;
+    errors name ``name`` (``method.t_on_tti``, ``schedule.t_on_tti``)."""
+    require_int(t_on_tti, name, 1)
+    if t_on_tti > MAX_T_ON_TTI:
+        raise ConfigError(f"{name}={t_on_tti} must be at most {MAX_T_ON_TTI} (a burst as long as the longest horizon)")
+
+
 def _check_schedule(duty_cycle, phase, t_on_tti: int) -> tuple[np.ndarray, np.ndarray]:
     f = np.asarray(duty_cycle, dtype=np.float64)
     ph = np.asarray(phase, dtype=np.float64)
-    require_int(t_on_tti, "t_on_tti", 1)
-    if t_on_tti > MAX_T_ON_TTI:
-        raise ConfigError(f"t_on_tti={t_on_tti} must be at most {MAX_T_ON_TTI} (a burst as long as the longest horizon)")
+    check_t_on_tti(t_on_tti)
     if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
         raise ConfigError("duty_cycle must be in [0, 1]")
     if f.shape != ph.shape:
