@@ -219,6 +219,8 @@ def test_nan_and_broken_json(tmp_path):
         ("method=lp method.optimisation_resolution_m=1e-200", "the coverage matrix of 4800 candidates at "
                                                              "method.optimisation_resolution_m=1e-200"),
         ("method=rl method.training_resolution_m=1e-300", "method.training_resolution_m=1e-300 gives more than 1e300"),
+        # lp_rl's name on rl's settings (a grid start): the LP note read the grid's settings as an LP's
+        ("method=rl method.name=lp_rl", "method.init.name='grid': rl starts from grid, lp_rl from lp"),
     ],
 )
 def test_optimize_rejects_bad_config(tmp_path, override, needle, cli_in_process):
