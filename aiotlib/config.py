@@ -43,6 +43,10 @@ def _require(ok: bool, message: str) -> None:
 MAX_DEVICES = 100_000
 MAX_WINDOW_TTI = 10**7
 MAX_HORIZON_TTI = 10**9
+#: Longest sensing range (its square, the sector's area, must stay a float).
+MAX_RANGE_M = 1e6
+#: Largest LP cost and budget: HiGHS reads coefficients from 1e20 on as infinite and fails well before.
+MAX_LP_COEFFICIENT = 1e9
 #: Upper limits of the RL method: duty-cycle levels per device, and the move range k ((2k+1)^2 moves per device).
 MAX_DUTY_LEVELS = 1000
 MAX_OFFSET_STEPS = 50
@@ -84,6 +88,7 @@ class ScenarioConfig:
             f"scenario.fov_deg={self.fov_deg} is outside the allowed range (0, 360]",
         )
         _require(_finite(self.r_max_m) and self.r_max_m > 0, f"scenario.r_max_m={self.r_max_m} must be > 0")
+        _require(self.r_max_m <= MAX_RANGE_M, f"scenario.r_max_m={self.r_max_m} must be at most {MAX_RANGE_M:g} m")
         _require(_finite(self.eta_per_m) and self.eta_per_m >= 0, f"scenario.eta_per_m={self.eta_per_m} must be >= 0")
         _require(
             _finite(self.harvest_probability) and 0 < self.harvest_probability <= 1,
@@ -238,8 +243,12 @@ class LPMethodConfig:
         )
         _require(_finite(self.cost_per_device) and self.cost_per_device > 0,
                  f"method.cost_per_device={self.cost_per_device} must be > 0")
+        _require(self.cost_per_device <= MAX_LP_COEFFICIENT,
+                 f"method.cost_per_device={self.cost_per_device} must be at most {MAX_LP_COEFFICIENT:g} (the LP's coefficients)")
         if self.budget is not None:
             _require(_finite(self.budget) and self.budget > 0, f"method.budget={self.budget} must be > 0 (or null for N)")
+            _require(self.budget <= MAX_LP_COEFFICIENT,
+                     f"method.budget={self.budget} must be at most {MAX_LP_COEFFICIENT:g} (the LP's coefficients)")
         _require(self.milp_time_limit_s > 0, f"method.milp_time_limit_s={self.milp_time_limit_s} must be > 0")
         _require(self.lp_solver in LP_SOLVERS, f"method.lp_solver={self.lp_solver!r} must be one of {list(LP_SOLVERS)}")
         _require(self.lp_crossover or self.lp_solver == "highs-ipm",
@@ -566,6 +575,11 @@ def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
         raise ConfigError(message) from None
     except ValueError as exc:  # Hydra's "Config group override must be a string or a list. Got int" (method=5)
         raise ConfigError(f"{exc} (a config group such as method= names one of its files, e.g. method=lp)") from None
+    except TypeError:  # Hydra's "argument of type 'int' is not iterable" from its defaults list (profile=[1,2])
+        groups = [o for o in overrides if "=" in o and (conf_dir() / o.split("=", 1)[0].lstrip("+~")).is_dir()
+                  and not o.split("=", 1)[1].replace("_", "").isalnum()]
+        raise ConfigError(f"{' '.join(groups) or ' '.join(overrides)}: a config group names one of its files "
+                          "(e.g. profile=quick, method=lp), not a list or a number") from None
     return cfg
 
 

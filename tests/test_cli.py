@@ -211,6 +211,7 @@ def test_nan_and_broken_json(tmp_path):
         ("~seed", "~seed removes seed, which the optimize config needs"),
         ("~scenario", "~scenario removes scenario, which the optimize config needs"),
         ("method=5", "Config group override must be a string or a list. Got int (a config group such as method="),
+        ("profile=[1,2]", "profile=[1,2]: a config group names one of its files"),  # was a TypeError from Hydra
         ("method=null", "Got NoneType"),
         ("seed=${oc.env:AIOT_SURELY_UNSET}", "seed: KeyError raised while resolving interpolation"),
         # absurdly fine grids: a named error with a readable size, never an OverflowError or ZeroDivisionError
@@ -225,6 +226,9 @@ def test_nan_and_broken_json(tmp_path):
         ("method=rl method.mu=-inf", "method.mu=-inf must be a finite number"),
         ("method=lp_rl method.init.budget=inf", "method.init.budget=inf must be a finite number"),
         ("method=rl method.episodes=2199023255552", "method.episodes=2199023255552 must be <= 10,000,000"),
+        ("scenario.r_max_m=1e300", "scenario.r_max_m=1e+300 must be at most 1e+06 m"),  # was an OverflowError
+        ("method=lp method.cost_per_device=1e300", "method.cost_per_device=1e+300 must be at most 1e+09"),  # HiGHS failed
+        ("method=lp method.budget=1e300", "method.budget=1e+300 must be at most 1e+09"),
         ("method.t_on_tti=2199023255552", "method.t_on_tti=2199023255552 must be at most 1000000000"),
         ("scenario.battery_capacity_e_act=2.5 scenario.f_max=0.2 scenario.harvest_probability=0.1",
          "scenario.battery_capacity_e_act=2.5 is not a whole number of energy quanta"),
