@@ -23,7 +23,7 @@ from omegaconf.errors import OmegaConfBaseException
 from aiotlib.errors import ConfigError
 from aiotlib.model.coverage import check_grid_memory
 from aiotlib.model.energy import EnergyModel, check_t_on_tti
-from aiotlib.model.geometry import EvaluationGrid, Sensor, whole_cells
+from aiotlib.model.geometry import MAX_RANGE_M, EvaluationGrid, Sensor, whole_cells
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 REPO_DIR = PACKAGE_DIR.parent
@@ -43,8 +43,6 @@ def _require(ok: bool, message: str) -> None:
 MAX_DEVICES = 100_000
 MAX_WINDOW_TTI = 10**7
 MAX_HORIZON_TTI = 10**9
-#: Longest sensing range (its square, the sector's area, must stay a float).
-MAX_RANGE_M = 1e6
 #: Largest LP cost and budget: HiGHS reads coefficients from 1e20 on as infinite and fails well before.
 MAX_LP_COEFFICIENT = 1e9
 #: Upper limits of the RL method: duty-cycle levels per device, and the move range k ((2k+1)^2 moves per device).
@@ -436,6 +434,8 @@ class ProfileConfig:
         for d in self.densities:
             _require(_finite(d) and d > 0, f"profile.densities has {d}; every density must be > 0 (devices per m^2)")
             _require(round(d * region_m**2) >= 1, f"profile.densities has {d}, which gives no device on the region")
+            _require(d * region_m**2 <= MAX_DEVICES, f"profile.densities has {d}: {d * region_m**2:g} devices on the "
+                     f"{region_m:g} m region, more than the {MAX_DEVICES:,} this library handles")
         self.validate_resolution(region_m)
 
 

@@ -89,6 +89,8 @@ def test_driver_rejects_bad_config_before_work(paths, tmp_path):
         run(["profile=tiny", *paths, "figure_configs.coverage_vs_density.fov_deg=[60,400]"])
     with pytest.raises(ConfigError, match="profile.densities"):
         run(["profile=tiny", *paths, "profile.densities=[-1]"])
+    with pytest.raises(ConfigError, match="profile.densities has 1e[+]300: 4e[+]302 devices on the 20 m region, more than"):
+        run(["profile=tiny", *paths, "profile.densities=[1e300]"])  # was found only by the part, after the others
     assert not (tmp_path / "data").exists()
 
 

@@ -185,6 +185,8 @@ def small_file(**extra):
          r"devices\[0\].orientation_deg must be finite"),
         (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": 1.0, "x_m": 2.0'), "'x_m' appears twice"),
         (json.dumps(small_file()).replace('"window_tti": 10', '"window_tti": ' + "9" * 400), "window_tti is too large"),
+        (json.dumps(small_file()).replace('"r_max_m": 1.5', '"r_max_m": 1e300'),  # was an OverflowError
+         r"sensor.r_max_m=1e\+300 must be at most 1e\+06 m"),
         ('{"region_m": ' + "[" * 100_000 + "]" * 100_000 + "}", "nested too deeply"),
         # Python's integer-literal limit, a plain ValueError inside json.loads
         (json.dumps(small_file()).replace('"x_m": 1.0', '"x_m": ' + "9" * 5000), "not a deployment file: .*4300 digits"),

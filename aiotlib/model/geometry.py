@@ -29,6 +29,10 @@ from aiotlib.errors import ConfigError, require_real
 BOUNDARY_TOL = 1e-9
 
 
+#: Longest sensing range (its square, the sector's area, must stay a float; 1e300 overflowed).
+MAX_RANGE_M = 1e6
+
+
 @dataclass(frozen=True)
 class Sensor:
     """Directional sensing model shared by all devices (paper Table III).
@@ -50,6 +54,8 @@ class Sensor:
             raise ConfigError(f"sensor.fov_deg={self.fov_deg!r} is outside the allowed range (0, 360]")
         if not (math.isfinite(self.r_max_m) and self.r_max_m > 0.0):
             raise ConfigError(f"sensor.r_max_m={self.r_max_m!r} must be a finite number > 0")
+        if self.r_max_m > MAX_RANGE_M:
+            raise ConfigError(f"sensor.r_max_m={self.r_max_m!r} must be at most {MAX_RANGE_M:g} m")
         if not (math.isfinite(self.eta_per_m) and self.eta_per_m >= 0.0):
             raise ConfigError(f"sensor.eta_per_m={self.eta_per_m!r} must be a finite number >= 0")
 
