@@ -136,8 +136,9 @@ def warm_up(cfg) -> bool:
     """Run the method of the composed ``optimize`` config ``cfg`` once, untimed, on 4 devices in a small region
     (``WARM_UP_REGION_M``; RL and LP+RL for 4 episodes), so that the reported ``runtime_s`` holds no
     first-use cost of the process: numba loading the compiled kernels from its cache (about 0.3 s for
-    the RL environment, more for decay_greedy). The runtime figure warms up the same way
-    (``runtime_comparison.warm_up``, 4 devices in the scenario's region). Only ``WARM_UP_METHODS``
+    the RL environment, more for decay_greedy). It is the runtime figure's ``runtime_comparison.warm_up``
+    (4 devices, 4 episodes), first in a small region and then, where that copy is refused, in the
+    scenario's. Only ``WARM_UP_METHODS``
     have such costs. It draws from its own generator, so the reported run is the same to the bit.
 
     Best effort: where the config is bad, or the small copy is refused, it does nothing and the
@@ -147,8 +148,7 @@ def warm_up(cfg) -> bool:
 
     from aiotlib.config import method_from, profile_from, scenario_from
     from aiotlib.errors import require_int
-    from aiotlib.methods import method_function
-    from aiotlib.rng import derive_rng
+    from aiotlib.experiments import runtime_comparison
 
     try:
         scenario = scenario_from(cfg.scenario)
@@ -162,11 +162,7 @@ def warm_up(cfg) -> bool:
     for region_m in dict.fromkeys((min(WARM_UP_REGION_M, scenario.region_m), scenario.region_m)):
         try:
             small = dataclasses.replace(scenario, region_m=region_m, n_devices=4, density=None)
-            method = method_from(cfg.method, region_m)
-            fields = {f.name for f in dataclasses.fields(method)}
-            method = dataclasses.replace(method, **{k: v for k, v in (("episodes", 4), ("batch_episodes", 2))
-                                                    if k in fields})
-            method_function(name)(small, method, derive_rng(0, "warm-up", name))
+            runtime_comparison.warm_up(name, method_from(cfg.method, region_m), small)
         except ConfigError:  # the small copy is refused (e.g. a spacing that does not divide it)
             continue
         return True
