@@ -221,7 +221,8 @@ def lp_notice(cfg) -> str | None:
         if name not in ("lp", "lp_rl"):
             return None
         prefix = "method." if name == "lp" else "method.init."
-        lp = method_from(cfg.method if name == "lp" else cfg.method.init, scenario.region_m)
+        method = method_from(cfg.method, scenario.region_m)  # a mismatched init is refused here
+        lp = method if name == "lp" else method_from(cfg.method.init, scenario.region_m)
         m, p, nonzeros = lp_relaxation_size(scenario, lp)
     except ConfigError:
         return None

@@ -205,10 +205,12 @@ def test_nan_and_broken_json(tmp_path):
         ("sed=0", "sed is not a key of the optimize config; its keys: method, output, profile, scenario, seed"),
         ("scenario.fov_deg", "Error parsing override 'scenario.fov_deg': missing EQUAL"),
         ("scenario.fov_deg=wide", "scenario.fov_deg"),
+        # lp_rl's name on rl's settings (a grid start): the LP note read the grid's settings as an LP's
+        ("method=rl method.name=lp_rl", "method.init.name='grid': rl starts from grid, lp_rl from lp"),
     ],
 )
 def test_optimize_rejects_bad_config(tmp_path, override, needle, cli_in_process):
-    res = cli_in_process("optimize", override, f"output={tmp_path / 'x.json'}")
+    res = cli_in_process("optimize", *override.split(), f"output={tmp_path / 'x.json'}")
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], res.stderr
