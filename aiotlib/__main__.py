@@ -12,7 +12,7 @@ import json
 import math
 import sys
 
-from aiotlib.errors import ConfigError
+from aiotlib.errors import ConfigError, SolverError
 
 USAGE = """usage: python -m aiotlib {evaluate,optimize} ...
 
@@ -43,7 +43,8 @@ time; RL, LP+RL and decay_greedy first run once on 4 devices in a small region, 
 holds no one-off start-up (compiled kernels loading from numba's cache), as in the runtime figure
 and make bench. Where the LP method's relaxation (or LP+RL's) may take minutes, a note on stderr
 says so first, with smaller settings (README "Larger regions"); Ctrl-C ends the command within
-about 2 s (status 130), even inside the LP solver. Bad input exits with status 2.
+about 2 s (status 130), even inside the LP solver. Bad input exits with status 2, a solver that
+fails (HiGHS, or a solution that fails its check) with status 1; either writes no file.
 """
 
 #: Methods whose first run in a process loads compiled kernels (numba's cache, torch's first calls):
@@ -283,6 +284,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except SolverError as exc:  # HiGHS failed or returned a solution that failed its check: no file is written
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return INTERRUPTED

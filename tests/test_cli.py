@@ -217,6 +217,22 @@ def test_optimize_rejects_bad_config(tmp_path, override, needle, cli_in_process)
     assert not (tmp_path / "x.json").exists()
 
 
+def test_a_solver_failure_is_one_line_and_writes_nothing(tmp_path, cli_in_process, monkeypatch):
+    """A SolverError (HiGHS failed, or its solution failed our check) ends the command with status 1
+    and one line, as a bad config ends it with 2, and writes no file."""
+    import aiotlib.experiments.optimize as optimize
+    from aiotlib.errors import SolverError
+
+    def fail(*args, **kwargs):
+        raise SolverError("LP relaxation of eq.13[FoV=60, N=4] failed: (HiGHS Status 2: Model error)")
+
+    monkeypatch.setattr(optimize, "optimize_and_evaluate", fail)
+    res = cli_in_process("optimize", "method=lp", "scenario.n_devices=4", f"output={tmp_path / 'x.json'}")
+    assert res.returncode == 1 and res.stderr == "error: LP relaxation of eq.13[FoV=60, N=4] failed: (HiGHS Status 2: " \
+                                                 "Model error)\n"
+    assert not (tmp_path / "x.json").exists()
+
+
 def test_density_sets_device_count(tmp_path):
     out = tmp_path / "d.json"
     run_optimize(["scenario.density=0.05", f"output={out}", "profile.resolution_m=0.5"])
