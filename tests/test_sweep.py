@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -14,7 +15,7 @@ from aiotlib.config import REPO_DIR, code_version, compose
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density as exp
 from aiotlib.experiments.common import results_store
-from aiotlib.experiments.run_figures import run
+from aiotlib.experiments.run_figures import FIGURES, PARAMETER_KINDS, TABLES, checked_config, run
 from aiotlib.experiments.sweep import check_sweep, shard_parts
 
 # Two parts (the tiny profile's two densities) of the fastest method: a second per job.
@@ -113,6 +114,69 @@ def test_bad_values_exit_2_before_any_job(tmp_path, args, names):
 def test_check_sweep_names_the_parameter(overrides, names):
     with pytest.raises(ConfigError, match=names.replace("[", r"\[")):
         check_sweep(["-m", "profile=tiny", *overrides])
+
+
+def test_parameter_kinds_cover_every_figure_and_table_parameter():
+    """``PARAMETER_KINDS`` lists exactly the keys of each conf/figure and conf/table file, and the
+    shipped configs (every figure and table) pass the kind check and the modules' validation."""
+    cfg, names, tables = checked_config(["profile=tiny", f"figures=[{','.join(FIGURES)}]", f"tables=[{','.join(TABLES)}]"])
+    assert (names, tables) == (list(FIGURES), list(TABLES))
+    for group, known in (("figure_configs", FIGURES), ("table_configs", TABLES)):
+        for name in known:
+            assert set(cfg[group][name]) == set(PARAMETER_KINDS[name]), f"{group}.{name}"
+
+
+@pytest.mark.parametrize("override, names", [
+    # a scalar or string where a list belongs, and a list where a number does (were TypeErrors)
+    ("figure_configs.coverage_vs_density.fov_deg=60", "figure_configs.coverage_vs_density.fov_deg=60 must be a non-empty list"),
+    ("figure_configs.min_density.t_ev_s=abc", "figure_configs.min_density.t_ev_s='abc'"),
+    ("figure_configs.instantaneous_trace.n_devices=abc", "figure_configs.instantaneous_trace.n_devices='abc' must be an integer"),
+    ("figure_configs.instantaneous_trace.n_devices=1.5", "n_devices=1.5 must be an integer"),
+    ("figure_configs.instantaneous_trace.n_devices=true", "n_devices=True must be an integer"),
+    ("figure_configs.layouts_time_maps.fov_deg=[1,2]", "figure_configs.layouts_time_maps.fov_deg=[1, 2] must be a finite number"),
+    ("figure_configs.instantaneous_trace.start_s=nan", "start_s=nan must be a finite number"),
+    ("figure_configs.coverage_vs_density.f_max=[0.1,0.1]", "f_max=[0.1, 0.1] must be a non-empty list of distinct"),
+    ("figure_configs.coverage_vs_density.f_max=[]", "f_max=[] must be a non-empty list"),
+    # method lists: known (was a ConfigKeyError), distinct, not empty
+    ("figure_configs.mu_sensitivity.references=[abc]", "references=['abc'] must be a list of distinct method names"),
+    ("figure_configs.coverage_vs_density.methods=[grid,grid]", "methods=['grid', 'grid'] must be a non-empty list of distinct"),
+    ("figure_configs.min_density.methods=[]", "methods=[] must be a non-empty list"),
+    ("figure_configs.min_density.densities_for_profile=0", "densities_for_profile=0 must be a mapping"),
+    ("figure_configs.mu_sensitivity.scenario=0", "figure_configs.mu_sensitivity.scenario=0 must be a mapping"),
+    ("figure_configs.coverage_vs_density.name=x", "name='x' must be 'coverage_vs_density'"),
+    ("seed=abc", "seed='abc' must be an integer"),
+    ("seed=-1", "seed=-1 must be an integer in [0, 2^63)"),
+])
+def test_a_value_of_the_wrong_kind_is_one_line_naming_it(override, names):
+    """Sweep and driver check each figure parameter's kind before the figure module reads it."""
+    figure = override.split(".")[1] if override.startswith("figure_configs.") else "coverage_vs_density"
+    for check in (lambda: check_sweep(["-m", f"figure={figure}", "profile=tiny", override]),
+                  lambda: checked_config(["profile=tiny", f"figures=[{figure}]", "tables=[]", override])):
+        with pytest.raises(ConfigError) as info:
+            check()
+        assert names in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("override, names", [
+    ("table_configs.resolution_study.resolutions_m=0.1", "table_configs.resolution_study.resolutions_m=0.1 must be a non-empty list"),
+    ("table_configs.grid_ablation.scenarios=[1]", "table_configs.grid_ablation.scenarios=[1] must be a non-empty list of mappings"),
+    ("table_configs.claims.majority=abc", "table_configs.claims.majority='abc' must be a finite number"),
+    ("table_configs.runtime.paper_runtime_s={grid: abc}", "paper_runtime_s={'grid': 'abc', 'lp': 1.845"),
+])
+def test_a_table_parameter_of_the_wrong_kind_is_one_line(override, names):
+    with pytest.raises(ConfigError, match=re.escape(names)):
+        checked_config(["profile=tiny", "figures=[]", f"tables=[{override.split('.')[1]}]", override])
+
+
+def test_a_config_error_found_only_by_a_part_ends_the_sweep_in_one_line(tmp_path):
+    """A density whose device count is over the library's limit is found when its part builds the
+    scenario; the job then ends the sweep with the error line and status 2, not a stack trace."""
+    proc = sweep("-m", *SMALL, "profile.densities=[0.02,1e300]", "shard=0,1", "n_shards=2", "progress=false", *paths(tmp_path))
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    lines = [line for line in err.splitlines() if line.startswith("error: ")]
+    assert lines == ["error: scenario: N=4e+302 devices (density 1e+300) is more than the 100000 this library handles"]
+    assert "Traceback" not in err and "HYDRA_FULL_ERROR" not in err
 
 
 def test_hydra_files_follow_the_data_dir_not_the_cwd(tmp_path, monkeypatch):

@@ -10,9 +10,10 @@ The executed notebook is kept under ``figures/executed/`` for reviewers. Noteboo
 
 from __future__ import annotations
 
+import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
@@ -42,6 +43,100 @@ TABLES = {
 }
 
 
+# ----------------------------------------------------------------------------------------------
+# The kinds of value each figure's and table's parameters take. Checked before the modules' own
+# validation (which checks ranges and reads these values as numbers or lists), so that
+# ``figure_configs.instantaneous_trace.n_devices=abc`` or ``figure_configs.coverage_vs_density.fov_deg=60``
+# is one line naming the parameter, not a TypeError from inside a module.
+# ----------------------------------------------------------------------------------------------
+
+#: A kind: (description for the error, test of a plain value given the composed config).
+Kind = tuple[str, Callable[[object, object], bool]]
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_list(v: object) -> bool:
+    return isinstance(v, Sequence) and not isinstance(v, str)
+
+
+def _unique(v: Sequence) -> bool:
+    return len(set(map(repr, v))) == len(v)
+
+
+NUMBER: Kind = ("a finite number", lambda v, cfg: _is_number(v))
+INTEGER: Kind = ("an integer", lambda v, cfg: isinstance(v, int) and not isinstance(v, bool))
+TEXT: Kind = ("a string", lambda v, cfg: isinstance(v, str))
+MAPPING: Kind = ("a mapping {key: value, ...}", lambda v, cfg: isinstance(v, Mapping))
+AXIS: Kind = ("a non-empty list of distinct finite numbers, e.g. [0.01, 0.1]",
+              lambda v, cfg: _is_list(v) and len(v) > 0 and all(map(_is_number, v)) and _unique(v))
+METHODS: Kind = ("a non-empty list of distinct method names, each one of conf/method (methods.*)",
+                 lambda v, cfg: _is_list(v) and len(v) > 0 and _unique(v)
+                 and all(isinstance(m, str) and m in cfg.methods for m in v))
+METHOD_LIST: Kind = ("a list of distinct method names, each one of conf/method (methods.*), or []",
+                     lambda v, cfg: _is_list(v) and _unique(v) and all(isinstance(m, str) and m in cfg.methods for m in v))
+MAPPINGS: Kind = ("a non-empty list of mappings, e.g. [{fov_deg: 60.0, f_max: 0.1, density: 0.2}]",
+                  lambda v, cfg: _is_list(v) and len(v) > 0 and all(isinstance(x, Mapping) for x in v))
+
+
+def optional(kind: Kind) -> Kind:
+    return (f"{kind[0]}, or null", lambda v, cfg: v is None or kind[1](v, cfg))
+
+
+def mapping_of(kind: Kind) -> Kind:
+    return (f"a mapping whose every value is {kind[0]}",
+            lambda v, cfg: isinstance(v, Mapping) and all(kind[1](x, cfg) for x in v.values()))
+
+
+#: name -> {parameter: kind}: every parameter of conf/figure/<name>.yaml and conf/table/<name>.yaml
+#: (``name`` and ``notebook`` as well); a test checks the two stay in step.
+PARAMETER_KINDS: dict[str, dict[str, Kind]] = {
+    "coverage_vs_density": {"name": TEXT, "notebook": TEXT, "fov_deg": AXIS, "f_max": AXIS, "methods": METHODS},
+    "min_density": {"name": TEXT, "notebook": TEXT, "fov_deg": NUMBER, "t_ev_s": AXIS, "f_max": AXIS,
+                    "methods": METHODS, "targets": AXIS, "interpolation": TEXT,
+                    "densities_for_profile": optional(mapping_of(AXIS))},
+    "layouts_time_maps": {"name": TEXT, "notebook": TEXT, "methods": METHODS, "n_devices": INTEGER,
+                          "fov_deg": NUMBER, "f_max": AXIS, "layout_f_max": NUMBER, "map_resolution_m": NUMBER},
+    "instantaneous_trace": {"name": TEXT, "notebook": TEXT, "methods": METHODS, "n_devices": INTEGER,
+                            "fov_deg": NUMBER, "f_max": NUMBER, "start_s": NUMBER, "duration_s": NUMBER,
+                            "plot_run": INTEGER},
+    "mu_sensitivity": {"name": TEXT, "notebook": TEXT, "mu": AXIS, "methods": METHODS, "scenario": MAPPING,
+                       "references": METHOD_LIST, "min_training_runs": optional(INTEGER)},
+    "runtime_comparison": {"name": TEXT, "notebook": TEXT, "scenario": MAPPING, "methods": METHODS,
+                           "repeats": INTEGER, "method_settings": TEXT, "paper_runtime_s": mapping_of(NUMBER)},
+    "grid_ablation": {"name": TEXT, "scenarios": MAPPINGS, "variants": mapping_of(MAPPING)},
+    "runtime": {"name": TEXT, "source": TEXT, "representative": MAPPING, "paper_runtime_s": mapping_of(NUMBER)},
+    "paper_tables": {"name": TEXT, "table_I": MAPPINGS, "table_II": MAPPINGS},
+    "resolution_study": {"name": TEXT, "methods": METHODS, "resolutions_m": AXIS, "reference_m": NUMBER,
+                         "scenarios": MAPPINGS},
+    "claims": {"name": TEXT, **{k: NUMBER for k in (
+        "majority", "ratio_tolerance", "coverage_tolerance", "runtime_saving_tolerance",
+        "convergence_ratio_tolerance", "moderate_target", "noticeable_ratio")}},
+}
+
+
+def check_parameter_kinds(cfg, figures: Sequence[str], tables: Sequence[str]) -> None:
+    """ConfigError naming the first parameter of ``figures`` / ``tables`` (and ``seed``) whose value is
+    not of its kind (:data:`PARAMETER_KINDS`): a list where a number belongs, a number where a list
+    does, a repeated or unknown method, a name other than the figure's own."""
+    from omegaconf import OmegaConf
+
+    seed = cfg.get("seed")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**63):
+        raise ConfigError(f"seed={seed!r} must be an integer in [0, 2^63)")
+    for group, names in (("figure_configs", figures), ("table_configs", tables)):
+        for name in names:
+            node = OmegaConf.to_container(cfg[group][name], resolve=True)
+            for key, (what, ok) in PARAMETER_KINDS[name].items():
+                value = node.get(key)
+                if not ok(value, cfg):
+                    raise ConfigError(f"{group}.{name}.{key}={value!r} must be {what}")
+            if node.get("name") != name:
+                raise ConfigError(f"{group}.{name}.name={node.get('name')!r} must be {name!r} (the figure or table it configures)")
+
+
 def bracket_lists(overrides: list[str]) -> list[str]:
     """``figures=min_density`` as ``figures=[min_density]`` (and ``tables=``, ``figures=a,b``): a bare
     name would be a string, whose letters would be taken for names."""
@@ -54,9 +149,13 @@ def bracket_lists(overrides: list[str]) -> list[str]:
     return out
 
 
-def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
-    overrides = bracket_lists(overrides)
+def checked_config(overrides: list[str]):
+    """The driver's config composed from ``overrides`` (as :func:`bracket_lists` reads them), with every
+    selected figure and table validated; ``(cfg, figure names, table names)``. Nothing is computed."""
     cfg = compose("figures", overrides)
+    if not _is_list(cfg.figures) or not _is_list(cfg.tables):
+        raise ConfigError(f"figures={cfg.figures!r} and tables={cfg.tables!r} must be lists of names, "
+                          f"e.g. figures=[min_density] tables=[]")
     names = list(cfg.figures)
     tables = list(cfg.tables)
     unknown = [n for n in names if n not in FIGURES]
@@ -68,10 +167,17 @@ def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     check_stale_option(cfg)
     if not isinstance(cfg.commit_results, bool):  # "no" or "off" would otherwise count as true
         raise ConfigError(f"commit_results={cfg.commit_results!r} must be true or false")
+    check_parameter_kinds(cfg, names, tables)
     for name in names:
         FIGURES[name].validate(cfg)
     for name in tables:
         TABLES[name].validate(cfg)
+    return cfg, names, tables
+
+
+def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
+    overrides = bracket_lists(overrides)
+    cfg, names, tables = checked_config(overrides)
     note = slow_lp_note(cfg, names)
     if note:
         print(note, file=sys.stderr, flush=True)

@@ -48,7 +48,7 @@ from aiotlib.__main__ import INTERRUPTED, exit_promptly_on_interrupt
 from aiotlib.config import compose, conf_dir, hydra_error_message, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import _committed, results_store
-from aiotlib.experiments.run_figures import FIGURES
+from aiotlib.experiments.run_figures import FIGURES, check_parameter_kinds
 from aiotlib.experiments.store import compute_parts
 
 CONFIG_NAME = "sweep"
@@ -77,6 +77,7 @@ def shard_parts(cfg: DictConfig) -> tuple[ModuleType, list[str]]:
     if not isinstance(shard, int) or isinstance(shard, bool) or not 0 <= shard < n_shards:
         raise ConfigError(f"shard={shard!r} is outside the allowed range [0, n_shards={n_shards})")
     module = figure_module(str(cfg.figure.name))
+    check_parameter_kinds(cfg, [module.FIGURE], [])
     module.validate(cfg)
     return module, [pid for i, pid in enumerate(module.part_params(cfg)) if i % n_shards == shard]
 
@@ -180,7 +181,18 @@ def summarize_part_times(records: list[dict]) -> dict:
 
 
 #: The command line application (it reads ``sys.argv``), with ``run_job`` as each job's task.
-hydra_app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=CONFIG_NAME)(run_job)
+def reported_job(cfg: DictConfig) -> list[str]:
+    """:func:`run_job` as Hydra's task: a ConfigError that only a part finds (``check_sweep`` found none)
+    ends the sweep with its one line and status 2, as one found before the launch does, not with
+    Hydra's stack trace; the parts finished before it are kept."""
+    try:
+        return run_job(cfg)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        raise SystemExit(2) from None
+
+
+hydra_app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=CONFIG_NAME)(reported_job)
 
 
 def main() -> int:
