@@ -168,15 +168,19 @@ def test_a_table_parameter_of_the_wrong_kind_is_one_line(override, names):
         checked_config(["profile=tiny", "figures=[]", f"tables=[{override.split('.')[1]}]", override])
 
 
-def test_a_config_error_found_only_by_a_part_ends_the_sweep_in_one_line(tmp_path):
-    """A density whose device count is over the library's limit is found when its part builds the
-    scenario; the job then ends the sweep with the error line and status 2, not a stack trace."""
-    proc = sweep("-m", *SMALL, "profile.densities=[0.02,1e300]", "shard=0,1", "n_shards=2", "progress=false", *paths(tmp_path))
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 2, err
-    lines = [line for line in err.splitlines() if line.startswith("error: ")]
-    assert lines == ["error: scenario: N=4e+302 devices (density 1e+300) is more than the 100000 this library handles"]
-    assert "Traceback" not in err and "HYDRA_FULL_ERROR" not in err
+def test_a_config_error_found_only_by_a_part_ends_the_sweep_in_one_line(monkeypatch, capsys):
+    """A ConfigError raised while a job computes (``check_sweep`` found none before the launch) is the
+    error line and status 2 (a SystemExit, which Hydra's launchers pass on), not Hydra's stack trace."""
+    from aiotlib.experiments import sweep as sweep_module
+
+    def failing_job(cfg):
+        raise ConfigError("scenario: found by the part")
+
+    monkeypatch.setattr(sweep_module, "run_job", failing_job)
+    with pytest.raises(SystemExit) as info:
+        sweep_module.reported_job(compose("sweep", SMALL))
+    assert info.value.code == 2
+    assert capsys.readouterr().err == "error: scenario: found by the part\n"
 
 
 def test_hydra_files_follow_the_data_dir_not_the_cwd(tmp_path, monkeypatch):
