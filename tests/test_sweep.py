@@ -15,7 +15,7 @@ from aiotlib.config import REPO_DIR, code_version, compose
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import coverage_vs_density as exp
 from aiotlib.experiments.common import results_store
-from aiotlib.experiments.run_figures import FIGURES, PARAMETER_KINDS, TABLES, checked_config, run
+from aiotlib.experiments.run_figures import FIGURES, PARAMETER_KINDS, TABLES, checked_config, checked_figure_config, run
 from aiotlib.experiments.sweep import check_sweep, shard_parts
 
 # Two parts (the tiny profile's two densities) of the fastest method: a second per job.
@@ -135,11 +135,11 @@ def test_parameter_kinds_cover_every_figure_and_table_parameter():
     ("figure_configs.instantaneous_trace.n_devices=true", "n_devices=True must be an integer"),
     ("figure_configs.layouts_time_maps.fov_deg=[1,2]", "figure_configs.layouts_time_maps.fov_deg=[1, 2] must be a finite number"),
     ("figure_configs.instantaneous_trace.start_s=nan", "start_s=nan must be a finite number"),
-    ("figure_configs.coverage_vs_density.f_max=[0.1,0.1]", "f_max=[0.1, 0.1] must be a non-empty list of distinct"),
+    ("figure_configs.coverage_vs_density.f_max=[0.1,0.1]", "f_max=[0.1, 0.1] repeats a value: must be a non-empty list of distinct"),
     ("figure_configs.coverage_vs_density.f_max=[]", "f_max=[] must be a non-empty list"),
     # method lists: known (was a ConfigKeyError), distinct, not empty
     ("figure_configs.mu_sensitivity.references=[abc]", "references=['abc'] must be a list of distinct method names"),
-    ("figure_configs.coverage_vs_density.methods=[grid,grid]", "methods=['grid', 'grid'] must be a non-empty list of distinct"),
+    ("figure_configs.coverage_vs_density.methods=[grid,grid]", "methods=['grid', 'grid'] repeats a value: must be a non-empty list of distinct"),
     ("figure_configs.min_density.methods=[]", "methods=[] must be a non-empty list"),
     ("figure_configs.min_density.densities_for_profile=0", "densities_for_profile=0 must be a mapping"),
     ("figure_configs.mu_sensitivity.scenario=0", "figure_configs.mu_sensitivity.scenario=0 must be a mapping"),
@@ -148,10 +148,11 @@ def test_parameter_kinds_cover_every_figure_and_table_parameter():
     ("seed=-1", "seed=-1 must be an integer in [0, 2^63)"),
 ])
 def test_a_value_of_the_wrong_kind_is_one_line_naming_it(override, names):
-    """Sweep and driver check each figure parameter's kind before the figure module reads it."""
+    """Sweep, driver and notebooks check each figure parameter's kind before the figure module reads it."""
     figure = override.split(".")[1] if override.startswith("figure_configs.") else "coverage_vs_density"
     for check in (lambda: check_sweep(["-m", f"figure={figure}", "profile=tiny", override]),
-                  lambda: checked_config(["profile=tiny", f"figures=[{figure}]", "tables=[]", override])):
+                  lambda: checked_config(["profile=tiny", f"figures=[{figure}]", "tables=[]", override]),
+                  lambda: checked_figure_config(figure, "tiny", [override])):  # the notebooks' config
         with pytest.raises(ConfigError) as info:
             check()
         assert names in str(info.value) and "\n" not in str(info.value)

@@ -132,10 +132,20 @@ def check_parameter_kinds(cfg, figures: Sequence[str], tables: Sequence[str]) ->
             for key, (what, ok) in PARAMETER_KINDS[name].items():
                 value = node.get(key)
                 if not ok(value, cfg):
-                    raise ConfigError(f"{group}.{name}.{key}={value!r} must be {what}")
+                    repeats = " repeats a value:" if _is_list(value) and not _unique(value) else ""
+                    raise ConfigError(f"{group}.{name}.{key}={value!r}{repeats} must be {what}")
             if node.get("name") != name:
                 raise ConfigError(f"{group}.{name}.name={node.get('name')!r} must be {name!r} (the figure or table it configures)")
 
+
+def checked_figure_config(name: str, profile: str = "quick", overrides: Sequence[str] | None = None):
+    """``conf/figures.yaml`` composed as the driver composes it (the profile, then ``overrides``), with
+    figure ``name``'s parameters checked as the driver checks them (their kinds, then the figure's own
+    validation): the notebooks' config, so that a bad override in JupyterLab is one named error."""
+    cfg = compose("figures", [f"profile={profile}", *(overrides or [])])
+    check_parameter_kinds(cfg, [name], [])
+    FIGURES[name].validate(cfg)
+    return cfg
 
 def bracket_lists(overrides: list[str]) -> list[str]:
     """``figures=min_density`` as ``figures=[min_density]`` (and ``tables=``, ``figures=a,b``): a bare
