@@ -278,7 +278,8 @@ def test_readme_limits_table_matches_the_code():
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     table = readme.split("**Limits.**", 1)[1].split("\n\n", 2)[1]
-    assert config.MAX_DEVICES == 100_000 and "| devices `N` | at most 100,000 | `config.MAX_DEVICES` |" in table
+    assert config.MAX_DEVICES == 100_000 and "| devices `N` | at most 100,000 (also each density" in table
+    assert geometry.MAX_RANGE_M == 1e6 and "at most 10⁶ m (scenario and deployment files) | `geometry.MAX_RANGE_M`" in table
     assert config.MAX_WINDOW_TTI == 10**7 and "at most 10⁷ TTIs | `config.MAX_WINDOW_TTI`" in table
     assert (config.MAX_DUTY_LEVELS, config.MAX_OFFSET_STEPS) == (1000, 50)
     assert "at most 1,000 and 50 | `config.MAX_DUTY_LEVELS`, `config.MAX_OFFSET_STEPS`" in table
@@ -286,6 +287,10 @@ def test_readme_limits_table_matches_the_code():
     assert energy.MAX_T_ON_TTI == 10**9 and "at most 10⁹ | `energy.MAX_T_ON_TTI`" in table
     assert geometry.MAX_ORIENTATIONS == 3600 and "at most 3,600 | `geometry.MAX_ORIENTATIONS`" in table
     assert lp.MAX_POSITIONS == 10**6 and "at most 10⁶, and the coverage matrix" in table
+    from aiotlib.methods import decay_greedy
+
+    assert (lp.LP_BYTES_PER_NONZERO, decay_greedy.DECAY_GREEDY_BYTES_PER_NONZERO) == (256, 80)
+    assert "256 bytes per expected non-zero for the LP, 80 for ours" in table
     assert coverage.MAX_COUNT == 2**40 and "[0, 2⁴⁰] | `coverage.MAX_COUNT`" in table
 
 

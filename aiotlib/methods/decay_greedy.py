@@ -54,6 +54,11 @@ from aiotlib.model.coverage import sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.geometry import EvaluationGrid
 
+#: Peak memory of this method per expected non-zero of the candidates' coverage (``lp.relaxation_size``):
+#: the sparse miss factors and the greedy's gains. Measured 64-67 bytes (40-120 m regions, 12-104
+#: million non-zeros), so 80 leaves a margin.
+DECAY_GREEDY_BYTES_PER_NONZERO = 80.0
+
 # ----------------------------------------------------------------------------------------------
 # Candidates and their per-point miss factors
 # ----------------------------------------------------------------------------------------------
@@ -63,7 +68,8 @@ def candidates(scenario: ScenarioConfig, method: DecayGreedyMethodConfig) -> tup
     """Lattice cell centres x orientations (the LP's candidate builder, with our defaults):
     ``(x_m, y_m, orientation_deg, site)``, each ``(C,)``."""
     step = scenario.fov_deg / 4.0 if method.orientation_step_deg is None else method.orientation_step_deg
-    check_model_size(scenario, method.candidate_spacing_m, step, method.optimisation_resolution_m)
+    check_model_size(scenario, method.candidate_spacing_m, step, method.optimisation_resolution_m,
+                     DECAY_GREEDY_BYTES_PER_NONZERO)
     c = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, step)
     return c.x_m, c.y_m, c.orientation_deg, c.position_id
 

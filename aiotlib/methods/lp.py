@@ -427,15 +427,23 @@ def relaxation_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float,
     return n_side**2, m, cells**2, float(m) * min(float(cells) * float(cells), per_sector)
 
 
-def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float, resolution_m: float) -> None:
+#: Peak memory of the LP method per expected non-zero of its coverage matrix (:func:`relaxation_size`):
+#: the matrix, its copies into HiGHS and the interior point's factors. Measured 223-227 bytes
+#: (peak RSS over the process's before, 20-120 m regions, 0.36-3.3 million non-zeros); 32 had let a
+#: 1000 m region start and be killed by the kernel's out-of-memory killer at 23 GiB.
+LP_BYTES_PER_NONZERO = 256.0
+
+
+def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float, resolution_m: float,
+                     bytes_per_nonzero: float = LP_BYTES_PER_NONZERO) -> None:
     """Refuse, naming the setting, a candidate lattice or coverage matrix that would not fit:
     at most ``MAX_POSITIONS`` positions, and the matrix's expected non-zeros
-    (:func:`relaxation_size`, about 32 bytes each through the LP) within half the memory."""
+    (:func:`relaxation_size`, ``bytes_per_nonzero`` each at the method's peak) within half the memory."""
     positions, m, _, nonzeros = relaxation_size(scenario, spacing_m, step_deg, resolution_m)
     if positions > MAX_POSITIONS:
         raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {positions:.3g} candidate "
                           f"positions; at most {MAX_POSITIONS:.0e}")
-    check_memory(32.0 * nonzeros,
+    check_memory(bytes_per_nonzero * nonzeros,
                  f"the coverage matrix of {m} candidates at method.optimisation_resolution_m={resolution_m} has "
                  f"about {nonzeros:.3g} non-zeros", "use a coarser resolution or fewer candidates")
 
