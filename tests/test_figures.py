@@ -182,6 +182,22 @@ def test_every_figure_module_plots_from_the_plotting_package():
         assert experiment.plot.__qualname__ == "experiment_api.<locals>.bound_plot"
 
 
+def test_every_notebook_composes_its_config_checked_as_the_driver_does():
+    """Each figure's notebook gets its config from ``checked_figure_config`` (parameter kinds and the
+    figure's validation), not from an unchecked compose, and names its own experiment module."""
+    import json
+
+    from aiotlib.config import REPO_DIR
+    from aiotlib.experiments.run_figures import FIGURES
+
+    for name in FIGURES:
+        notebook = json.loads((REPO_DIR / "notebooks" / f"{name}.ipynb").read_text(encoding="utf-8"))
+        code = "\n".join("".join(c["source"]) for c in notebook["cells"] if c["cell_type"] == "code")
+        assert f"from aiotlib.experiments import {name} as experiment" in code, name
+        assert "cfg = checked_figure_config(experiment.FIGURE, profile, overrides)" in code, name
+        assert "figure_config(profile" not in code.replace("checked_figure_config(", ""), name
+
+
 def test_overlapping_tick_labels_are_thinned():
     """A log axis with ticks at 16 swept densities (the paper profile's): after thinning no two
     shown labels overlap, the first and last stay, the ticks stay; a second pass changes nothing,
