@@ -137,6 +137,8 @@ def test_parameter_kinds_cover_every_figure_and_table_parameter():
     ("figure_configs.instantaneous_trace.start_s=nan", "start_s=nan must be a finite number"),
     ("figure_configs.coverage_vs_density.f_max=[0.1,0.1]", "f_max=[0.1, 0.1] repeats a value: must be a non-empty list of distinct"),
     ("figure_configs.coverage_vs_density.f_max=[]", "f_max=[] must be a non-empty list"),
+    ("figure_configs.coverage_vs_density.fov_deg=[60,60.0]", "fov_deg=[60, 60.0] repeats a value"),  # one part id
+    ("figure_configs.coverage_vs_density.methods=[[grid]]", "methods=[['grid']] must be a non-empty list of distinct"),
     # method lists: known (was a ConfigKeyError), distinct, not empty
     ("figure_configs.mu_sensitivity.references=[abc]", "references=['abc'] must be a list of distinct method names"),
     ("figure_configs.coverage_vs_density.methods=[grid,grid]", "methods=['grid', 'grid'] repeats a value: must be a non-empty list of distinct"),

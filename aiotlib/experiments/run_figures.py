@@ -63,7 +63,11 @@ def _is_list(v: object) -> bool:
 
 
 def _unique(v: Sequence) -> bool:
-    return len(set(map(repr, v))) == len(v)
+    """No value twice (60 and 60.0 are the same FoV); unhashable entries compared as written."""
+    try:
+        return len(set(v)) == len(v)
+    except TypeError:
+        return len(set(map(repr, v))) == len(v)
 
 
 NUMBER: Kind = ("a finite number", lambda v, cfg: _is_number(v))
