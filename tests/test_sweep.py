@@ -171,6 +171,14 @@ def test_a_table_parameter_of_the_wrong_kind_is_one_line(override, names):
         checked_config(["profile=tiny", "figures=[]", f"tables=[{override.split('.')[1]}]", override])
 
 
+def test_figures_a_table_reads_are_checked_too():
+    """claims reads all six figures and runtime its source: their parameters' kinds are checked even
+    where the driver builds only the table (the figures' validation had raised a TypeError)."""
+    for table in ("claims", "runtime"):
+        with pytest.raises(ConfigError, match=re.escape("figure_configs.coverage_vs_density.fov_deg=60 must be")):
+            checked_config(["profile=tiny", "figures=[]", f"tables=[{table}]", "figure_configs.coverage_vs_density.fov_deg=60"])
+
+
 def test_a_config_error_found_only_by_a_part_ends_the_sweep_in_one_line(monkeypatch, capsys):
     """A ConfigError raised while a job computes (``check_sweep`` found none before the launch) is the
     error line and status 2 (a SystemExit, which Hydra's launchers pass on), not Hydra's stack trace."""

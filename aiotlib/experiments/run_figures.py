@@ -151,6 +151,7 @@ def checked_figure_config(name: str, profile: str = "quick", overrides: Sequence
     FIGURES[name].validate(cfg)
     return cfg
 
+
 def bracket_lists(overrides: list[str]) -> list[str]:
     """``figures=min_density`` as ``figures=[min_density]`` (and ``tables=``, ``figures=a,b``): a bare
     name would be a string, whose letters would be taken for names."""
@@ -181,7 +182,9 @@ def checked_config(overrides: list[str]):
     check_stale_option(cfg)
     if not isinstance(cfg.commit_results, bool):  # "no" or "off" would otherwise count as true
         raise ConfigError(f"commit_results={cfg.commit_results!r} must be true or false")
-    check_parameter_kinds(cfg, names, tables)
+    # every figure's and table's: a table reads figures it was not given with (claims all six, runtime
+    # its source), and those figures' own validation reads their parameters as numbers and lists
+    check_parameter_kinds(cfg, list(FIGURES), list(TABLES))
     for name in names:
         FIGURES[name].validate(cfg)
     for name in tables:

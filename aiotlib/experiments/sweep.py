@@ -180,7 +180,6 @@ def summarize_part_times(records: list[dict]) -> dict:
             "longest_part": {"figure": longest["figure"], "part": longest["part"], "seconds": longest["seconds"]}}
 
 
-#: The command line application (it reads ``sys.argv``), with ``run_job`` as each job's task.
 def reported_job(cfg: DictConfig) -> list[str]:
     """:func:`run_job` as Hydra's task: a ConfigError that only a part finds (``check_sweep`` found none)
     ends the sweep with its one line and status 2, as one found before the launch does, not with
@@ -192,6 +191,7 @@ def reported_job(cfg: DictConfig) -> list[str]:
         raise SystemExit(2) from None
 
 
+#: The command line application (it reads ``sys.argv``), with ``reported_job`` (``run_job``) as each job's task.
 hydra_app = hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name=CONFIG_NAME)(reported_job)
 
 
