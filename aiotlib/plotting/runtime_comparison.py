@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from aiotlib.experiments.runtime_comparison import FIGURE, LEARNING, METHOD_SETTINGS_LABEL, summarise
+from aiotlib.experiments.runtime_comparison import FIGURE, LEARNING, METHOD_SETTINGS_LABEL, _method, _scenario, summarise
 
 
 def plot(df: pd.DataFrame, cfg: DictConfig):
@@ -19,9 +19,9 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
     from aiotlib.plotting import COLUMN_WIDTH_IN, RC, journal_style, method_style, return_symbol
 
     summary = summarise(df, cfg)
-    rl = OmegaConf.merge(cfg.methods.rl, (cfg.profile.get("method_overrides") or {}).get("rl", {})) \
-        if "rl" in cfg.methods else {}
-    smoothing = int(rl.get("smoothing_window", 16))
+    # RL's settings as the figure computed them (method_settings: defaults or the profile's)
+    rl = _method(cfg, "rl", _scenario(cfg).region_m) if "rl" in cfg.methods else None
+    smoothing = rl.smoothing_window if rl is not None else 16
     with journal_style():
         fig, (ax, bx) = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH_IN, 0.62 * COLUMN_WIDTH_IN),
                                      gridspec_kw={"width_ratios": [1.0, 1.25]})
@@ -59,7 +59,7 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                 label += f" (dotted: eq. (16), ep. {int(conv.convergence_episode)})"
             bx.plot(c.elapsed_s, smooth(r, smoothing), color=st["color"], label=label)
         bx.set_xlabel("Wall time since start (s), including the starting method")
-        bx.set_ylabel(f"Episode return {return_symbol(rl.get('reward_step', 'window'))}")
+        bx.set_ylabel(f"Episode return {return_symbol(rl.reward_step if rl is not None else 'window')}")
         y0, y1 = bx.get_ylim()
         bx.set_ylim(y0 - 0.45 * (y1 - y0), y1)  # an empty band at the bottom for the legend: it hides no curve
         bx.legend(frameon=False, loc="lower right")
