@@ -8,11 +8,14 @@ once with one line naming the parameter and the allowed range.
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
+import io
 import json
 import math
 import os
+import tokenize
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Optional
@@ -675,10 +678,44 @@ def is_presentation_module(relative_path: str) -> bool:
     return any(relative_path == m or (m.endswith("/") and relative_path.startswith(m)) for m in PRESENTATION_MODULES)
 
 
+def code_tokens(source: str) -> str:
+    """The part of a module's source that can change what it computes, as one string: its tokens
+    (type and text, one per line) without comments, docstrings, blank lines and the spacing
+    between tokens. Editing a comment or a docstring, or re-wrapping a line, leaves it unchanged;
+    any other edit (a name, a number, an operator, the indentation of a block) changes it. Line
+    ends are read as Python reads them (``\\r\\n`` and ``\\r`` as ``\\n``).
+
+    A docstring is the string literal that opens a module, class or function body (ast's
+    definition), with the end of its line.
+    """
+    source = source.replace("\r\n", "\n").replace("\r", "\n")  # as Python reads a source file
+    tree = ast.parse(source)
+    docstrings = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+                docstrings.add(((first.lineno, first.col_offset), (first.end_lineno, first.end_col_offset)))
+    kept, skip_newline = [], False
+    for tok in tokenize.generate_tokens(io.StringIO(source).readline):
+        if tok.type in (tokenize.COMMENT, tokenize.NL):
+            continue
+        if tok.type == tokenize.STRING and any(start <= tok.start and tok.end <= end for start, end in docstrings):
+            skip_newline = True  # the docstring's own line ends with the next NEWLINE token
+            continue
+        if skip_newline and tok.type == tokenize.NEWLINE:
+            skip_newline = False
+            continue
+        skip_newline = False
+        kept.append(f"{tokenize.tok_name[tok.type]} {tok.string!r}")
+    return "\n".join(kept)
+
+
 @functools.lru_cache(maxsize=1)
 def code_version(package_dir: Path = PACKAGE_DIR) -> str:
     """Hash of the library's source files that compute results: results computed by other code
-    are never reused (``PRESENTATION_MODULES`` are left out).
+    are never reused (``PRESENTATION_MODULES`` are left out). Each file is hashed as its
+    :func:`code_tokens`, so comments, docstrings and spacing do not count.
 
     Computed once per process, so a file edited while a sweep runs cannot split its results.
     """
@@ -688,7 +725,9 @@ def code_version(package_dir: Path = PACKAGE_DIR) -> str:
         if is_presentation_module(rel):
             continue
         h.update(rel.encode())
-        h.update(path.read_bytes())
+        h.update(b"\0")
+        h.update(code_tokens(path.read_text(encoding="utf-8")).encode())
+        h.update(b"\0")
     return h.hexdigest()[:16]
 
 

@@ -127,6 +127,66 @@ def test_code_version_ignores_presentation_modules(tmp_path):
     assert code_version(pkg) not in (before, after_helper)
 
 
+CODE = '''"""Module docstring."""
+import math
+
+
+class Model:
+    """Class docstring."""
+
+    rate = 0.5  # a comment
+
+    def step(self, x):
+        """Eq. (4)."""
+        return math.exp(-self.rate * x)  # another comment
+'''
+
+
+@pytest.mark.parametrize("edit", [
+    lambda s: s.replace("Eq. (4).", "Eq. (4), in metres.\n\n        More text.\n        "),
+    lambda s: s.replace("# a comment", "# a longer comment"),
+    lambda s: s.replace('    """Class docstring."""\n', ""),  # a docstring removed
+    lambda s: s.replace("return math.exp(-self.rate * x)", "return math.exp(\n            -self.rate * x\n        )"),
+    lambda s: s.replace("\n\n\nclass", "\n\n\n\n# a new comment line\n\nclass"),
+    lambda s: s.replace("\n", "\r\n"),
+])
+def test_code_tokens_ignore_comments_docstrings_and_layout(edit):
+    from aiotlib.config import code_tokens
+
+    assert code_tokens(edit(CODE)) == code_tokens(CODE)
+
+
+@pytest.mark.parametrize("edit", [
+    lambda s: s.replace("rate = 0.5", "rate = 0.25"),
+    lambda s: s.replace("-self.rate * x", "-self.rate / x"),
+    lambda s: s.replace("math.exp", "math.expm1"),
+    lambda s: s.replace("        return", "        y = 1\n        return"),
+    lambda s: s.replace("    rate = 0.5  # a comment\n", "    rate = 0.5  # a comment\n    'a string statement, not a docstring'\n"),
+    lambda s: s.replace('"""Eq. (4)."""', 'x = 1; """not the first statement"""'),
+])
+def test_code_tokens_see_every_other_edit(edit):
+    from aiotlib.config import code_tokens
+
+    changed = edit(CODE)
+    assert changed != CODE
+    assert code_tokens(changed) != code_tokens(CODE)
+
+
+def test_code_version_ignores_docstrings_not_code(tmp_path):
+    """The committed tables stay current when a docstring of the model is corrected."""
+    from aiotlib.config import code_version as cached
+
+    code_version = cached.__wrapped__
+    pkg = tmp_path / "pkg"
+    (pkg / "model").mkdir(parents=True)
+    (pkg / "model" / "energy.py").write_text(CODE)
+    before = code_version(pkg)
+    (pkg / "model" / "energy.py").write_text(CODE.replace("Eq. (4).", "Eq. (5)."))
+    assert code_version(pkg) == before
+    (pkg / "model" / "energy.py").write_text(CODE.replace("rate = 0.5", "rate = 0.6"))
+    assert code_version(pkg) != before
+
+
 def _presentation_imports(tree: ast.AST, is_presentation) -> list[tuple[int, str | None, str]]:
     """(line, enclosing function or None, module) of every import of a presentation module."""
     def target(name: str) -> bool:

@@ -9,7 +9,8 @@ The paper fixes neither the lattice for a count N that is not a product, nor the
 the phases; each is a config value (``conf/method/grid.yaml``) and the README shows their ablation:
 
 * ``lattice``: ``square`` (``ceil(sqrt N)`` columns) or ``triangular`` (same rows, odd rows
-  shifted by half a spacing, the always-on optimum of Dou et al. cited by the paper);
+  shifted by half a spacing: the row shift of the triangular lattice that the paper cites from
+  Dou et al. as the always-on optimum, not that lattice's spacing of sqrt(3) r_max);
 * ``fill``: where the last, partly filled row puts its devices (``centered`` or ``row_major``);
 * ``orientation``: ``aligned`` (all 0 deg; the default, best on average in the ablation),
   ``rotating`` (orientation index ``(row + col) mod ceil(360 / fov)``, so that neighbours look

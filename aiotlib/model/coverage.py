@@ -27,8 +27,9 @@ from aiotlib.errors import ConfigError, check_memory, count_text, require_instan
 from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance
 from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
 
-#: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays exact:
-#: exp(n * -745) == 0.0 for n >= 1 and 1.0 for n = 0.
+#: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays finite and exact
+#: enough: exp(n * -745) is 1.0 for n = 0, the smallest subnormal (5e-324, so a coverage of 1.0
+#: to the bit) for n = 1, and 0.0 for n >= 2.
 LOG_FLOOR = -745.0
 
 #: Default memory budget of the tile accumulator (and of cached footprints), bytes.
@@ -119,9 +120,17 @@ def _log_miss(r: np.ndarray, eta_per_m: float) -> np.ndarray:
     (r -> -eta r -> exp -> negate -> log1p); every footprint builder uses this one sequence."""
     r *= -eta_per_m
     np.exp(r, out=r)
-    np.negative(r, out=r)
-    with np.errstate(divide="ignore"):
-        np.log1p(r, out=r)
+    if r.dtype == np.float32:
+        # float32: ``log(1 - e)`` is as accurate as ``log1p(-e)`` here (for e >= 1/2 the difference
+        # 1 - e is exact; below, it is rounded by at most half an ulp of a number in [1/2, 1)), and
+        # numpy vectorises float32 ``log`` on CPUs where it does not vectorise ``log1p``
+        np.subtract(np.float32(1.0), r, out=r)
+        with np.errstate(divide="ignore"):
+            np.log(r, out=r)
+    else:
+        np.negative(r, out=r)
+        with np.errstate(divide="ignore"):
+            np.log1p(r, out=r)
     np.maximum(r, LOG_FLOOR, out=r)
     return r
 

@@ -62,9 +62,11 @@ class Deployment:
         energy: optional energy model (needed to simulate a schedule).
         horizon_tti: horizon T in TTIs used when simulating.
         t_on_tti: burst length of the static periodic pattern used when simulating.
-        schedule_policy: ``static`` (periodic pattern at ``duty_cycle``) or ``energy_greedy`` (ask every
-            TTI; sensing is then limited by the battery alone, so the realised duty cycle is at most
-            ``f_max`` and ``duty_cycle`` records that nominal rate).
+        schedule_policy: ``static`` (periodic pattern at ``duty_cycle``), ``deferred`` (the same
+            pattern, a request the battery refuses served in the first later TTI that can pay for
+            it) or ``energy_greedy`` (ask every TTI; sensing is then limited by the battery alone,
+            so the realised duty cycle is at most ``f_max`` and ``duty_cycle`` records that nominal
+            rate).
         method, config, reported: free-form provenance written by the optimisers.
     """
 

@@ -96,7 +96,9 @@ class EnergyTrace:
     Attributes:
         sensed: ``delta_j(t)``, bool array of shape ``(T, N)``: device ``j`` sensed in TTI ``t``.
         final_battery_e_act: ``B_j(T)`` in units of E_act, shape ``(N,)``.
-        min_battery_quanta: the lowest battery level reached by each device (quanta), shape ``(N,)``.
+        min_battery_quanta: the lowest battery level of each device over the horizon, ``B(0) = 0``
+            included (quanta), shape ``(N,)``: 0 for every trace from empty batteries, so it checks
+            that the level never went negative rather than saying how low it went later.
         max_battery_quanta: the highest, shape ``(N,)``.
     """
 
@@ -232,7 +234,7 @@ MAX_T_ON_TTI = 10**9
 
 
 def check_t_on_tti(t_on_tti: int, name: str = "t_on_tti") -> None:
-    """A static burst length (TTIs on per period, Sec. II-B): an integer from 1 to ``MAX_T_ON_TTI``;
+    """A static burst length (TTIs on per period, Sec. IV-A): an integer from 1 to ``MAX_T_ON_TTI``;
     errors name ``name`` (``method.t_on_tti``, ``schedule.t_on_tti``)."""
     require_int(t_on_tti, name, 1)
     if t_on_tti > MAX_T_ON_TTI:

@@ -335,7 +335,8 @@ def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harv
     Loop form of :func:`aiotlib.model.energy.simulate_energy`. In TTI ``t`` device ``j`` senses if it
     asks (``requests[t, j]``) and holds ``q_act``; it then spends ``q_act``; the TTI's harvest
     (``q_harvest`` if ``harvests[t, j]``) arrives at its end, capped at ``capacity``:
-    ``B(t+1) = min(cap, B(t) - E_C(t) + E_H(t))``, from ``B(0) = 0``. Integer quanta, exact.
+    ``B(t+1) = min(cap, B(t) - E_C(t) + E_H(t))``, from ``B(0) = 0``: eq. (4), whose ``max(., 0)``
+    never binds here because a device senses only when ``B(t) >= q_act``. Integer quanta, exact.
 
     With ``defer``, a request refused for lack of energy stays pending and is served in the first
     later TTI whose battery holds ``q_act`` (one pending request at most; a new request while one is
