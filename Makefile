@@ -24,7 +24,7 @@ COMMIT      ?= false
 .PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-scaling bench-render bench-candidates bench-paper lock clean-figures
 
 help: ## list the targets
-	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-15s %s\n", $$1, $$2}'
+	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-17s %s\n", $$1, $$2}'
 	@echo "  variables: PROFILE=$(PROFILE) (quick|paper|tiny: conf/profile/)  NAME=<figure or table> for 'make figure' / 'make table'"
 	@echo "             STALE=$(STALE) (compute|plot: committed results of other code/config)  COMMIT=$(COMMIT) (true: copy results to data/committed)"
 	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (jobs at once) SHARDS=$(SHARDS) (default 4 x JOBS) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"

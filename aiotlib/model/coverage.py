@@ -117,7 +117,8 @@ def log_miss_box(
 
 def _log_miss(r: np.ndarray, eta_per_m: float) -> np.ndarray:
     """``max(log(1 - exp(-eta r)), LOG_FLOOR)`` of the distances ``r`` (metres), in place
-    (r -> -eta r -> exp -> negate -> log1p); every footprint builder uses this one sequence."""
+    (r -> -eta r -> exp -> negate -> log1p in float64; r -> -eta r -> exp -> 1 - e -> log in
+    float32); every footprint builder uses this one sequence."""
     r *= -eta_per_m
     np.exp(r, out=r)
     if r.dtype == np.float32:
@@ -351,7 +352,7 @@ def _tiled_miss_sums_float32(
 
     Same sums, other arithmetic: per band of ``TILE`` grid rows, each device's strip of
     ``log(1 - p_j(i))`` (eqs. 1-3) is computed in float32 (numpy's vectorised float32 ``exp`` and
-    ``log1p``, twice the lanes of float64); per tile, the pieces of the J devices that meet it are
+    ``log``, as ``log(1 - e)``: see :func:`_log_miss`; twice the lanes of float64); per tile, the pieces of the J devices that meet it are
     gathered into a dense ``L`` (J, tile points) and ``S_k(i) = sum_j n_j(k) L_j(i)`` (EffCov's exponent) is the
     float32 product ``n^T L`` (BLAS), whose order of summation is BLAS's, not the device order.
     The miss probabilities ``exp(S)`` are summed per window in float64. Deterministic on a machine
