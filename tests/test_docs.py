@@ -1,0 +1,110 @@
+"""The documentation's links and section references resolve on a fresh clone.
+
+A link to a missing file or heading, or a docstring that sends the reader to a README section that
+was renamed, is what a new user meets first; these tests read the committed Markdown, notebooks,
+configs and sources and check each such pointer.
+"""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from aiotlib.config import REPO_DIR
+
+
+def github_slug(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading: lower case, punctuation dropped, spaces to hyphens."""
+    text = heading.strip().lower().replace("`", "")
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def markdown_parts(path: Path) -> tuple[list[str], set[str], list[str]]:
+    """Headings, their anchors (repeats numbered as GitHub does) and link targets, outside code blocks."""
+    headings, links, in_code = [], [], False
+    for line in path.read_text(encoding="utf-8").splitlines():
+        if line.lstrip().startswith("```"):
+            in_code = not in_code
+            continue
+        if in_code:
+            continue
+        heading = re.match(r"^#{1,6} (.+)$", line)
+        if heading:
+            headings.append(heading.group(1))
+        links += re.findall(r"\]\(([^)\s]+)\)", line)
+    seen: dict[str, int] = {}
+    anchors = set()
+    for h in headings:
+        slug = github_slug(h)
+        n = seen.get(slug, 0)
+        seen[slug] = n + 1
+        anchors.add(slug if n == 0 else f"{slug}-{n}")
+    return headings, anchors, links
+
+
+def test_github_slug_of_this_readmes_kinds_of_heading():
+    assert github_slug("RL and LP+RL") == "rl-and-lprl"
+    assert github_slug("Committed results (the paper profile)") == "committed-results-the-paper-profile"
+    assert github_slug("Layout: model → methods → experiments → notebooks") == "layout-model--methods--experiments--notebooks"
+    assert github_slug("A decay-aware upper bound (`decay_bound` in the figures)") == \
+        "a-decay-aware-upper-bound-decay_bound-in-the-figures"
+
+
+MARKDOWN = [REPO_DIR / "README.md", REPO_DIR / "BENCHMARKS.md", *sorted((REPO_DIR / "figures").rglob("*.md"))]
+
+
+@pytest.mark.parametrize("path", MARKDOWN, ids=lambda p: str(p.relative_to(REPO_DIR)))
+def test_relative_links_reach_a_file_and_heading(path):
+    _, anchors, links = markdown_parts(path)
+    broken = []
+    for link in links:
+        if re.match(r"^[a-z][a-z0-9+.-]*:", link):  # https:, mailto:: not checked offline
+            continue
+        target, _, anchor = link.partition("#")
+        file = path.parent / target if target else path
+        if not file.exists():
+            broken.append(f"{link}: no file {file.relative_to(REPO_DIR)}")
+        elif anchor and file.suffix == ".md" and anchor not in (anchors if file == path else markdown_parts(file)[1]):
+            broken.append(f"{link}: no heading with anchor #{anchor}")
+    assert not broken, broken
+
+
+def test_the_check_finds_a_broken_link(tmp_path):
+    page = tmp_path / "page.md"
+    page.write_text("# Title\n\n## Two words\n\n[ok](#two-words) [gone](#three) [file](missing.md)\n"
+                    "```\n[in code](#not-checked)\n```\n", encoding="utf-8")
+    headings, anchors, links = markdown_parts(page)
+    assert headings == ["Title", "Two words"] and anchors == {"title", "two-words"}
+    assert links == ["#two-words", "#three", "missing.md"]
+
+
+def referring_texts() -> dict[str, str]:
+    """Sources, configs, notebooks (their cells) and the Makefile: the places that cite README sections."""
+    texts = {}
+    for pattern in ("aiotlib/**/*.py", "conf/**/*.yaml", "tests/*.py", "Makefile", "*.md"):
+        for p in REPO_DIR.glob(pattern):
+            texts[str(p.relative_to(REPO_DIR))] = p.read_text(encoding="utf-8")
+    for p in (REPO_DIR / "notebooks").glob("*.ipynb"):
+        cells = json.loads(p.read_text(encoding="utf-8"))["cells"]
+        texts[str(p.relative_to(REPO_DIR))] = "\n".join("".join(c["source"]) for c in cells)
+    return texts
+
+
+def test_readme_sections_named_elsewhere_exist():
+    """``README "Name"`` in a docstring, comment, config or notebook names a README heading (or the
+    start of one) or a bold paragraph title of the README."""
+    readme = (REPO_DIR / "README.md").read_text(encoding="utf-8")
+    headings = markdown_parts(REPO_DIR / "README.md")[0]
+    bold = re.findall(r"\*\*([^*]+)\*\*", readme)
+    missing = []
+    cited = 0
+    for name, text in referring_texts().items():
+        if name == "tests/test_docs.py":
+            continue
+        for section in re.findall(r'README[,:]? "([^"]+)"', text):
+            cited += 1
+            if not any(h.startswith(section) for h in headings) and not any(b.startswith(section) for b in bold):
+                missing.append(f"{name}: README \"{section}\"")
+    assert cited >= 10  # the project cites its README this way; a pattern that matched nothing would pass vacuously
+    assert not missing, missing
