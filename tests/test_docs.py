@@ -108,3 +108,83 @@ def test_readme_sections_named_elsewhere_exist():
                 missing.append(f"{name}: README \"{section}\"")
     assert cited >= 10  # the project cites its README this way; a pattern that matched nothing would pass vacuously
     assert not missing, missing
+
+
+def has_key(node, dotted: str) -> bool:
+    """Whether ``a.b.c`` is a key of a composed config (its value may be null)."""
+    from omegaconf import DictConfig
+
+    for part in dotted.split("."):
+        if not isinstance(node, DictConfig) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+CONFIG_GROUPS = r"(?:method|scenario|profile|methods|figure_configs|table_configs|paths)"
+
+
+def unknown_config_keys(keys: set[str]) -> list[str]:
+    """The keys of ``keys`` (dotted, from the top of a composed config) that no config has."""
+    from aiotlib.config import compose
+
+    figures = compose("figures", [])
+    optimize = {m: compose("optimize", [f"method={m}"]) for m in figures.methods}
+    unknown = []
+    for key in sorted(keys):
+        if key.startswith(("methods.", "figure_configs.", "table_configs.", "paths.")):
+            known = has_key(figures, key)
+        elif key.startswith("method."):  # the key of one method at least
+            known = any(has_key(cfg, key) for cfg in optimize.values())
+        else:
+            known = has_key(figures, key) or has_key(optimize["grid"], key)
+        if not known:
+            unknown.append(key)
+    return unknown
+
+
+def test_config_keys_in_the_readme_exist():
+    """Every ``method.*``, ``scenario.*``, ``profile.*``, ``methods.<m>.*``, ``figure_configs.<f>.*``,
+    ``table_configs.<t>.*`` and ``paths.*`` key the README shows, in an override or in the text, is a
+    key of the config it belongs to (so a reader's copy of it composes rather than failing on a
+    renamed key)."""
+    readme = (REPO_DIR / "README.md").read_text(encoding="utf-8")
+    keys = set(re.findall(rf"(?<![\w.+])({CONFIG_GROUPS}\.[a-z_][\w.]*)=", readme))  # overrides in commands
+    keys |= set(re.findall(rf"`({CONFIG_GROUPS}\.[a-z_][\w.]*[a-z0-9_])", readme))  # keys named in the text
+    assert len(keys) >= 25  # the README shows many; a pattern that matched none would pass vacuously
+    assert not unknown_config_keys(keys), unknown_config_keys(keys)
+
+
+def test_config_keys_named_by_the_library_exist():
+    """The keys that the library's messages, docstrings and comments name (an error says
+    ``method.training_resolution_m=...``), those of the configs' comments and those of the notebooks'
+    text are keys of the configs: an error never sends the user to a setting that does not exist.
+    Code (``scenario.sensor``, ``f"{method.name}"``) is not text and is left out."""
+    import io
+    import tokenize
+
+    pattern = rf"(?<![\w.+{{])({CONFIG_GROUPS}\.[a-z_][\w.]*[a-z0-9_])"
+    keys: set[str] = set()
+    for p in (REPO_DIR / "aiotlib").rglob("*.py"):
+        for tok in tokenize.generate_tokens(io.StringIO(p.read_text(encoding="utf-8")).readline):
+            if tok.type in (tokenize.STRING, tokenize.COMMENT):
+                keys |= set(re.findall(pattern, tok.string))
+    assert len(keys) >= 40
+    for p in (REPO_DIR / "conf").rglob("*.yaml"):
+        for line in p.read_text(encoding="utf-8").splitlines():
+            if "#" in line:
+                keys |= set(re.findall(pattern, line[line.index("#"):]))
+    for p in (REPO_DIR / "notebooks").glob("*.ipynb"):
+        for cell in json.loads(p.read_text(encoding="utf-8"))["cells"]:
+            if cell["cell_type"] == "markdown":
+                keys |= set(re.findall(pattern, "".join(cell["source"])))
+    assert not unknown_config_keys(keys), unknown_config_keys(keys)
+
+
+def test_make_targets_in_the_readme_exist():
+    makefile = (REPO_DIR / "Makefile").read_text(encoding="utf-8")
+    targets = set(re.findall(r"^([a-z][\w-]*):", makefile, re.M))
+    readme = (REPO_DIR / "README.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"`make ([a-z][\w-]*)", readme)) | set(re.findall(r"^\s*make ([a-z][\w-]*)", readme, re.M))
+    assert {"figures", "test", "bench"} <= named
+    assert not named - targets, sorted(named - targets)
