@@ -188,3 +188,20 @@ def test_make_targets_in_the_readme_exist():
     named = set(re.findall(r"`make ([a-z][\w-]*)", readme)) | set(re.findall(r"^\s*make ([a-z][\w-]*)", readme, re.M))
     assert {"figures", "test", "bench"} <= named
     assert not named - targets, sorted(named - targets)
+
+
+def test_paths_in_the_readme_exist_or_are_generated():
+    """A repository path the README names in code (`conf/method/lp.yaml`, `tests/conftest.py`) is in
+    the checkout, or is one of the outputs that git ignores (`figures/tiny/`, `data/hydra/`)."""
+    import shutil
+    import subprocess
+
+    readme = (REPO_DIR / "README.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"`((?:aiotlib|conf|notebooks|tests|data|figures|\.ci)/[\w./-]*)`", readme))
+    assert len(named) >= 30
+    absent = sorted(p for p in named if not (REPO_DIR / p).exists())
+    if absent and (shutil.which("git") is None or not (REPO_DIR / ".git").exists()):
+        pytest.skip("not a git checkout: cannot tell generated outputs from missing files")
+    missing = [p for p in absent
+               if subprocess.run(["git", "check-ignore", "-q", p], cwd=REPO_DIR).returncode != 0]
+    assert not missing, missing
