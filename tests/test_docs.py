@@ -79,6 +79,12 @@ def test_the_check_finds_a_broken_link(tmp_path):
     assert links == ["#two-words", "#three", "missing.md"]
 
 
+def notebook_text(path: Path, cell_types: tuple[str, ...] = ("markdown", "code")) -> str:
+    """The sources of a notebook's cells of the given types, one after the other."""
+    cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+    return "\n".join("".join(c["source"]) for c in cells if c["cell_type"] in cell_types)
+
+
 def referring_texts() -> dict[str, str]:
     """Sources, configs, notebooks (their cells) and the Makefile: the places that cite README sections."""
     texts = {}
@@ -86,8 +92,7 @@ def referring_texts() -> dict[str, str]:
         for p in REPO_DIR.glob(pattern):
             texts[str(p.relative_to(REPO_DIR))] = p.read_text(encoding="utf-8")
     for p in (REPO_DIR / "notebooks").glob("*.ipynb"):
-        cells = json.loads(p.read_text(encoding="utf-8"))["cells"]
-        texts[str(p.relative_to(REPO_DIR))] = "\n".join("".join(c["source"]) for c in cells)
+        texts[str(p.relative_to(REPO_DIR))] = notebook_text(p)
     return texts
 
 
@@ -110,15 +115,14 @@ def test_readme_sections_named_elsewhere_exist():
     assert not missing, missing
 
 
-def has_key(node, dotted: str) -> bool:
-    """Whether ``a.b.c`` is a key of a composed config (its value may be null)."""
-    from omegaconf import DictConfig
+_ABSENT = object()
 
-    for part in dotted.split("."):
-        if not isinstance(node, DictConfig) or part not in node:
-            return False
-        node = node[part]
-    return True
+
+def has_key(cfg, dotted: str) -> bool:
+    """Whether ``a.b.c`` is a key of a composed config (its value may be null)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.select(cfg, dotted, default=_ABSENT) is not _ABSENT
 
 
 CONFIG_GROUPS = r"(?:method|scenario|profile|methods|figure_configs|table_configs|paths)"
@@ -152,7 +156,8 @@ def test_config_keys_in_the_readme_exist():
     keys = set(re.findall(rf"(?<![\w.+])({CONFIG_GROUPS}\.[a-z_][\w.]*)=", readme))  # overrides in commands
     keys |= set(re.findall(rf"`({CONFIG_GROUPS}\.[a-z_][\w.]*[a-z0-9_])", readme))  # keys named in the text
     assert len(keys) >= 25  # the README shows many; a pattern that matched none would pass vacuously
-    assert not unknown_config_keys(keys), unknown_config_keys(keys)
+    unknown = unknown_config_keys(keys)
+    assert not unknown, unknown
 
 
 def test_config_keys_named_by_the_library_exist():
@@ -175,10 +180,9 @@ def test_config_keys_named_by_the_library_exist():
             if "#" in line:
                 keys |= set(re.findall(pattern, line[line.index("#"):]))
     for p in (REPO_DIR / "notebooks").glob("*.ipynb"):
-        for cell in json.loads(p.read_text(encoding="utf-8"))["cells"]:
-            if cell["cell_type"] == "markdown":
-                keys |= set(re.findall(pattern, "".join(cell["source"])))
-    assert not unknown_config_keys(keys), unknown_config_keys(keys)
+        keys |= set(re.findall(pattern, notebook_text(p, ("markdown",))))
+    unknown = unknown_config_keys(keys)
+    assert not unknown, unknown
 
 
 def test_make_targets_in_the_readme_exist():
