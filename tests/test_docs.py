@@ -2,7 +2,8 @@
 
 A link to a missing file or heading, or a docstring that sends the reader to a README section that
 was renamed, is what a new user meets first; these tests read the committed Markdown, notebooks,
-configs and sources and check each such pointer.
+configs and sources and check each such pointer. The README's summary numbers (the claim counts and
+the speed table of "At a glance") are checked against the committed pages and records they quote.
 """
 
 import json
@@ -209,3 +210,75 @@ def test_paths_in_the_readme_exist_or_are_generated():
     missing = [p for p in absent
                if subprocess.run(["git", "check-ignore", "-q", p], cwd=REPO_DIR).returncode != 0]
     assert not missing, missing
+
+
+def readme_section(title: str) -> str:
+    """The README's text from the heading ``## title`` to the next heading of that level."""
+    readme = (REPO_DIR / "README.md").read_text(encoding="utf-8")
+    match = re.search(rf"^## {re.escape(title)}\n(.*?)(?=^## )", readme, re.M | re.S)
+    assert match, f"README has no section {title!r}"
+    return match.group(1)
+
+
+def claims_summary(path: Path) -> tuple[int, int, int]:
+    """``(reproduced, not reproduced, not comparable)`` from a claims page's "Summary:" line."""
+    line = re.search(r"^Summary: (\d+) reproduced, (\d+) not reproduced, (\d+) not comparable$",
+                     path.read_text(encoding="utf-8"), re.M)
+    assert line, path
+    return tuple(int(g) for g in line.groups())
+
+
+@pytest.mark.parametrize("lead, page", [("**Headline results**", "figures/claims.md"),
+                                        ("**Paper profile**", "figures/paper/claims.md")])
+def test_readme_claim_counts_are_the_committed_claims_pages(lead, page):
+    """The verdict counts the README's "At a glance" quotes for each profile are those of the
+    committed claims page, so a regenerated page cannot leave the README's summary behind."""
+    text = readme_section("At a glance")
+    assert lead in text, lead
+    paragraph = text.split(lead, 1)[1].split("\n\n", 1)[0]
+    counts = re.search(r"(\d+)\s+(?:claims\s+)?reproduced,\s+(\d+)\s+not\s+reproduced,\s+(\d+)\s+not\s+comparable",
+                       paragraph)
+    assert counts, paragraph
+    assert tuple(int(g) for g in counts.groups()) == claims_summary(REPO_DIR / page)
+
+
+#: The rows of the README's speed table ("At a glance") and the methods rows of ``BENCHMARKS.json`` they quote.
+SPEED_ROWS = {
+    "grid": "grid",
+    "LP": "lp",
+    "LP, coarser candidate set": "lp, 2 m lattice, 60° step",
+    "RL": "rl",
+    "LP+RL": "lp_rl",
+    "LP+RL from the coarser LP": "lp_rl, its LP on the 2 m lattice, 60° step",
+    "decay-aware greedy (ours)": "decay_greedy",
+}
+
+
+def shown_as(value: float, text: str) -> bool:
+    """Whether ``text`` (a number as the README prints it, e.g. ``1.01`` or ``431``) is ``value``
+    rounded to the digits ``text`` shows."""
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return f"{value:.{decimals}f}" == text
+
+
+def test_readme_speed_table_is_the_committed_benchmarks():
+    """Each row of the README's speed table ("At a glance") gives the committed ``BENCHMARKS.json``'s
+    median time, ratio to the paper and mean coverage, to the digits it shows; a new ``make bench``
+    then fails this test until the README quotes it."""
+    records = {row["method"]: row for row in json.loads((REPO_DIR / "BENCHMARKS.json").read_text())["methods"]}
+    text = readme_section("At a glance").split("**Speed**", 1)[1]
+    rows = re.findall(r"^\| ([^|]+?) \| ([^|]+) \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$", text, re.M)
+    table = {re.sub(r" \(an option.*\)$", "", label): cells for label, *cells in rows
+             if label not in ("method", "---")}
+    assert set(table) == set(SPEED_ROWS), sorted(table)
+    for label, (ours, paper, ratio, coverage) in table.items():
+        record = records[SPEED_ROWS[label]]
+        stale = f"README's speed table, row {label!r}: update it from BENCHMARKS.json's {SPEED_ROWS[label]!r}"
+        assert shown_as(record["median_s"], re.match(r"([\d.]+) s", ours).group(1)), (stale, ours, record["median_s"])
+        assert shown_as(record["coverage_mean"], coverage.strip()), (stale, coverage, record["coverage_mean"])
+        if record.get("paper_s") is None:
+            assert paper == ratio == "—", stale
+            continue
+        assert shown_as(record["paper_s"], re.match(r"([\d.]+) s", paper).group(1)), (stale, paper, record["paper_s"])
+        assert shown_as(record["speedup_vs_paper"], ratio.strip("*").rstrip("×")), (stale, ratio,
+                                                                                     record["speedup_vs_paper"])
