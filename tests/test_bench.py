@@ -158,6 +158,54 @@ def test_method_rows_carry_the_coverage_of_their_settings_and_the_markdown_shows
     assert table[2].split(" | ")[4] == "—"
 
 
+def _targets(kernel_times, method_rows, sweep):
+    """The targets table of :func:`bench.targets_markdown` as {target's first words: (measured, status)}."""
+    n, fov, h = bench.TARGET_KERNEL_CASE
+    kernel = [] if kernel_times is None else [{"n_devices": n, "fov_deg": fov, "resolution_m": h, **kernel_times},
+                                              {"n_devices": 25, "fov_deg": fov, "resolution_m": h, "median_s": 0.01}]
+    lines = bench.targets_markdown({"kernel": kernel, "methods": method_rows}, sweep)
+    cells = [line.split(" | ") for line in lines if line.startswith("| ") and not line.startswith(("| target", "|---"))]
+    return {c[0][2:]: (c[1], c[2][:-2]) for c in cells}
+
+
+def _row(method, seconds, paper_s=None, coverage=None):
+    row = {"method": method, "median_s": seconds, "paper_s": paper_s,
+           "speedup_vs_paper": None if paper_s is None else paper_s / seconds}
+    return row if coverage is None else {**row, "coverage_mean": coverage}
+
+
+def test_targets_table_says_met_or_not_from_the_records():
+    """Each target of the benchmark issue against hand-made records: the kernel case under 1 s (and
+    which of its variants), each paper method 10x faster than the paper, an option (overrides) only at
+    its defaults' coverage or better, the paper profile's sweep and driver within 2 h; other kernel
+    cases and our own method (no paper time) are not targets."""
+    rows = [_row("grid", 0.001, 0.091), _row("lp", 1.0, 1.845, 0.92), _row("lp, coarse", 0.1, 1.845, 0.93),
+            _row("lp_rl", 0.2, 2.373, 0.90), _row("lp_rl, coarse LP", 0.2, 2.373, 0.89),
+            _row("decay_greedy", 0.5, None, 0.97)]
+    sweep = {"profile": "paper", "total_wall_s": 6220.0, "processes": 2}
+    t = _targets({"median_s": 2.9, "cached_median_s": 0.95, "float32_median_s": 1.2}, rows, sweep)
+    kernel = next(v for k, v in t.items() if k.startswith("coverage kernel, N = 400, FoV 360°, h = 1 cm"))
+    assert kernel == ("footprints computed in the call: 2.90 s; cached footprints: 0.95 s; float32, opt-in: 1.20 s",
+                      "met with cached footprints only")
+    assert t["grid: at least 10× faster than the paper"][1] == "met"
+    assert t["lp: at least 10× faster than the paper"] == ("1 s against 1.845 s: 1.8×", "**not met**")
+    assert t["lp, coarse (an option): at least 10×, at the defaults' coverage or better"] == (
+        "0.1 s against 1.845 s: 18.4×; mean coverage 0.9300 against the defaults' 0.9200", "met")
+    assert t["lp_rl: at least 10× faster than the paper"][1] == "met"  # 11.9x
+    assert t["lp_rl, coarse LP (an option): at least 10×, at the defaults' coverage or better"][1] == "**not met**"
+    assert not any(k.startswith("decay_greedy") for k in t)
+    paper = "the paper profile's `make figures` within 2 h on 2 cores"
+    assert t[paper] == ("1 h 44 min, sweep and driver, 2 processes (the measured sweep below)", "met")
+    assert _targets({"median_s": 0.9}, rows, {**sweep, "total_wall_s": 7300.0})[paper][1] == "**not met**"
+    slow = _targets({"median_s": 1.5, "cached_median_s": 1.01}, rows, {**sweep, "profile": "quick"})
+    assert next(v for k, v in slow.items() if k.startswith("coverage kernel"))[1] == "**not met**"
+    assert slow[paper] == ("no measured paper-profile sweep with its driver recorded", "not measured")
+    assert next(v for k, v in _targets(None, rows, None).items() if k.startswith("coverage kernel")) == (
+        "not in this record", "not measured")
+    both = _targets({"median_s": 0.5, "cached_median_s": 0.4}, rows, None)
+    assert next(v for k, v in both.items() if k.startswith("coverage kernel"))[1] == "met"
+
+
 def test_committed_benchmarks_md_is_rendered_for_the_current_code():
     """The committed ``BENCHMARKS.md`` is what its records render today: each code line says whether
     its timing is the current code's (after a change of the library: ``make bench-render``)."""

@@ -22,6 +22,9 @@ figure sweeps from a measured fraction: it computes every ``stride``-th part of 
 The default stride 9 takes each of the paper profile's 16 densities once (9 panels x 16 densities
 = 144 parts; part ``9k`` has density index ``9k mod 16``), since a part's cost grows with N. The
 result goes to ``BENCHMARKS.estimate.json`` and into ``BENCHMARKS.md``.
+
+``BENCHMARKS.md`` opens with where each target of the benchmark issue stands, computed from the
+records it renders (:func:`targets_markdown`).
 """
 
 from __future__ import annotations
@@ -526,6 +529,73 @@ def scaling_markdown(record: dict[str, Any] | None, old_kernel_fits: dict[str, f
     return lines
 
 
+#: The benchmark issue's targets: every method of the paper this many times faster than the paper's
+#: time on the representative scenario; the kernel case below under ``TARGET_KERNEL_S`` on one core; the
+#: paper profile's ``make figures`` within ``TARGET_PAPER_PROFILE_S`` on 2 cores.
+TARGET_SPEEDUP = 10.0
+#: The kernel case of the target: (N, FoV in degrees, h in metres), 10 windows.
+TARGET_KERNEL_CASE = (400, 360.0, 0.01)
+TARGET_KERNEL_S = 1.0
+TARGET_PAPER_PROFILE_S = 2 * 3600.0
+
+
+def _status(met: bool) -> str:
+    return "met" if met else "**not met**"
+
+
+def targets_markdown(data: dict[str, Any], sweep: dict[str, Any] | None) -> list[str]:
+    """The section of ``BENCHMARKS.md`` that says where each target of the benchmark issue stands,
+    computed from the records it renders: the kernel case ``TARGET_KERNEL_CASE`` and the methods table
+    of ``make bench`` (``data``), and the measured paper-profile sweep (``sweep``, or None). A method's
+    row with overrides (the coarse candidate set) meets the speed target only at a mean coverage at
+    least its defaults' row's ("at equal or better coverage than our own slower settings")."""
+    lines = ["", "## Where each target of the benchmark issue stands", "",
+             "Computed from the records of this file (each section below says which code and machine it measured).",
+             "", "| target | measured | status |", "|---|---|---|"]
+    n, fov, h = TARGET_KERNEL_CASE
+    case = next((r for r in data["kernel"] if r["n_devices"] == n and r["fov_deg"] == fov
+                 and math.isclose(r["resolution_m"], h)), None)
+    target = (f"coverage kernel, N = {n}, FoV {fov:g}°, h = {h * 100:g} cm, 10 windows: under "
+              f"{TARGET_KERNEL_S:g} s on one core")
+    if case is None:
+        lines.append(f"| {target} | not in this record | not measured |")
+    else:
+        variants = [("footprints computed in the call", case["median_s"]),
+                    ("cached footprints", case.get("cached_median_s")),
+                    ("float32, opt-in", case.get("float32_median_s"))]
+        timed_ = [(name, t) for name, t in variants if t is not None]
+        met = [name for name, t in timed_ if t < TARGET_KERNEL_S]
+        status = _status(bool(met)) + (f" with {', '.join(met)} only" if met and len(met) < len(timed_) else "")
+        lines.append(f"| {target} | {'; '.join(f'{name}: {t:.2f} s' for name, t in timed_)} | {status} |")
+    rows = {r["method"]: r for r in data["methods"]}
+    for r in data["methods"]:
+        if r.get("paper_s") is None or r.get("speedup_vs_paper") is None:
+            continue  # not a method of the paper
+        base = r["method"].split(",")[0]
+        fast = r["speedup_vs_paper"] >= TARGET_SPEEDUP
+        measured = f"{r['median_s']:.3g} s against {r['paper_s']:g} s: {r['speedup_vs_paper']:.1f}×"
+        if r["method"] == base or base not in rows:
+            target = f"{base}: at least {TARGET_SPEEDUP:g}× faster than the paper"
+            lines.append(f"| {target} | {measured} | {_status(fast)} |")
+            continue
+        default, option = rows[base].get("coverage_mean"), r.get("coverage_mean")
+        target = f"{r['method']} (an option): at least {TARGET_SPEEDUP:g}×, at the defaults' coverage or better"
+        if default is None or option is None:
+            lines.append(f"| {target} | {measured}; coverage not measured | not measured |")
+            continue
+        measured += f"; mean coverage {option:.4f} against the defaults' {default:.4f}"
+        lines.append(f"| {target} | {measured} | {_status(fast and option >= default)} |")
+    target = f"the paper profile's `make figures` within {TARGET_PAPER_PROFILE_S / 3600:g} h on 2 cores"
+    if sweep is None or sweep.get("profile") != "paper" or sweep.get("total_wall_s") is None:
+        lines.append(f"| {target} | no measured paper-profile sweep with its driver recorded | not measured |")
+    else:
+        total = sweep["total_wall_s"]
+        lines.append(f"| {target} | {int(total // 3600)} h {round(total % 3600 / 60):.0f} min, sweep and driver, "
+                     f"{sweep.get('processes', '?')} processes (the measured sweep below) | "
+                     f"{_status(total <= TARGET_PAPER_PROFILE_S)} |")
+    return lines
+
+
 def write_markdown(data: dict[str, Any]) -> str:
     m = data["machine"]
     lines = [
@@ -534,6 +604,8 @@ def write_markdown(data: dict[str, Any]) -> str:
         f"Generated by `make bench` on {m['machine']} ({m['processor']}, {m['cores']} cores), "
         f"Python {m['python']}, numpy {m['numpy']}. Medians over repeats; one core (no parallelism). "
         "The paper's times are MATLAB R2023a on an i7-12700H laptop (Sec. V-D), so ratios compare orders of magnitude.",
+        *targets_markdown(data, json.loads((REPO_DIR / SWEEP_RECORD).read_text())
+                          if (REPO_DIR / SWEEP_RECORD).exists() else None),
         "",
         "## Methods on the representative scenario (N = 100, FoV 60°, f_max = 0.1)",
         "",
