@@ -200,6 +200,15 @@ def test_mu_sensitivity_tables_and_mu_reaches_the_method(tiny):
     ("mu_sensitivity", "figure_configs.mu_sensitivity.min_training_runs=0",
      "figure_configs.mu_sensitivity.min_training_runs"),
     ("mu_sensitivity", "figure_configs.mu_sensitivity.scenario.fov_deg=400", "figure_configs.mu_sensitivity.scenario.fov_deg"),
+    # a profile's own mu for a learning method would silently replace the figure's axis
+    ("mu_sensitivity", "+profile.method_overrides.rl.mu=2",
+     "profile.method_overrides.rl.mu would override figure_configs.mu_sensitivity.mu"),
+    ("mu_sensitivity", "figure_configs.mu_sensitivity.references=[rl]",
+     "figure_configs.mu_sensitivity.references has 'rl'; references are the mu-free starting methods"),
+    ("runtime_comparison", "figure_configs.runtime_comparison.method_settings=foo",
+     "figure_configs.runtime_comparison.method_settings='foo'; allowed: defaults, profile"),
+    ("runtime_comparison", "figure_configs.runtime_comparison.repeats=0",
+     "figure_configs.runtime_comparison.repeats=0 must be >= 1"),
 ])
 def test_bad_config_is_refused_before_work(tmp_path, figure, override, match):
     paths = [f"paths.data_dir={tmp_path / 'data'}", f"paths.figures_dir={tmp_path / 'figures'}"]

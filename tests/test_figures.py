@@ -416,3 +416,23 @@ def test_bare_figure_and_table_names_are_lists_and_ctrl_c_is_one_line(monkeypatc
     monkeypatch.setattr(run_figures, "run", interrupted)
     assert run_figures.main(["profile=tiny"]) == 130
     assert capsys.readouterr().err == "interrupted\n"
+
+
+def test_coverage_summary_is_the_monte_carlo_mean_std_and_count_per_scenario_and_method():
+    """``coverage_vs_density.summarise``, which the notebook plots, against hand-computed numbers: the
+    sample standard deviation over runs, 0 (not NaN) for a single run."""
+    df = pd.DataFrame({"fov_deg": [60.0] * 4, "f_max": [0.1] * 4, "density": [0.05] * 4, "n_devices": [20] * 4,
+                       "method": ["grid", "grid", "grid", "lp"], "mean_effective_coverage": [0.5, 0.6, 0.7, 0.9]})
+    s = exp.summarise(df).set_index("method")
+    assert s.loc["grid", "mean"] == pytest.approx(0.6) and s.loc["grid", "std"] == pytest.approx(0.1)
+    assert s.loc["grid", "count"] == 3
+    assert s.loc["lp", "mean"] == pytest.approx(0.9) and s.loc["lp", "std"] == 0.0 and s.loc["lp", "count"] == 1
+
+
+def test_a_time_coverage_map_is_read_back_as_rows_y_columns_x():
+    from aiotlib.experiments.layouts_time_maps import map_array
+
+    rows = pd.DataFrame({"x_m": [0.5, 1.5, 0.5, 1.5], "y_m": [1.5, 1.5, 0.5, 0.5], "coverage": [3.0, 4.0, 1.0, 2.0]})
+    assert map_array(rows.sample(frac=1.0, random_state=0)).tolist() == [[1.0, 2.0], [3.0, 4.0]]
+    with pytest.raises(ValueError, match="3 map rows are not a square grid"):
+        map_array(rows.iloc[:3])

@@ -123,6 +123,9 @@ def test_simulate_trace_is_the_evaluated_operation(policy):
     (trace_exp, "figure_configs.instantaneous_trace.start_s=9.9", "horizon_s"),
     (trace_exp, "figure_configs.instantaneous_trace.duration_s=0.0005", "TTIs"),
     (trace_exp, "figure_configs.instantaneous_trace.plot_run=5", "plot_run"),
+    (maps_exp, "figure_configs.layouts_time_maps.map_resolution_m=0", r"map_resolution_m=0\.0 must be > 0"),
+    (trace_exp, "figure_configs.instantaneous_trace.start_s=-1", r"instantaneous_trace\.start_s=-1\.0 must be >= 0"),
+    (trace_exp, "figure_configs.instantaneous_trace.duration_s=0", r"instantaneous_trace\.duration_s=0\.0 must be > 0"),
 ])
 def test_bad_figure_configs_fail_early(module, override, match, tmp_path):
     cfg = module.figure_config("tiny", [f"paths.data_dir={tmp_path}", override])
