@@ -275,3 +275,21 @@ def test_phase_modes():
     staggered = periodic_requests(f, draw_phases(4, "staggered", None), 16)
     assert np.all(staggered.sum(axis=1) == 1)  # one request per TTI: the four phases tile the period
     assert np.all(staggered.sum(axis=0) == 4)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda e: simulate_energy(np.zeros(5, bool), e, rng=np.random.default_rng(0)), r"requests must have shape \(T, N\), got \(5,\)"),
+    (lambda e: simulate_energy(np.zeros((5, 2), bool), e), "simulate_energy needs rng or harvests"),
+    (lambda e: simulate_energy(np.zeros((5, 2), bool), e, harvests=np.zeros((5, 3), bool)),
+     r"harvests shape \(5, 3\) != requests shape \(5, 2\)"),
+    (lambda e: periodic_requests(np.array([1.5]), np.array([0.0]), 10), r"duty_cycle must be in \[0, 1\]"),
+    (lambda e: periodic_requests(np.array([np.nan]), np.array([0.0]), 10), r"duty_cycle must be in \[0, 1\]"),
+    (lambda e: periodic_requests(np.array([0.1, 0.2]), np.array([0.0]), 10), r"phase shape \(1,\) != duty_cycle shape \(2,\)"),
+    (lambda e: periodic_requests(np.array([0.1]), np.array([1.0]), 10), r"phase must be in \[0, 1\)"),
+    (lambda e: periodic_requests(np.array([0.1]), np.array([0.0]), 10, t_on_tti=0), "t_on_tti=0 must be"),
+])
+def test_bad_energy_inputs_are_refused_naming_them(call, message):
+    """The simulator's and the static schedule's inputs (eqs. 4-5, Sec. IV-A) are checked before any
+    work: a ConfigError that names the input, not a numpy error from inside the compiled loop."""
+    with pytest.raises(ConfigError, match=message):
+        call(EnergyModel(0.1, 0.1, 10))

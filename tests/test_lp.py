@@ -232,6 +232,49 @@ def test_verification_catches_a_wrong_solution():
         _verify(model, z, float(obj @ z) - 0.5, "test")
 
 
+def test_every_solver_answer_is_checked_before_it_is_used(monkeypatch):
+    """HiGHS's answers are never taken on trust: a relaxation that failed, or whose x is not finite,
+    and a MILP with no solution, a fractional x, a coverage above its selection's, or a selection over
+    the budget each raise SolverError naming the instance; a solution outside [0, 1] too."""
+    from types import SimpleNamespace
+
+    from aiotlib.methods import lp as lp_module
+
+    model = random_model(0)
+    m, p = model.n_candidates, model.n_points
+    monkeypatch.setattr(lp_module, "linprog", lambda *a, **k: SimpleNamespace(status=2, message="infeasible"))
+    with pytest.raises(SolverError, match=r"LP relaxation of random\[0\] failed: infeasible"):
+        solve_relaxation(model)
+    nan_x = np.full(m + p, np.nan)
+    monkeypatch.setattr(lp_module, "linprog", lambda *a, **k: SimpleNamespace(status=0, x=nan_x, fun=0.0, message=""))
+    with pytest.raises(SolverError, match=r"LP relaxation of random\[0\]: non-finite solution"):
+        solve_relaxation(model)
+    obj, _, _ = _lp_matrices(model)
+    z = np.zeros(m + p)
+    z[0] = -0.5
+    with pytest.raises(SolverError, match=r"random\[0\]: solution outside \[0, 1\]"):
+        _verify(model, z, float(obj @ z), "test")
+
+    def fake_milp(x, fun=None):
+        return lambda *a, **k: SimpleNamespace(x=x, fun=fun, message="no solution", status=0,
+                                               mip_dual_bound=None, mip_gap=None)
+
+    two = np.zeros(m + p)
+    two[:2] = 1.0  # a feasible selection of 2 of the budget's 3 configurations
+    covered = model.coverage_of(np.array([0, 1]))
+    cases = [(fake_milp(None), "found no feasible solution: no solution"),
+             (fake_milp(np.where(np.arange(m + p) == 0, 0.5, 0.0), 0.0), "x is not integral"),
+             (fake_milp(two, -(covered + 0.1)), "reported coverage .* exceeds the selection's"),
+             (fake_milp(np.concatenate([np.ones(m), np.zeros(p)]), -model.coverage_of(np.arange(m))),
+              "selection exceeds the budget")]
+    for fake, message in cases:
+        monkeypatch.setattr(lp_module, "milp", fake)
+        with pytest.raises(SolverError, match=rf"MILP of random\[0\]:? .*{message}"):
+            solve_milp(model)
+    monkeypatch.setattr(lp_module, "milp", fake_milp(two, -covered))
+    assert solve_milp(model).selected.tolist() == [0, 1]  # the same checks pass a consistent answer
+
+
 def lp_configs(*overrides):
     cfg = compose("optimize", ["method=lp", "scenario.n_devices=12", "scenario.fov_deg=60",
                                "method.candidate_spacing_m=2.0", "method.optimisation_resolution_m=0.5", *overrides])
