@@ -158,6 +158,18 @@ def test_method_rows_carry_the_coverage_of_their_settings_and_the_markdown_shows
     assert table[2].split(" | ")[4] == "—"
 
 
+def test_kernel_cases_agree_with_the_dense_reference_and_float32_at_a_coarse_grid():
+    """``make bench``'s kernel rows at h = 10 cm (all six N x FoV cases, one call each): the kernel
+    agrees with the dense P x N reference to 1e-12 and with its float32 arithmetic to 1e-6, the cached
+    footprints gave the same bits (checked inside), and the throughput is the boxes' points over the time."""
+    rows = bench.kernel_cases(1, [0.1])
+    assert [(r["n_devices"], r["fov_deg"]) for r in rows] == [(n, f) for n in (25, 100, 400) for f in (60.0, 360.0)]
+    for r in rows:
+        assert r["points"] == 40_000 and r["repeats"] == 1
+        assert r["dense_max_abs_diff"] < 1e-12 and r["float32_max_abs_diff"] < 1e-6
+        assert "cached_median_s" in r and r["point_updates_per_s"] > 0
+
+
 def _targets(kernel_times, method_rows, sweep):
     """The targets table of :func:`bench.targets_markdown` as {target's first words: (measured, status)}."""
     n, fov, h = bench.TARGET_KERNEL_CASE
