@@ -276,3 +276,24 @@ def test_longer_window_rule_asks_for_substantially_less_density(monkeypatch):
     assert verdict_for(0.1).verdict == "reproduced"
     same = verdict_for(0.48)  # 4 % less for one target of two: not "substantially"
     assert same.verdict == "not reproduced" and "for 50% of the 8" in same.ours
+
+
+def test_our_method_claim_names_each_scenario_it_loses():
+    """The rows this project adds: ours at least the best of the paper's four in every scenario
+    (within 2 s.e.), with the scenarios where it is not named and their gap, and ours faster than LP+RL."""
+    best = [0.50, 0.60, 0.70, 0.80]
+    table = coverage_table({"grid": [0.40] * 4, "lp": best, "rl": [0.45] * 4, "lp_rl": [0.55] * 4,
+                            "decay_greedy": [0.55, 0.70, 0.75, 0.90]}, noise=0.001)
+    runtime = pd.DataFrame({"kind": ["runtime"] * 4, "method": ["decay_greedy", "decay_greedy", "lp_rl", "lp_rl"],
+                            "runtime_s": [0.5, 0.7, 2.0, 1.8]})
+    first, faster = claims.ours_claims(table, runtime, TABLE)
+    assert first.verdict == "reproduced" and "in 100% of 4 scenarios" in first.ours and "below it" not in first.ours
+    assert faster.verdict == "reproduced" and faster.ours == "0.600 s vs 1.900 s"
+    worse = coverage_table({"grid": [0.40] * 4, "lp": best, "rl": [0.45] * 4, "lp_rl": [0.55] * 4,
+                            "decay_greedy": [0.55, 0.50, 0.75, 0.90]}, noise=0.001)
+    first, _ = claims.ours_claims(worse, runtime, TABLE)
+    assert first.verdict == "not reproduced" and "in 75% of 4 scenarios" in first.ours
+    assert first.ours.endswith("; below it in f_max 0.001, ρ 0.5: -0.100")  # FoV is one value: not named
+    assert "smallest -0.100" in first.ours
+    slow = runtime.assign(runtime_s=[3.0, 3.0, 2.0, 1.8])
+    assert claims.ours_claims(table, slow, TABLE)[1].verdict == "not reproduced"
