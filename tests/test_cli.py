@@ -589,3 +589,13 @@ def test_ctrl_c_in_python_code_is_one_line_too(cli_in_process, monkeypatch):
     monkeypatch.setattr(optimize, "run_optimize", interrupted)
     res = cli_in_process("optimize", "method=grid")
     assert res.returncode == 130 and res.stderr == "interrupted\n" and res.stdout == ""
+
+
+def test_an_unknown_command_or_a_bare_word_after_optimize_is_one_line(cli_in_process):
+    res = cli_in_process("frobnicate")
+    assert res.returncode == 2 and res.stderr == "error: unknown command 'frobnicate'; use evaluate or optimize\n"
+    res = cli_in_process("optimize", "--method=lp")
+    assert res.returncode == 2 and res.stderr == "error: optimize takes Hydra overrides key=value, not '--method=lp'\n"
+    res = cli_in_process("optimize", "lp")  # Hydra's own parser names the word
+    assert res.returncode == 2 and res.stderr.startswith("error: Error parsing override 'lp'")
+    assert res.stderr.count("\n") == 1 and res.stdout == ""

@@ -436,3 +436,17 @@ def test_a_time_coverage_map_is_read_back_as_rows_y_columns_x():
     assert map_array(rows.sample(frac=1.0, random_state=0)).tolist() == [[1.0, 2.0], [3.0, 4.0]]
     with pytest.raises(ValueError, match="3 map rows are not a square grid"):
         map_array(rows.iloc[:3])
+
+
+@pytest.mark.parametrize("override, message", [
+    ("tables=[nope]", "tables=['nope'] not known; allowed: ['claims', 'grid_ablation', 'paper_tables', "
+                      "'resolution_study', 'runtime']"),
+    ("tables=3", "and tables=3 must be lists of names, e.g. figures=[min_density] tables=[]"),
+])
+def test_the_driver_names_an_unknown_table_or_a_list_that_is_not_one(override, message):
+    from aiotlib.errors import ConfigError
+    from aiotlib.experiments.run_figures import checked_config
+
+    with pytest.raises(ConfigError) as info:
+        checked_config(["profile=tiny", override])
+    assert message in str(info.value)
