@@ -199,6 +199,12 @@ def test_bad_integral_arguments():
         interpolated_detection_integral(-0.5, s)
     with pytest.raises(ConfigError, match="counts"):
         realised_upper_bound(-np.ones((2, 2)), s, 20.0)
+    for bad in ("abc", None, float("nan"), float("inf")):
+        with pytest.raises(ConfigError, match="must be a finite number >= 0"):
+            sector_detection_integral(1, s, bad)
+    for shape in ((3,), (3, 0)):
+        with pytest.raises(ConfigError, match=r"counts must have shape \(N, K\) with K >= 1, got \(3,"):
+            realised_upper_bound(np.ones(shape), s, 20.0)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -219,3 +219,16 @@ def test_bench_reference_command_prints_one_json_line(capsys):
     assert 0 < out["simulator_min_s"] <= out["simulator_median_s"]
     with pytest.raises(SystemExit):
         bench_main(["reference", "--calls", "0"])
+
+
+def test_nothing_is_committed_before_it_is_computed_and_unknown_parts_are_named(tmp_path):
+    """``commit_results`` of a store whose table is not there yet, and a shard asking for parts the
+    figure does not have, are refused before anything is written."""
+    from aiotlib.experiments import common
+
+    cfg = compose("figures", [*SMALL, *paths(tmp_path)])
+    with pytest.raises(FileNotFoundError, match="does not exist: compute the figure first"):
+        commit_results(results_store(exp, cfg), tmp_path / "committed")
+    with pytest.raises(ConfigError, match=r"parts \['nope'\] are not parts of coverage_vs_density"):
+        common.load_or_compute(exp, cfg, progress=False, only=["nope"])
+    assert not (tmp_path / "committed").exists() and not (tmp_path / "data").exists()

@@ -246,6 +246,9 @@ def cli(*args, cwd):
         ("method=rl method.training_resolution_m=0.0005", "method.training_resolution_m"),
         ("method=rl method.max_offset_steps=100000", "max_offset_steps=100000 must be <= 50"),
         ("method=rl method.batch_episodes=64 method.episodes=4", "batch_episodes=64 exceeds"),
+        ("method=rl method.orientation_step_deg=0", "method.orientation_step_deg=0.0 is outside the allowed range (0, 360]"),
+        ("method=decay_greedy method.orientation_step_deg=400",
+         "method.orientation_step_deg=400.0 is outside the allowed range (0, 360]"),
     ],
 )
 def test_optimize_rejects_bad_settings_before_work(tmp_path, override, needle, cli_in_process):
