@@ -450,3 +450,32 @@ def test_the_driver_names_an_unknown_table_or_a_list_that_is_not_one(override, m
     with pytest.raises(ConfigError) as info:
         checked_config(["profile=tiny", override])
     assert message in str(info.value)
+
+
+@pytest.mark.xdist_group("notebooks")  # reads the tiny results, computed once on that worker (conftest.py)
+@pytest.mark.parametrize("figure", ["coverage_vs_density", "min_density", "layouts_time_maps",
+                                    "instantaneous_trace", "mu_sensitivity", "runtime_comparison"])
+def test_every_figure_names_every_method_of_its_results(figure, tmp_path, tiny_results):
+    """Each figure, plotted in this process from the tiny results, names every method its table holds
+    (the paper's four and ours where the figure has them, by the label or short name of
+    ``method_style``), in a legend, a panel title or a tick label; so no curve or bar is drawn unnamed."""
+    import matplotlib.pyplot as plt
+    from matplotlib.text import Text
+
+    from aiotlib.experiments.common import figure_config
+    from aiotlib.experiments.run_figures import FIGURES
+    from aiotlib.plotting import method_style
+
+    module = FIGURES[figure]
+    cfg = figure_config("tiny", [*tiny_results.copy_to(tmp_path), f"figures=[{figure}]"])
+    df = module.load_or_compute(cfg, progress=False)
+    fig = module.plot(df, cfg)
+    try:
+        texts = " ".join(" ".join(t.get_text() for t in fig.findobj(Text)).split())  # a title may wrap a label
+    finally:
+        plt.close(fig)
+    methods = set(df.method.unique()) if "method" in df.columns else set()
+    assert {"grid", "lp", "rl", "lp_rl"} & methods, sorted(methods)
+    unnamed = [m for m in methods
+               if method_style(m)["label"] not in texts and method_style(m).get("short", "\0") not in texts]
+    assert not unnamed, (figure, unnamed)
