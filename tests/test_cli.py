@@ -599,3 +599,26 @@ def test_an_unknown_command_or_a_bare_word_after_optimize_is_one_line(cli_in_pro
     res = cli_in_process("optimize", "lp")  # Hydra's own parser names the word
     assert res.returncode == 2 and res.stderr.startswith("error: Error parsing override 'lp'")
     assert res.stderr.count("\n") == 1 and res.stdout == ""
+
+
+@pytest.mark.parametrize("method", ["lp", "rl", "lp_rl", "decay_greedy"])
+def test_two_processes_give_the_same_deployment_bit_for_bit(method, tmp_path):
+    """The same config and seed in two fresh processes, with different string-hash seeds (so no set or
+    dict order can leak into a result), write the same deployment file, to the last bit of every
+    number; only the wall times and the output name differ."""
+    args = ["optimize", f"method={method}", "profile=tiny", "scenario.n_devices=6", "scenario.fov_deg=90",
+            "seed=3", *(["method.episodes=32"] if method in ("rl", "lp_rl") else [])]
+    files = []
+    for hash_seed in ("0", "1"):
+        out = tmp_path / f"{method}-{hash_seed}.json"
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        res = subprocess.run([sys.executable, "-m", "aiotlib", *args, f"output={out}"], capture_output=True,
+                             text=True, env=env)
+        assert res.returncode == 0, res.stderr[-2000:]
+        data = json.loads(out.read_text())
+        for timing in ("runtime_s", "runtime_breakdown_s"):  # wall times: the only fields allowed to differ
+            data["reported"].pop(timing)
+        data["reported"].get("method", {}).pop("convergence_time_s", None)
+        data["config"].pop("output")
+        files.append(json.dumps(data, sort_keys=True))
+    assert files[0] == files[1]
