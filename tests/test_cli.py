@@ -17,8 +17,8 @@ from aiotlib.model.deployment import deployment_from_dict, load_deployment
 from aiotlib.model.energy import EnergyModel, simulate_energy
 
 
-def cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "aiotlib", *args], capture_output=True, text=True, cwd=cwd)
+def cli(*args, cwd=None, env=None):
+    return subprocess.run([sys.executable, "-m", "aiotlib", *args], capture_output=True, text=True, cwd=cwd, env=env)
 
 
 def small_file(**extra):
@@ -611,9 +611,7 @@ def test_two_processes_give_the_same_deployment_bit_for_bit(method, tmp_path):
     files = []
     for hash_seed in ("0", "1"):
         out = tmp_path / f"{method}-{hash_seed}.json"
-        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
-        res = subprocess.run([sys.executable, "-m", "aiotlib", *args, f"output={out}"], capture_output=True,
-                             text=True, env=env)
+        res = cli(*args, f"output={out}", env={**os.environ, "PYTHONHASHSEED": hash_seed})
         assert res.returncode == 0, res.stderr[-2000:]
         data = json.loads(out.read_text())
         for timing in ("runtime_s", "runtime_breakdown_s"):  # wall times: the only fields allowed to differ
