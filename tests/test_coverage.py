@@ -134,7 +134,7 @@ def test_coverage_in_unit_interval_and_monotone_in_devices(n, fov, seed):
 def test_chunking_and_footprint_reuse_are_bit_identical():
     """Within a kernel, chunking windows and reusing footprints (as a list or packed) change no bit;
     the two kernels agree."""
-    from aiotlib.model.coverage import _tiled_miss_sums, pack_footprints
+    from aiotlib.model.coverage import Footprint, _tiled_miss_sums, pack_footprints
 
     g = np.random.default_rng(3)
     grid = EvaluationGrid(4.0, 0.1)
@@ -150,8 +150,9 @@ def test_chunking_and_footprint_reuse_are_bit_identical():
         np.testing.assert_array_equal(one.time_coverage_map, other.time_coverage_map)
     np.testing.assert_allclose(a.window_effective_coverage, d.window_effective_coverage, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(a.time_coverage_map, d.time_coverage_map, rtol=1e-12, atol=1e-12)
+    bare = [Footprint(f.iy0, f.iy1, f.ix0, f.ix1, f.log_miss) for f in fps]  # no recorded row spans
     tiled = [_tiled_miss_sums(layout, counts, grid, f, True, budget)
-             for f in (None, fps) for budget in (2**26, 8 * 128 * 128 * 2)]
+             for f in (None, fps, bare) for budget in (2**26, 8 * 128 * 128 * 2)]
     for miss, cmap in tiled[1:]:
         np.testing.assert_array_equal(tiled[0][0], miss)
         np.testing.assert_allclose(tiled[0][1], cmap, rtol=1e-14)

@@ -141,18 +141,135 @@ def test_periodic_counts_are_seeded_and_respect_energy():
     assert abs(per_device.std() / sd - 1) < 0.25
 
 
-def test_sparse_footprints_equal_one_at_a_time():
+def numpy_footprint(x, y, o, sensor, grid):
+    """The numpy reference: ``log_miss_box`` on the device's box."""
+    from aiotlib.model.coverage import device_box, log_miss_box
+
+    box = device_box(x, y, o, sensor, grid)
+    return box, log_miss_box(x, y, o, sensor, grid, *box)
+
+
+def test_sparse_footprints_equal_one_at_a_time_and_the_numpy_reference():
+    """The compiled bank: each device's entries are its own sparse footprint's, and the non-zero
+    entries of the numpy ``log_miss_box``, in row-major order, to the bit."""
     g = np.random.default_rng(3)
     grid = EvaluationGrid(8.0, 0.25)
-    for fov in (60.0, 180.0, 360.0):
+    for fov in (60.0, 180.0, 300.0, 360.0):
         layout = random_layout(g, 30, fov, region=8.0)
-        o = np.round(layout.orientation_deg / 30.0) * 30.0  # repeated orientations exercise the grouping
-        bank = sparse_footprints(layout.x_m, layout.y_m, o, layout.sensor, grid, max_box_points=500)
+        o = np.round(layout.orientation_deg / 30.0) * 30.0  # repeated orientations
+        bank = sparse_footprints(layout.x_m, layout.y_m, o, layout.sensor, grid)
+        assert bank.ptr.dtype == bank.index.dtype == np.int64 and bank.ptr[0] == 0 and bank.ptr[-1] == bank.index.size
         for j in range(30):
             one = sparse_footprint(layout.x_m[j], layout.y_m[j], o[j], layout.sensor, grid)
             sl = slice(bank.ptr[j], bank.ptr[j + 1])
             np.testing.assert_array_equal(bank.index[sl], one.index)
             np.testing.assert_array_equal(bank.log_miss[sl], one.log_miss)
+            (iy0, _, ix0, _), ref = numpy_footprint(layout.x_m[j], layout.y_m[j], o[j], layout.sensor, grid)
+            ry, rx = np.nonzero(ref)
+            np.testing.assert_array_equal(bank.index[sl], (ry + iy0) * grid.n_side + rx + ix0)
+            assert np.array_equal(bank.log_miss[sl].view(np.int64), ref[ry, rx].view(np.int64))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([1.0, 30.0, 60.0, 179.0, 180.0, 300.0, 360.0]), st.sampled_from([0.05, 0.1, 0.25]),
+       st.sampled_from([0.5, 1.0, 30.0, 400.0]), st.booleans(), st.integers(0, 2**31 - 1))
+def test_compiled_footprints_are_the_numpy_footprints(fov, h, eta, on_point, seed):
+    """``device_footprint`` (compiled) against the numpy ``log_miss_box``, to the bit, with the row
+    spans it records: every non-zero entry inside its row's span, and the span's ends inside the
+    sector. Includes a device on a grid point (p = 1: the floor), points where ``exp`` underflows
+    (eta = 400: inside the sector but log(1 - p) = -0.0), narrow and reflex FoVs."""
+    from aiotlib.model.coverage import LOG_FLOOR, device_footprint
+    from aiotlib.model.geometry import in_sector
+
+    g = np.random.default_rng(seed)
+    sensor = Sensor(fov, 1.2, eta)
+    grid = EvaluationGrid(4.0, h)
+    x, y = (np.floor(g.random(2) * 4.0 / h) + 0.5) * h if on_point else g.random(2) * 4.0
+    o = float(g.random() * 360.0 - 180.0)
+    fp = device_footprint(float(x), float(y), o, sensor, grid)
+    box, ref = numpy_footprint(float(x), float(y), o, sensor, grid)
+    assert (fp.iy0, fp.iy1, fp.ix0, fp.ix1) == box and fp.log_miss.shape == ref.shape
+    same = np.where(ref == 0.0, 0.0, ref)  # the numpy form writes -0.0 outside, the compiled one +0.0
+    assert np.array_equal(fp.log_miss.view(np.int64), same.view(np.int64))
+    if on_point:
+        assert fp.log_miss.min() == LOG_FLOOR
+    cols = np.arange(fp.ix1 - fp.ix0)
+    for r in range(fp.iy1 - fp.iy0):
+        lo, hi = fp.spans[r]
+        nz = np.flatnonzero(fp.log_miss[r])
+        assert 0 <= lo <= hi <= cols.size and (nz.size == 0 or (lo <= nz.min() and nz.max() < hi))
+        if hi > lo:  # the span's ends are sector points (they may be 0 where exp underflowed)
+            dy = (fp.iy0 + r + 0.5) * h - y
+            ends = (np.array([lo, hi - 1]) + fp.ix0 + 0.5) * h - x
+            assert in_sector(ends, np.full(2, dy), o, sensor).all()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 3), st.integers(0, 2**31 - 1))
+def test_accumulate_tile_is_numpy_multiply_then_add_then_exp(n_pieces, n_win, seed):
+    """The tiled kernel's compiled step against numpy: for each piece in order ``tmp = v * n;
+    acc += tmp`` on its part of the tile (pieces taken from larger arrays, rows zero at either
+    end or throughout, zero counts), then ``exp`` of every entry, with 0 where the sum is below
+    the smallest normal's log (checked to be within 2.3e-308 of numpy's ``exp``)."""
+    from numba import typed
+
+    from aiotlib.model.jit import _EXP_NORMAL_MIN, accumulate_tile, nonzero_spans
+
+    g = np.random.default_rng(seed)
+    ty, tx = int(g.integers(2, 9)), int(g.integers(2, 9))
+    acc = np.zeros((n_win, ty, tx))
+    expected = acc.copy()
+    arrays, fields = [], []
+    spans = [np.zeros((0, 2), dtype=np.int64)]
+    counts = g.integers(0, 4, size=(n_pieces + 2, n_win + 1))
+    devices = np.sort(g.choice(n_pieces + 2, size=n_pieces, replace=False))
+    span_total = 0
+    for p, j in enumerate(devices):
+        h, w = int(g.integers(1, ty + 1)), int(g.integers(1, tx + 1))
+        big = np.log1p(-g.random((h + 2, w + 3)) * 0.999)
+        big[g.random(big.shape) < 0.4] = 0.0
+        big[:, 0] = 0.0
+        r0, c0 = int(g.integers(0, 3)), int(g.integers(0, 4))
+        if p == 0:  # 1000 x -0.72: a sum whose exp would be subnormal (about 2e-313), flushed to 0
+            big[r0, c0] = -0.72
+            counts[j, 1] = 1000
+        arrays.append(big.reshape(-1))
+        spans.append(nonzero_spans(big))
+        y0, x0 = int(g.integers(0, ty - h + 1)), int(g.integers(0, tx - w + 1))
+        fields.append((p, r0 * (w + 3), w + 3, c0, span_total + r0, y0, x0, h, w))
+        span_total += h + 2
+        piece = big[r0:r0 + h, c0:c0 + w]
+        for k in range(n_win):
+            if counts[j, 1 + k]:
+                expected[k, y0:y0 + h, x0:x0 + w] += piece * float(counts[j, 1 + k])
+    sp = np.concatenate(spans)
+    which, row0, stride, col0, span_at, y0s, x0s, hs, ws = (np.array(c, dtype=np.int64) for c in zip(*fields))
+    accumulate_tile(acc, typed.List(arrays), which, row0, stride, col0, sp[:, 0], sp[:, 1], span_at, y0s, x0s, hs, ws,
+                    counts.astype(np.int64), devices.astype(np.int64), 1)
+    with np.errstate(under="ignore"):
+        exact = np.exp(expected)
+    flushed = np.where(expected < _EXP_NORMAL_MIN, 0.0, exact)
+    assert (expected < _EXP_NORMAL_MIN).any()
+    np.testing.assert_array_equal(acc, flushed)
+    assert np.abs(acc - exact).max() < 2.3e-308
+
+
+def test_tiled_kernel_flushes_only_subnormal_miss_probabilities():
+    """A point whose miss probability would be subnormal counts as 0 in the tiled kernel: EffCov
+    differs from the unflushed sum by less than 2.3e-308 per point (here: not at all in float64)."""
+    from aiotlib.model.coverage import _tiled_miss_sums, log_miss_box
+
+    sensor = Sensor(360.0, 1.0, 1.0)
+    grid = EvaluationGrid(2.0, 0.5)
+    layout = Layout(np.array([1.1]), np.array([0.9]), np.array([0.0]), sensor)
+    lm = log_miss_box(1.1, 0.9, 0.0, sensor, grid, 0, 4, 0, 4)
+    n = int(720.0 / -lm.min())  # its deepest point: exp(n log(1 - p)) about exp(-720), subnormal
+    counts = np.array([[1, n, 3000]])
+    miss, _ = _tiled_miss_sums(layout, counts, grid, None, False, 2**26)
+    with np.errstate(under="ignore"):
+        exact = np.exp(lm[None] * counts[0, :, None, None]).reshape(3, -1)
+    assert ((exact > 0) & (exact < 2.2250738585072014e-308)).any()  # some would be subnormal
+    np.testing.assert_allclose(miss, exact.sum(axis=1), rtol=1e-15, atol=16 * 2.3e-308)
 
 
 @pytest.mark.parametrize("counts_kind", ["random", "near_mode"])
@@ -368,32 +485,3 @@ def test_request_baselines_where_the_sensing_devices_change():
     np.testing.assert_allclose(res.time_coverage_map, ref_map / counts.shape[1], rtol=1e-12, atol=1e-12)
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.integers(1, 7), st.integers(1, 9), st.integers(1, 5), st.integers(0, 2**31 - 1))
-def test_accumulate_piece_is_numpy_multiply_then_add(h, w, n_win, seed):
-    """The tiled kernel's compiled step gives numpy's bits (``tmp = v * n; acc += tmp``), with rows
-    that are zero at either end or throughout, zero counts, and a piece placed inside the tile."""
-    from aiotlib.model.jit import accumulate_piece
-
-    g = np.random.default_rng(seed)
-    piece = np.log1p(-g.random((h, w)) * 0.999)
-    piece[g.random((h, w)) < 0.4] = 0.0  # outside the sector (rows' ends, whole rows, holes)
-    counts = g.integers(0, 4, size=n_win)
-    acc = g.normal(size=(n_win, h + 3, w + 2))
-    y0, x0 = int(g.integers(0, 4)), int(g.integers(0, 3))
-    expected = acc.copy()
-    view = expected[:, y0:y0 + h, x0:x0 + w]
-    for k in np.flatnonzero(counts):
-        view[k] += piece * float(counts[k])
-    accumulate_piece(acc, piece, 0, h, 0, w, counts.astype(np.int64), y0, x0)
-    np.testing.assert_array_equal(acc, expected)
-    # a piece of a larger box (the cached footprints' case): only [r0, r1) x [c0, c1) is added
-    box = np.zeros((h + 2, w + 3))
-    box[1:h + 1, 2:w + 2] = piece
-    box[0], box[-1], box[:, :2], box[:, -1] = -1.0, -1.0, -1.0, -1.0  # outside the piece
-    again = expected.copy()
-    view = again[:, y0:y0 + h, x0:x0 + w]
-    for k in np.flatnonzero(counts):
-        view[k] += piece * float(counts[k])
-    accumulate_piece(acc, box, 1, h + 1, 2, w + 2, counts.astype(np.int64), y0, x0)
-    np.testing.assert_array_equal(acc, again)

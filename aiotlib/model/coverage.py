@@ -24,8 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from aiotlib.errors import ConfigError, check_memory, count_text, require_instance, require_vector
-from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance
-from aiotlib.model.jit import accumulate_piece, row_modes, row_spans, window_miss_sums
+from numba import typed
+
+from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance, sector_test
+from aiotlib.model.jit import (accumulate_tile, fill_pieces, log_miss_fill, nonzero_spans, row_modes, row_spans,
+                               sparse_log_miss, window_miss_sums)
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays finite and exact
 #: enough: exp(n * -745) is 1.0 for n = 0, the smallest subnormal (5e-324, so a coverage of 1.0
@@ -71,6 +74,9 @@ class Footprint:
     Attributes:
         iy0, iy1, ix0, ix1: half-open index ranges of the box (rows are y, columns are x).
         log_miss: float64 array of shape ``(iy1 - iy0, ix1 - ix0)``; 0 outside the sector.
+        spans: int64 array of shape ``(iy1 - iy0, 2)``: row r's non-zero entries lie in its columns
+            ``[spans[r, 0], spans[r, 1])`` (the builders record where the sector is); None: not
+            recorded (the tiled kernel then finds them).
     """
 
     iy0: int
@@ -78,6 +84,7 @@ class Footprint:
     ix0: int
     ix1: int
     log_miss: np.ndarray
+    spans: np.ndarray | None = None
 
 
 def device_boxes(x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor,
@@ -102,7 +109,10 @@ def log_miss_box(
 ) -> np.ndarray:
     """``log(1 - p_j(i))`` (eqs. 1-3) on the grid points ``[iy0, iy1) x [ix0, ix1)``; 0 outside the sector.
 
-    ``dtype`` (float64, or float32 for ``precision="float32"``) is the arithmetic of every step
+    The numpy form, whole arrays at a time: the float32 kernel's builder, and the reference the
+    compiled float64 builders (:func:`device_footprint`, :func:`sparse_footprints` and the tiled
+    kernel's pieces, all :func:`aiotlib.model.jit.log_miss_fill`'s arithmetic) are tested against,
+    bit for bit. ``dtype`` (float64, or float32 for ``precision="float32"``) is the arithmetic of every step
     after the offsets from the device, which are computed in float64 and then rounded (so a float32
     point is misplaced by at most 6e-8 of its distance from the device, not of its coordinate).
     """
@@ -121,31 +131,58 @@ def _log_miss(r: np.ndarray, eta_per_m: float) -> np.ndarray:
     float32); every footprint builder uses this one sequence."""
     r *= -eta_per_m
     np.exp(r, out=r)
-    if r.dtype == np.float32:
-        # float32: ``log(1 - e)`` is as accurate as ``log1p(-e)`` here (for e >= 1/2 the difference
-        # 1 - e is exact; below, it is rounded by at most half an ulp of a number in [1/2, 1)), and
-        # numpy vectorises float32 ``log`` on CPUs where it does not vectorise ``log1p``
-        np.subtract(np.float32(1.0), r, out=r)
-        with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore"):  # p = 1 (a device on a point): log(0) = -inf, floored below
+        if r.dtype == np.float32:
+            # float32: ``log(1 - e)`` is as accurate as ``log1p(-e)`` here (for e >= 1/2 the difference
+            # 1 - e is exact; below, it is rounded by at most half an ulp of a number in [1/2, 1)), and
+            # numpy vectorises float32 ``log`` on CPUs where it does not vectorise ``log1p``
+            np.subtract(np.float32(1.0), r, out=r)
             np.log(r, out=r)
-    else:
-        np.negative(r, out=r)
-        with np.errstate(divide="ignore"):
+        else:
+            np.negative(r, out=r)
             np.log1p(r, out=r)
     np.maximum(r, LOG_FLOOR, out=r)
     return r
 
 
 def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> Footprint:
-    """Footprint of one device on ``grid`` (eqs. 1-3 evaluated on its sector's bounding box)."""
-    box = device_box(x_m, y_m, orientation_deg, sensor, grid)
-    return Footprint(*box, log_miss_box(x_m, y_m, orientation_deg, sensor, grid, *box))
+    """Footprint of one device on ``grid`` (eqs. 1-3 evaluated on its sector's bounding box):
+    :func:`log_miss_box`'s values, compiled (:func:`aiotlib.model.jit.log_miss_fill`, the
+    transcendentals only inside the sector)."""
+    iy0, iy1, ix0, ix1 = device_box(x_m, y_m, orientation_deg, sensor, grid)
+    log_miss = np.empty((iy1 - iy0, ix1 - ix0), dtype=np.float64)
+    spans = np.empty((iy1 - iy0, 2), dtype=np.int64)
+    range_sq, angular, ux, uy, cos_limit = sector_test(orientation_deg, sensor)
+    log_miss_fill(log_miss, spans, float(x_m), float(y_m), grid.resolution_m, iy0, ix0, range_sq, -sensor.eta_per_m,
+                  angular, ux, uy, cos_limit, LOG_FLOOR)
+    return Footprint(iy0, iy1, ix0, ix1, log_miss, spans)
+
+
+def sector_directions(orientation_deg: np.ndarray, sensor: Sensor) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`aiotlib.model.geometry.sector_test`'s ``(ux, uy)`` of each orientation (N,), as the
+    compiled builders take them (``math``'s ``cos`` and ``sin``, once per distinct orientation)."""
+    o = np.asarray(orientation_deg, dtype=np.float64)
+    ux, uy = np.empty(o.shape[0]), np.empty(o.shape[0])
+    for angle in np.unique(o):
+        _, _, ux[o == angle], uy[o == angle], _ = sector_test(float(angle), sensor)
+    return ux, uy
 
 
 def iter_footprints(layout: Layout, grid: EvaluationGrid) -> Iterator[Footprint]:
-    """Footprints of all devices of ``layout``, one at a time (device order)."""
-    for x, y, o in zip(np.asarray(layout.x_m), np.asarray(layout.y_m), np.asarray(layout.orientation_deg)):
-        yield device_footprint(float(x), float(y), float(o), layout.sensor, grid)
+    """Footprints of all devices of ``layout``, one at a time (device order; each
+    :func:`device_footprint`'s, the boxes and directions computed for all devices at once)."""
+    sensor = layout.sensor
+    xs, ys, os_ = (np.asarray(v, dtype=np.float64) for v in (layout.x_m, layout.y_m, layout.orientation_deg))
+    boxes = device_boxes(xs, ys, os_, sensor, grid)
+    range_sq, angular, _, _, cos_limit = sector_test(0.0, sensor)
+    ux, uy = sector_directions(os_, sensor)
+    for j in range(layout.n_devices):
+        iy0, iy1, ix0, ix1 = (int(v) for v in boxes[j])
+        log_miss = np.empty((iy1 - iy0, ix1 - ix0), dtype=np.float64)
+        spans = np.empty((iy1 - iy0, 2), dtype=np.int64)
+        log_miss_fill(log_miss, spans, float(xs[j]), float(ys[j]), grid.resolution_m, iy0, ix0, range_sq,
+                      -sensor.eta_per_m, angular, float(ux[j]), float(uy[j]), cos_limit, LOG_FLOOR)
+        yield Footprint(iy0, iy1, ix0, ix1, log_miss, spans)
 
 
 def footprints(layout: Layout, grid: EvaluationGrid) -> list[Footprint]:
@@ -196,52 +233,21 @@ class SparseFootprints:
 
 def sparse_footprints(
     x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor, grid: EvaluationGrid,
-    max_box_points: int = 2_000_000,
 ) -> SparseFootprints:
-    """:func:`sparse_footprint` of many devices at once, vectorised (same values, bit for bit).
+    """:func:`sparse_footprint` of many devices at once, compiled (same values, bit for bit).
 
-    Devices are grouped by orientation and, per group, evaluated on their bounding boxes padded to
-    the largest box of the group, in chunks of at most ``max_box_points`` box points; only the
-    entries inside each sector are kept (eqs. 1-3, as :func:`log_miss_box` computes them).
+    Each device's sector box is visited once (:func:`aiotlib.model.jit.sparse_log_miss`): the
+    points inside its sector (eqs. 1-3) with ``log(1 - p) != 0``, in row-major order, as
+    :func:`log_miss_box` computes them.
     """
-    x = np.asarray(x_m, dtype=np.float64)
-    y = np.asarray(y_m, dtype=np.float64)
+    x = np.ascontiguousarray(x_m, dtype=np.float64)
+    y = np.ascontiguousarray(y_m, dtype=np.float64)
     o = np.asarray(orientation_deg, dtype=np.float64)
     boxes = device_boxes(x, y, o, sensor, grid)  # (S, 4): iy0, iy1, ix0, ix1
-    h = grid.resolution_m
-    n_side = grid.n_side
-    per_device_index: list[np.ndarray] = [np.zeros(0, np.int64)] * x.size
-    per_device_value: list[np.ndarray] = [np.zeros(0)] * x.size
-    for angle in np.unique(o):
-        members = np.flatnonzero(o == angle)
-        b = boxes[members]
-        height = int((b[:, 1] - b[:, 0]).max(initial=0))
-        width = int((b[:, 3] - b[:, 2]).max(initial=0))
-        if height == 0 or width == 0:
-            continue
-        chunk = max(1, max_box_points // (height * width))
-        for c0 in range(0, members.size, chunk):
-            sel, bb = members[c0:c0 + chunk], b[c0:c0 + chunk]
-            iy = bb[:, 0, None] + np.arange(height)[None, :]  # (M, H)
-            ix = bb[:, 2, None] + np.arange(width)[None, :]  # (M, W)
-            dy = ((iy.astype(np.float64) + 0.5) * h - y[sel, None])[:, :, None]
-            dx = ((ix.astype(np.float64) + 0.5) * h - x[sel, None])[:, None, :]
-            inside = (iy < bb[:, 1, None])[:, :, None] & (ix < bb[:, 3, None])[:, None, :]
-            sector, r = sector_distance(dx, dy, float(angle), sensor)
-            inside &= sector
-            _log_miss(r, sensor.eta_per_m)
-            keep = inside & (r != 0.0)
-            m_idx, ry, rx = np.nonzero(keep)
-            flat = (iy[m_idx, ry] * n_side + ix[m_idx, rx]).astype(np.int64)
-            vals = r[m_idx, ry, rx]
-            bounds = np.searchsorted(m_idx, np.arange(sel.size + 1))
-            for t, dev in enumerate(sel):
-                per_device_index[dev] = flat[bounds[t]:bounds[t + 1]]
-                per_device_value[dev] = vals[bounds[t]:bounds[t + 1]]
-    sizes = np.array([a.size for a in per_device_index], dtype=np.int64)
-    ptr = np.concatenate(([0], np.cumsum(sizes))).astype(np.int64)
-    index = np.concatenate(per_device_index) if x.size else np.zeros(0, np.int64)
-    values = np.concatenate(per_device_value) if x.size else np.zeros(0)
+    range_sq, angular, _, _, cos_limit = sector_test(0.0, sensor)
+    ux, uy = sector_directions(o, sensor)
+    ptr, index, values = sparse_log_miss(x, y, boxes, grid.resolution_m, grid.n_side, range_sq, -sensor.eta_per_m,
+                                         angular, ux, uy, cos_limit, LOG_FLOOR)
     return SparseFootprints(ptr, index, values)
 
 
@@ -279,8 +285,10 @@ def _tiled_miss_sums(
     ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))``. The grid is cut into ``TILE x TILE`` tiles; for each
     tile only the devices whose sector box meets it are visited, and ``S`` lives in a small
     ``(K_chunk, tile)`` accumulator, so memory traffic stays in cache and nothing of size
-    points x devices is ever built. Within a point, devices are added in device order, so the
-    result does not depend on the tiling.
+    points x devices is ever built. Each tile's pieces of ``log(1 - p)`` come from the cached
+    footprints ``fps``, or are computed for the tile (compiled, :func:`aiotlib.model.jit.fill_pieces`)
+    into one buffer; :func:`aiotlib.model.jit.accumulate_tile` adds them row by row, and within a
+    point in device order, so the result does not depend on the tiling or on the cache.
     """
     n = grid.n_side
     n_dev, n_win = counts.shape
@@ -288,8 +296,18 @@ def _tiled_miss_sums(
     xs, ys, os_ = (np.asarray(v, dtype=np.float64) for v in (layout.x_m, layout.y_m, layout.orientation_deg))
     if fps is not None:
         boxes = np.array([(fp.iy0, fp.iy1, fp.ix0, fp.ix1) for fp in fps], dtype=np.int64).reshape(-1, 4)
+        arrays = typed.List([np.ascontiguousarray(fp.log_miss, dtype=np.float64).reshape(-1) for fp in fps])
+        spans = np.concatenate([np.zeros((0, 2), dtype=np.int64)] + [
+            nonzero_spans(np.ascontiguousarray(fp.log_miss, dtype=np.float64)) if fp.spans is None else fp.spans
+            for fp in fps])
+        first_span = np.concatenate(([0], np.cumsum(boxes[:, 1] - boxes[:, 0])[:-1])).astype(np.int64)
     else:
         boxes = device_boxes(xs, ys, os_, sensor, grid)
+        range_sq, angular, _, _, cos_limit = sector_test(0.0, sensor)
+        ux, uy = sector_directions(os_, sensor)
+        buf = np.empty(TILE * TILE, dtype=np.float64)  # the pieces of one tile, back to back (grown as needed)
+        arrays = typed.List([buf])
+        spans = np.empty((TILE, 2), dtype=np.int64)  # their rows' spans
     active = counts.any(axis=1)
     miss_sum = np.zeros(n_win, dtype=np.float64)
     map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None
@@ -301,31 +319,37 @@ def _tiled_miss_sums(
         rows = active & (boxes[:, 0] < ty1) & (boxes[:, 1] > ty0)
         for tx0 in range(0, n, TILE):
             tx1 = min(n, tx0 + TILE)
-            hit = np.flatnonzero(rows & (boxes[:, 2] < tx1) & (boxes[:, 3] > tx0))
-            # (device, sub-box) pairs of this tile: local log-miss values, computed once per tile
-            pieces = []
-            for j in hit:
-                iy0, iy1 = max(ty0, boxes[j, 0]), min(ty1, boxes[j, 1])
-                ix0, ix1 = max(tx0, boxes[j, 2]), min(tx1, boxes[j, 3])
-                if fps is not None:  # the piece [r0, r1) x [c0, c1) of the cached footprint
-                    fp = fps[j]
-                    lm = np.ascontiguousarray(fp.log_miss)
-                    r0, c0 = iy0 - fp.iy0, ix0 - fp.ix0
-                else:
-                    lm = log_miss_box(xs[j], ys[j], os_[j], sensor, grid, iy0, iy1, ix0, ix1)
-                    r0, c0 = 0, 0
-                pieces.append((j, iy0 - ty0, ix0 - tx0, lm, r0, r0 + iy1 - iy0, c0, c0 + ix1 - ix0))
+            hit = np.flatnonzero(rows & (boxes[:, 2] < tx1) & (boxes[:, 3] > tx0))  # device order
             n_pts = (ty1 - ty0) * (tx1 - tx0)
-            if not pieces:
+            if hit.size == 0:
                 miss_sum += n_pts  # nobody covers this tile: every point misses (map stays 0)
                 continue
+            b = boxes[hit]
+            iy0, iy1 = np.maximum(ty0, b[:, 0]), np.minimum(ty1, b[:, 1])  # each piece: the box inside the tile
+            ix0, ix1 = np.maximum(tx0, b[:, 2]), np.minimum(tx1, b[:, 3])
+            piece_rows, piece_cols = iy1 - iy0, ix1 - ix0
+            if fps is not None:  # piece p: rows iy0.. of device hit[p]'s cached footprint, from column ix0
+                which, stride, col0 = hit, b[:, 3] - b[:, 2], ix0 - b[:, 2]
+                row0 = (iy0 - b[:, 0]) * stride
+                span_at = first_span[hit] + (iy0 - b[:, 0])
+            else:  # piece p computed into the tile's buffer
+                which, stride, col0 = np.zeros(hit.size, dtype=np.int64), piece_cols, np.zeros(hit.size, dtype=np.int64)
+                sizes = piece_rows * piece_cols
+                row0 = np.concatenate(([0], np.cumsum(sizes)[:-1])).astype(np.int64)
+                span_at = np.concatenate(([0], np.cumsum(piece_rows)[:-1])).astype(np.int64)
+                if int(sizes.sum()) > arrays[0].size:
+                    arrays[0] = np.empty(int(sizes.sum()), dtype=np.float64)
+                if int(piece_rows.sum()) > spans.shape[0]:
+                    spans = np.empty((int(piece_rows.sum()), 2), dtype=np.int64)
+                fill_pieces(arrays[0], spans, row0, span_at, xs[hit], ys[hit], iy0, ix0, piece_rows, piece_cols,
+                            grid.resolution_m, range_sq, -sensor.eta_per_m, angular, ux[hit], uy[hit], cos_limit,
+                            LOG_FLOOR)
             for k0 in range(0, n_win, k_chunk):
                 k1 = min(n_win, k0 + k_chunk)
                 acc = acc_buf[: (k1 - k0) * n_pts].reshape(k1 - k0, ty1 - ty0, tx1 - tx0)
                 acc.fill(0.0)
-                for j, y0, x0, lm, r0, r1, c0, c1 in pieces:  # device order: each point's sum in device order
-                    accumulate_piece(acc, lm, r0, r1, c0, c1, counts_c[j, k0:k1], y0, x0)
-                np.exp(acc, out=acc)  # miss probability of each point in each window
+                accumulate_tile(acc, arrays, which, row0, stride, col0, spans[:, 0], spans[:, 1], span_at, iy0 - ty0,
+                                ix0 - tx0, piece_rows, piece_cols, counts_c, hit, k0)  # acc is now exp(S): each point's miss probability per window
                 miss_sum[k0:k1] += acc.reshape(k1 - k0, -1).sum(axis=1)
                 if map_sum is not None:
                     map_sum[ty0:ty1, tx0:tx1] += (k1 - k0) - acc.sum(axis=0)

@@ -185,15 +185,26 @@ def sector_distance(
         float64), both of the broadcast shape; ``inside`` is exactly :func:`in_sector`'s.
     """
     dx, dy = _float_offsets(dx_m, dy_m)
+    range_sq, angular, ux, uy, cos_limit = sector_test(orientation_deg, sensor)
     r = np.asarray(dx * dx + dy * dy)  # an array even for scalar offsets (sqrt below is in place)
-    inside = r <= _range_limit_sq(sensor)
+    inside = r <= range_sq
     np.sqrt(r, out=r)
-    if sensor.fov_deg < 360.0:
-        phi = math.radians(orientation_deg)
-        ux, uy = math.cos(phi), math.sin(phi)
-        half = math.radians(sensor.fov_deg) / 2.0
-        inside &= dx * ux + dy * uy >= r * (math.cos(half) - BOUNDARY_TOL)
+    if angular:
+        inside &= dx * ux + dy * uy >= r * cos_limit
     return inside, r
+
+
+def sector_test(orientation_deg: float, sensor: Sensor) -> tuple[float, bool, float, float, float]:
+    """The numbers of the sector test of :func:`sector_distance` (and so of :func:`in_sector`):
+    ``(range_sq, angular, ux, uy, cos_limit)``. A point at offset ``(dx, dy)`` (metres) with
+    ``r = sqrt(dx^2 + dy^2)`` is inside iff ``dx^2 + dy^2 <= range_sq`` and, where ``angular``
+    (FoV < 360), ``dx ux + dy uy >= r cos_limit``: ``u = (cos phi, sin phi)`` the FoV's centre,
+    ``cos_limit = cos(FoV / 2) - BOUNDARY_TOL``. The compiled footprint builders
+    (:mod:`aiotlib.model.jit`) take these numbers, so their test is this one to the bit."""
+    phi = math.radians(orientation_deg)
+    half = math.radians(sensor.fov_deg) / 2.0
+    return (_range_limit_sq(sensor), sensor.fov_deg < 360.0, math.cos(phi), math.sin(phi),
+            math.cos(half) - BOUNDARY_TOL)
 
 
 def _float_offsets(dx_m: np.ndarray, dy_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

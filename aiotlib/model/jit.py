@@ -25,6 +25,9 @@ _PRODUCT_REACH = 600.0
 _MODE_HISTOGRAM = 64
 #: ``window_miss_sums`` multiplies (instead of exponentiating) where no count deviates by more than this.
 _PRODUCT_MAX_POWER = 8
+#: ``log`` of the smallest normal double (2.2e-308): ``accumulate_tile`` takes a miss probability whose
+#: exponent is below it as 0 instead of a subnormal ``exp`` (slow: a microcode assist per value).
+_EXP_NORMAL_MIN = math.log(2.2250738585072014e-308)
 
 
 @njit(cache=True)
@@ -425,38 +428,186 @@ def _nonzero_span(values: np.ndarray) -> tuple[int, int]:
     return a, b
 
 
-@njit(cache=True)
-def accumulate_piece(acc: np.ndarray, log_miss: np.ndarray, r0: int, r1: int, c0: int, c1: int,
-                     counts: np.ndarray, y0: int, x0: int) -> None:
-    """``acc[k, y0 + y, x0 + x] += n(k) * log_miss[r0 + y, c0 + x]`` over the piece
-    ``[r0, r1) x [c0, c1)`` of ``log_miss``, for every window k with ``n(k) != 0``.
+@njit(cache=True, inline="always")
+def _row_log_miss(arg: np.ndarray, col: np.ndarray, dy: float, x_m: float, h: float, ix0: int, cols: int,
+                  range_sq: float, neg_eta: float, angular: bool, ux: float, uy: float, cos_limit: float,
+                  floor: float) -> int:
+    """``max(log(1 - exp(-eta r)), floor)`` (eqs. 1-3) of the points of one grid row inside a sector.
 
-    The inner step of the tiled kernel (:func:`aiotlib.model.coverage._tiled_miss_sums`): one
-    device's piece of ``log(1 - p)`` (eq. 3's ``p``; ``log_miss`` C-contiguous, its whole box, so rows are
-    contiguous and the loop vectorises) added into a tile's accumulator ``acc`` (K, tile_y, tile_x)
-    of ``S_k(i)``, weighted by its counts ``counts`` (K,) (EffCov's exponent). Each entry is ``acc + (n * v)``,
-    a product rounded and then a sum (numba contracts nothing into an FMA without fastmath): the
-    same bits as numpy's ``tmp = v * n; acc += tmp``. Only the non-zero span of each row (inside the
-    sector) is visited; ``acc + 0 * n`` would change no bit.
+    The row's points are ``(ix0 + x)``, x < ``cols``, at offsets ``((ix0 + x + 0.5) h - x_m, dy)``
+    from the device. Returns m: the columns x inside the sector are ``col[:m]``, ascending, and
+    their values ``arg[:m]``. The steps are the numpy sequence of
+    :func:`aiotlib.model.coverage.log_miss_box`: ``r^2 <= range_sq``, then ``dx ux + dy uy >=
+    r cos_limit`` where ``angular``, then ``r * -eta``, ``exp``, negate, ``log1p`` and the floor.
+    numba calls the same libm ``exp`` and ``log1p`` and contracts nothing into an FMA, so the
+    result is the same to the bit. The transcendentals run only on the points inside, each in a
+    loop of its own over the row.
     """
-    n_win = counts.shape[0]
-    h = r1 - r0
-    lo = np.empty(h, dtype=np.int64)
-    hi = np.empty(h, dtype=np.int64)
-    for y in range(h):
-        a, b = _nonzero_span(log_miss[r0 + y, c0:c1])
-        lo[y] = c0 + a
-        hi[y] = c0 + b
-    for k in range(n_win):
-        if counts[k] == 0:
-            continue
-        cf = float(counts[k])
-        for y in range(h):
-            a, b = lo[y], hi[y]
-            dst = acc[k, y0 + y, x0 + a - c0:x0 + b - c0]
-            src = log_miss[r0 + y, a:b]
-            for x in range(b - a):
-                dst[x] += cf * src[x]
+    m = 0
+    for x in range(cols):
+        dx = (float(ix0 + x) + 0.5) * h - x_m
+        r2 = dx * dx + dy * dy
+        if r2 <= range_sq:
+            r = math.sqrt(r2)
+            if not angular or dx * ux + dy * uy >= r * cos_limit:
+                arg[m] = r * neg_eta
+                col[m] = x
+                m += 1
+    for q in range(m):
+        arg[q] = math.exp(arg[q])
+    for q in range(m):
+        v = math.log1p(-arg[q])
+        arg[q] = v if v >= floor else floor
+    return m
+
+
+@njit(cache=True)
+def log_miss_fill(out: np.ndarray, spans: np.ndarray, x_m: float, y_m: float, h: float, iy0: int, ix0: int,
+                  range_sq: float, neg_eta: float, angular: bool, ux: float, uy: float, cos_limit: float,
+                  floor: float) -> None:
+    """``out[y, x] = log(1 - p(i))`` of grid point ``i = (iy0 + y, ix0 + x)``, for a device at
+    ``(x_m, y_m)``; 0 outside its sector. ``out`` is float64, shape (rows, columns); a point's
+    centre is at ``(i + 0.5) h`` metres. ``spans`` (rows, 2) int64 receives each row's span of
+    points inside the sector, columns ``[spans[y, 0], spans[y, 1])`` (``0, 0``: none).
+
+    The compiled form of :func:`aiotlib.model.coverage.log_miss_box` (float64), row by row
+    (:func:`_row_log_miss`), tested against it bit for bit. ``range_sq, angular, ux, uy, cos_limit``
+    are :func:`aiotlib.model.geometry.sector_test`'s numbers, ``neg_eta = -eta``, ``floor = LOG_FLOOR``."""
+    rows, cols = out.shape
+    arg = np.empty(cols, dtype=np.float64)
+    col = np.empty(cols, dtype=np.int64)
+    for y in range(rows):
+        row = out[y]
+        row[:] = 0.0
+        m = _row_log_miss(arg, col, (float(iy0 + y) + 0.5) * h - y_m, x_m, h, ix0, cols, range_sq, neg_eta, angular,
+                          ux, uy, cos_limit, floor)
+        for q in range(m):
+            row[col[q]] = arg[q]
+        spans[y, 0] = col[0] if m else 0
+        spans[y, 1] = col[m - 1] + 1 if m else 0
+
+
+@njit(cache=True)
+def fill_pieces(buf: np.ndarray, spans: np.ndarray, offset: np.ndarray, span_at: np.ndarray, x_m: np.ndarray,
+                y_m: np.ndarray, iy0: np.ndarray, ix0: np.ndarray, rows: np.ndarray, cols: np.ndarray, h: float,
+                range_sq: float, neg_eta: float, angular: bool, ux: np.ndarray, uy: np.ndarray, cos_limit: float,
+                floor: float) -> None:
+    """:func:`log_miss_fill` of P pieces at once: piece p (``rows[p] x cols[p]`` grid points from
+    ``(iy0[p], ix0[p])``, a device at ``(x_m[p], y_m[p])`` with direction ``(ux[p], uy[p])``) row-major
+    in ``buf[offset[p]:]``, its rows' spans at ``spans[span_at[p]:]``."""
+    for p in range(offset.shape[0]):
+        size = rows[p] * cols[p]
+        log_miss_fill(buf[offset[p]:offset[p] + size].reshape((rows[p], cols[p])),
+                      spans[span_at[p]:span_at[p] + rows[p]], x_m[p], y_m[p], h, iy0[p], ix0[p], range_sq, neg_eta,
+                      angular, ux[p], uy[p], cos_limit, floor)
+
+
+@njit(cache=True)
+def nonzero_spans(log_miss: np.ndarray) -> np.ndarray:
+    """Each row's span of non-zero entries of a 2-d array, ``(rows, 2)`` int64 (``0, 0``: none): the
+    :class:`aiotlib.model.coverage.Footprint` ``spans`` of a footprint built without them."""
+    spans = np.zeros((log_miss.shape[0], 2), dtype=np.int64)
+    for y in range(log_miss.shape[0]):
+        a, b = _nonzero_span(log_miss[y])
+        if a < b:
+            spans[y, 0], spans[y, 1] = a, b
+    return spans
+
+
+@njit(cache=True)
+def sparse_log_miss(x_m: np.ndarray, y_m: np.ndarray, boxes: np.ndarray, h: float, n_side: int, range_sq: float,
+                    neg_eta: float, angular: bool, ux: np.ndarray, uy: np.ndarray, cos_limit: float,
+                    floor: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The non-zero ``log(1 - p)`` (:func:`_row_log_miss`) of S devices' boxes ``(iy0, iy1, ix0, ix1)`` (S, 4), as a CSR
+    bank ``(ptr (S + 1,), index (E,), log_miss (E,))``: device s's entries at ``ptr[s]:ptr[s + 1]``,
+    row-major point indices ascending; the values are :func:`aiotlib.model.coverage.log_miss_box`'s,
+    to the bit (tested). A first pass counts the points inside the sectors (geometry only), the
+    second computes them."""
+    n_dev = x_m.shape[0]
+    cap = 0
+    widest = 0
+    for s in range(n_dev):
+        widest = max(widest, boxes[s, 3] - boxes[s, 2])
+        for iy in range(boxes[s, 0], boxes[s, 1]):
+            dy = (float(iy) + 0.5) * h - y_m[s]
+            for ix in range(boxes[s, 2], boxes[s, 3]):
+                dx = (float(ix) + 0.5) * h - x_m[s]
+                r2 = dx * dx + dy * dy
+                if r2 <= range_sq and (not angular or dx * ux[s] + dy * uy[s] >= math.sqrt(r2) * cos_limit):
+                    cap += 1
+    ptr = np.zeros(n_dev + 1, dtype=np.int64)
+    index = np.empty(cap, dtype=np.int64)
+    values = np.empty(cap, dtype=np.float64)
+    arg = np.empty(widest, dtype=np.float64)
+    col = np.empty(widest, dtype=np.int64)
+    q = 0
+    for s in range(n_dev):
+        ix0 = boxes[s, 2]
+        for iy in range(boxes[s, 0], boxes[s, 1]):
+            m = _row_log_miss(arg, col, (float(iy) + 0.5) * h - y_m[s], x_m[s], h, ix0, boxes[s, 3] - ix0, range_sq,
+                              neg_eta, angular, ux[s], uy[s], cos_limit, floor)
+            for t in range(m):
+                if arg[t] != 0.0:  # exp underflowed to 0: log(1 - p) = -0.0, as if outside
+                    index[q] = iy * n_side + ix0 + col[t]
+                    values[q] = arg[t]
+                    q += 1
+        ptr[s + 1] = q
+    return ptr, index[:q].copy(), values[:q].copy()
+
+
+@njit(cache=True)
+def accumulate_tile(acc: np.ndarray, arrays, which: np.ndarray, row0: np.ndarray, stride: np.ndarray,
+                    col0: np.ndarray, span_lo: np.ndarray, span_hi: np.ndarray, span_at: np.ndarray,
+                    y0: np.ndarray, x0: np.ndarray, rows: np.ndarray, cols: np.ndarray, counts: np.ndarray,
+                    device: np.ndarray, k0: int) -> None:
+    """Add the P pieces of one tile into the tile's sums, then make those the miss probabilities.
+
+    ``acc[k, y0[p] + y, x0[p] + x] += n_{device[p]}(k0 + k) * L_p[y, x]``, for every window k of the
+    accumulator ``acc`` (K, tile_y, tile_x) with a non-zero count; ``counts`` (N, windows) int64.
+    Piece p, ``L_p`` (``rows[p] x cols[p]``), is row y at ``a[row0[p] + y * stride[p] + col0[p] + x]``
+    of ``a = arrays[which[p]]`` (1-d float64 arrays: whole footprints, or a buffer of pieces); the
+    non-zero entries of that row of ``a`` lie in ``[span_lo[q], span_hi[q])``, ``q = span_at[p] + y``,
+    in the row's own columns (from ``-col0[p]`` in the piece's), and only those are visited
+    (``acc + 0 * n`` would change no bit).
+
+    The inner step of the tiled kernel (:func:`aiotlib.model.coverage._tiled_miss_sums`): row by row
+    of the tile, and within a row piece by piece in the given (device) order, so each point's
+    ``S_k(i) = sum_j n_j(k) log(1 - p_j(i))`` (EffCov's exponent) is summed in device order while
+    the row stays in cache. Each entry is ``acc + (n * v)``, a product rounded and then a sum (no
+    FMA without fastmath): the same bits as numpy's ``tmp = v * n; acc += tmp``.
+
+    Once a row of the tile holds its sums, it is replaced by the miss probabilities ``exp(S_k(i))``
+    (libm's ``exp``, as numpy's), except that a sum below ``_EXP_NORMAL_MIN`` gives 0: its ``exp``
+    would be a subnormal number (below 2.2e-308), which the CPU computes many times slower, and a
+    point's miss probability is then off by less than 2.2e-308.
+    """
+    n_win = acc.shape[0]
+    for y in range(acc.shape[1]):
+        for p in range(which.shape[0]):
+            yy = y - y0[p]
+            if yy < 0 or yy >= rows[p]:
+                continue
+            q = span_at[p] + yy
+            a = max(span_lo[q] - col0[p], 0)
+            b = min(span_hi[q] - col0[p], cols[p])
+            if a >= b:
+                continue
+            start = row0[p] + yy * stride[p] + col0[p]
+            src = arrays[which[p]][start + a:start + b]
+            j = device[p]
+            for k in range(n_win):
+                n = counts[j, k0 + k]
+                if n == 0:
+                    continue
+                cf = float(n)
+                dst = acc[k, y, x0[p] + a:x0[p] + b]
+                for x in range(b - a):
+                    dst[x] += cf * src[x]
+        for k in range(n_win):  # the row is complete: its miss probabilities, while it is in cache
+            dst = acc[k, y]
+            for x in range(dst.shape[0]):
+                v = dst[x]
+                dst[x] = math.exp(v) if v >= _EXP_NORMAL_MIN else 0.0
 
 
 @njit(cache=True, inline="always")
