@@ -149,9 +149,19 @@ def numpy_footprint(x, y, o, sensor, grid):
     return box, log_miss_box(x, y, o, sensor, grid, *box)
 
 
+def close_to_numpy(compiled, reference, sensor, dist_m):
+    """Compiled ``log(1 - p)`` against numpy's: a few ulp, plus the conditioning of ``log(1 - e)``
+    (both round ``e``; an ulp of ``e`` moves the log by ``2.2e-16 e / (1 - e)``, large at small
+    ``eta r``); relative where ``e`` is tiny (log(1 - e) about -e)."""
+    e = np.exp(-sensor.eta_per_m * dist_m)
+    one_minus_e = -np.expm1(-sensor.eta_per_m * dist_m)
+    tol = 8 * 2.2e-16 * np.abs(reference) + 4 * 2.2e-16 * e / np.maximum(one_minus_e, 1e-300)
+    return np.all(np.abs(compiled - reference) <= tol)
+
+
 def test_sparse_footprints_equal_one_at_a_time_and_the_numpy_reference():
-    """The compiled bank: each device's entries are its own sparse footprint's, and the non-zero
-    entries of the numpy ``log_miss_box``, in row-major order, to the bit."""
+    """The compiled bank: each device's entries are its own sparse footprint's, and those of the
+    numpy ``log_miss_box`` (the same points, in row-major order; values within a few ulp)."""
     g = np.random.default_rng(3)
     grid = EvaluationGrid(8.0, 0.25)
     for fov in (60.0, 180.0, 300.0, 360.0):
@@ -167,17 +177,20 @@ def test_sparse_footprints_equal_one_at_a_time_and_the_numpy_reference():
             (iy0, _, ix0, _), ref = numpy_footprint(layout.x_m[j], layout.y_m[j], o[j], layout.sensor, grid)
             ry, rx = np.nonzero(ref)
             np.testing.assert_array_equal(bank.index[sl], (ry + iy0) * grid.n_side + rx + ix0)
-            assert np.array_equal(bank.log_miss[sl].view(np.int64), ref[ry, rx].view(np.int64))
+            dist = np.hypot((rx + ix0 + 0.5) * grid.resolution_m - layout.x_m[j],
+                            (ry + iy0 + 0.5) * grid.resolution_m - layout.y_m[j])
+            assert close_to_numpy(bank.log_miss[sl], ref[ry, rx], layout.sensor, dist)
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.sampled_from([1.0, 30.0, 60.0, 179.0, 180.0, 300.0, 360.0]), st.sampled_from([0.05, 0.1, 0.25]),
        st.sampled_from([0.5, 1.0, 30.0, 400.0]), st.booleans(), st.integers(0, 2**31 - 1))
 def test_compiled_footprints_are_the_numpy_footprints(fov, h, eta, on_point, seed):
-    """``device_footprint`` (compiled) against the numpy ``log_miss_box``, to the bit, with the row
-    spans it records: every non-zero entry inside its row's span, and the span's ends inside the
-    sector. Includes a device on a grid point (p = 1: the floor), points where ``exp`` underflows
-    (eta = 400: inside the sector but log(1 - p) = -0.0), narrow and reflex FoVs."""
+    """``device_footprint`` (compiled) against the numpy ``log_miss_box``: the same sector points
+    (the same test, to the bit), values within a few ulp, and the row spans it records: every
+    non-zero entry inside its row's span, and the span's ends inside the sector. Includes a device
+    on a grid point (p = 1: the floor, exactly), eta = 400 (``exp(-eta r)`` down to 1e-209),
+    narrow and reflex FoVs."""
     from aiotlib.model.coverage import LOG_FLOOR, device_footprint
     from aiotlib.model.geometry import in_sector
 
@@ -189,8 +202,11 @@ def test_compiled_footprints_are_the_numpy_footprints(fov, h, eta, on_point, see
     fp = device_footprint(float(x), float(y), o, sensor, grid)
     box, ref = numpy_footprint(float(x), float(y), o, sensor, grid)
     assert (fp.iy0, fp.iy1, fp.ix0, fp.ix1) == box and fp.log_miss.shape == ref.shape
-    same = np.where(ref == 0.0, 0.0, ref)  # the numpy form writes -0.0 outside, the compiled one +0.0
-    assert np.array_equal(fp.log_miss.view(np.int64), same.view(np.int64))
+    np.testing.assert_array_equal(fp.log_miss != 0.0, ref != 0.0)
+    dy, dx = np.meshgrid((np.arange(fp.iy0, fp.iy1) + 0.5) * h - y, (np.arange(fp.ix0, fp.ix1) + 0.5) * h - x,
+                         indexing="ij")
+    assert close_to_numpy(fp.log_miss, ref, sensor, np.hypot(dx, dy))
+    np.testing.assert_array_equal(fp.log_miss == LOG_FLOOR, ref == LOG_FLOOR)
     if on_point:
         assert fp.log_miss.min() == LOG_FLOOR
     cols = np.arange(fp.ix1 - fp.ix0)
@@ -209,8 +225,8 @@ def test_compiled_footprints_are_the_numpy_footprints(fov, h, eta, on_point, see
 def test_accumulate_tile_is_numpy_multiply_then_add_then_exp(n_pieces, n_win, seed):
     """The tiled kernel's compiled step against numpy: for each piece in order ``tmp = v * n;
     acc += tmp`` on its part of the tile (pieces taken from larger arrays, rows zero at either
-    end or throughout, zero counts), then ``exp`` of every entry, with 0 where the sum is below
-    the smallest normal's log (checked to be within 2.3e-308 of numpy's ``exp``)."""
+    end or throughout, zero counts), then ``exp`` of every entry (within 1 ulp of numpy's), with
+    0 where the sum is below the smallest normal's log (within 2.3e-308 of numpy's ``exp``)."""
     from numba import typed
 
     from aiotlib.model.jit import _EXP_NORMAL_MIN, accumulate_tile, nonzero_spans
@@ -250,8 +266,39 @@ def test_accumulate_tile_is_numpy_multiply_then_add_then_exp(n_pieces, n_win, se
         exact = np.exp(expected)
     flushed = np.where(expected < _EXP_NORMAL_MIN, 0.0, exact)
     assert (expected < _EXP_NORMAL_MIN).any()
-    np.testing.assert_array_equal(acc, flushed)
-    assert np.abs(acc - exact).max() < 2.3e-308
+    np.testing.assert_allclose(acc, flushed, rtol=2.3e-16, atol=0)
+    assert np.abs(acc - exact)[expected < _EXP_NORMAL_MIN].max() < 2.3e-308
+
+
+def test_vector_exp_and_log_are_within_an_ulp_of_libm():
+    """The SIMD ``exp`` and ``log`` of the kernels on 10^6 values of their ranges: within 1 ulp of
+    numpy's (libm's here); ``exp(0) = 1`` and ``log(1) = 0`` exactly; ``exp`` is 0 below
+    ``_EXP_NORMAL_MIN`` (where libm's would be subnormal) and normal just above it."""
+    from aiotlib.model.jit import _EXP_NORMAL_MIN, vector_exp, vector_log
+
+    g = np.random.default_rng(11)
+    x = np.concatenate([-g.uniform(0, 1e-3, 10_000), -g.uniform(0, 4, 500_000), -g.uniform(0, 708.39, 490_000),
+                        [0.0, -0.0, _EXP_NORMAL_MIN, np.nextafter(_EXP_NORMAL_MIN, 0), -1000.0, -1e300, 1.0, 700.0]])
+    work = np.empty((2, x.size))
+    out = np.empty_like(x)
+    vector_exp(x, out, work)
+    with np.errstate(under="ignore"):
+        ref = np.exp(x)
+    normal = x >= _EXP_NORMAL_MIN
+    assert np.all(np.abs(out - ref)[normal] <= np.spacing(ref[normal]))
+    assert np.all(out[~normal] == 0.0) and out[x.size - 8] == out[x.size - 7] == 1.0
+    assert out[x.size - 6] >= 2.2250738585072014e-308
+    y = np.concatenate([g.uniform(0, 1, 500_000), np.exp(-g.uniform(0, 700, 400_000)), g.uniform(1, 1e6, 100_000),
+                        [1.0, 0.5, 2.0, 1.1e-16, 2.2250738585072014e-308, np.nextafter(1.0, 0), np.nextafter(1.0, 2)]])
+    y = y[y > 0]
+    out = np.empty_like(y)
+    vector_log(y, out, np.empty((2, y.size)))
+    ref = np.log(y)
+    assert np.all(np.abs(out - ref) <= np.spacing(np.abs(ref)))
+    assert out[-7] == 0.0 and out[-6] == ref[-6] and out[-5] == ref[-5]
+    same = y.copy()
+    vector_exp(-same, same, np.empty((2, y.size)))  # in place
+    assert np.all(np.abs(same - np.exp(-y)) <= np.spacing(np.exp(-y)) + (y > -_EXP_NORMAL_MIN) * 2.3e-308)
 
 
 def test_tiled_kernel_flushes_only_subnormal_miss_probabilities():

@@ -109,10 +109,11 @@ def log_miss_box(
 ) -> np.ndarray:
     """``log(1 - p_j(i))`` (eqs. 1-3) on the grid points ``[iy0, iy1) x [ix0, ix1)``; 0 outside the sector.
 
-    The numpy form, whole arrays at a time: the float32 kernel's builder, and the reference the
-    compiled float64 builders (:func:`device_footprint`, :func:`sparse_footprints` and the tiled
-    kernel's pieces, all :func:`aiotlib.model.jit.log_miss_fill`'s arithmetic) are tested against,
-    bit for bit. ``dtype`` (float64, or float32 for ``precision="float32"``) is the arithmetic of every step
+    The numpy form, whole arrays at a time (libm's ``exp`` and ``log1p``): the float32 kernel's
+    builder, and the reference the compiled float64 builders (:func:`device_footprint`,
+    :func:`sparse_footprints` and the tiled kernel's pieces, all
+    :func:`aiotlib.model.jit.row_log_miss`'s arithmetic) are tested against: the same sector
+    points, to the bit, and values within a few ulp. ``dtype`` (float64, or float32 for ``precision="float32"``) is the arithmetic of every step
     after the offsets from the device, which are computed in float64 and then rounded (so a float32
     point is misplaced by at most 6e-8 of its distance from the device, not of its coordinate).
     """

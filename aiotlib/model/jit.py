@@ -1,8 +1,9 @@
-"""Compiled (numba) inner loops of the model: the battery recursion and batched sparse coverage.
+"""Compiled (numba) inner loops of the model: the battery recursion, the footprints, and the coverage kernels.
 
 Each kernel here is the loop form of a numpy function elsewhere in :mod:`aiotlib.model` (named in
 its docstring) and is tested against it. They exist because those loops are sequential in time
-(eq. 4) or gather-heavy, where numpy pays per call; numba runs them at C speed. They are
+(eq. 4), gather-heavy, or made of transcendentals, where numpy pays per call and libm per value;
+numba runs them at C speed, and :func:`vector_exp` and :func:`vector_log` in SIMD lanes. They are
 single-threaded on purpose: a sweep runs one process per core (the joblib launcher), and
 threads inside each would only fight over the same cores. Compiled once per machine
 (``cache=True`` keeps the machine code in ``__pycache__``).
@@ -25,8 +26,8 @@ _PRODUCT_REACH = 600.0
 _MODE_HISTOGRAM = 64
 #: ``window_miss_sums`` multiplies (instead of exponentiating) where no count deviates by more than this.
 _PRODUCT_MAX_POWER = 8
-#: ``log`` of the smallest normal double (2.2e-308): ``accumulate_tile`` takes a miss probability whose
-#: exponent is below it as 0 instead of a subnormal ``exp`` (slow: a microcode assist per value).
+#: ``log`` of the smallest normal double (2.2e-308): :func:`vector_exp` gives 0 below it, where ``exp``
+#: is subnormal (libm computes those about 20 times slower: a microcode assist per value).
 _EXP_NORMAL_MIN = math.log(2.2250738585072014e-308)
 
 
@@ -428,37 +429,155 @@ def _nonzero_span(values: np.ndarray) -> tuple[int, int]:
     return a, b
 
 
-@njit(cache=True, inline="always")
-def _row_log_miss(arg: np.ndarray, col: np.ndarray, dy: float, x_m: float, h: float, ix0: int, cols: int,
-                  range_sq: float, neg_eta: float, angular: bool, ux: float, uy: float, cos_limit: float,
-                  floor: float) -> int:
-    """``max(log(1 - exp(-eta r)), floor)`` (eqs. 1-3) of the points of one grid row inside a sector.
+# ----------------------------------------------------------------------------------------------
+# exp and log over a row, in SIMD lanes
+# ----------------------------------------------------------------------------------------------
+# libm's exp and log1p are scalar calls (5-11 ns each here); the kernels need one exp per point and
+# window and one exp and one log per footprint point. These two are the classic reductions with
+# fdlibm's constants, written so that LLVM vectorises them (no branch, no division check:
+# error_model="numpy"; the exponent moved through integer views of float scratch arrays): about
+# 2 ns a value, within 1 ulp of libm (tests/test_jit.py checks both on 10^6 values of their ranges).
 
-    The row's points are ``(ix0 + x)``, x < ``cols``, at offsets ``((ix0 + x + 0.5) h - x_m, dy)``
-    from the device. Returns m: the columns x inside the sector are ``col[:m]``, ascending, and
-    their values ``arg[:m]``. The steps are the numpy sequence of
-    :func:`aiotlib.model.coverage.log_miss_box`: ``r^2 <= range_sq``, then ``dx ux + dy uy >=
-    r cos_limit`` where ``angular``, then ``r * -eta``, ``exp``, negate, ``log1p`` and the floor.
-    numba calls the same libm ``exp`` and ``log1p`` and contracts nothing into an FMA, so the
-    result is the same to the bit. The transcendentals run only on the points inside, each in a
-    loop of its own over the row.
-    """
-    m = 0
+_LN2_HI = 6.93147180369123816490e-01  # ln 2, its high part (the low 32 bits zero: k * _LN2_HI is exact)
+_LN2_LO = 1.90821492927058770002e-10  # ln 2 - _LN2_HI
+_ROUND = 6755399441055744.0  # 1.5 * 2^52: x + _ROUND - _ROUND rounds x to an integer (|x| < 2^51)
+_EXP_BITS = 0x4338000000000000  # the bits of _ROUND: (bits of x + _ROUND) - _EXP_BITS = that integer
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def vector_exp(x: np.ndarray, out: np.ndarray, work: np.ndarray) -> None:
+    """``out[i] = exp(x[i])`` for ``x[i] >= _EXP_NORMAL_MIN`` (up to 709), 0 below (where ``exp`` is
+    subnormal, below 2.2e-308); ``x`` and ``out`` 1-d float64 of one length (may be the same array),
+    ``work`` float64 scratch (2, at least that length).
+
+    ``exp(x) = 2^k exp(r)``, ``k = round(x / ln 2)``, ``r = x - k ln 2`` (in two parts, so exact to
+    2^-60) in ``[-ln 2 / 2, ln 2 / 2]``, ``exp(r)`` by its Taylor polynomial to degree 13 (truncation
+    below 5e-18), ``2^k`` built from its bits. ``exp(0) = 1`` exactly."""
+    n = x.shape[0]
+    t = work[0]
+    p = work[1]
+    for i in range(n):
+        v = x[i]
+        keep = v >= _EXP_NORMAL_MIN
+        v = v if keep else 0.0
+        tv = v * 1.4426950408889634 + _ROUND
+        k = tv - _ROUND
+        r = (v - k * _LN2_HI) - k * _LN2_LO
+        q = 1.0 / 6227020800.0
+        q = q * r + 1.0 / 479001600.0
+        q = q * r + 1.0 / 39916800.0
+        q = q * r + 1.0 / 3628800.0
+        q = q * r + 1.0 / 362880.0
+        q = q * r + 1.0 / 40320.0
+        q = q * r + 1.0 / 5040.0
+        q = q * r + 1.0 / 720.0
+        q = q * r + 1.0 / 120.0
+        q = q * r + 1.0 / 24.0
+        q = q * r + 1.0 / 6.0
+        q = q * r + 0.5
+        q = q * r + 1.0
+        q = q * r + 1.0
+        t[i] = tv
+        p[i] = q if keep else 0.0
+    bits = t[:n].view(np.int64)
+    for i in range(n):
+        bits[i] = (bits[i] - _EXP_BITS + 1023) << 52  # 2^k
+    for i in range(n):
+        out[i] = p[i] * t[i]
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def vector_log(y: np.ndarray, out: np.ndarray, work: np.ndarray) -> None:
+    """``out[i] = log(y[i])`` for positive normal ``y[i]`` (``y`` and ``out`` 1-d float64 of one
+    length, may be the same array; ``work`` float64 scratch (2, at least that length)); ``log(1) = 0``
+    exactly.
+
+    ``y = 2^k m``, ``m`` in ``[sqrt(2)/2, sqrt(2))`` from ``y``'s bits, and fdlibm's ``log``: ``f = m - 1``,
+    ``s = f / (2 + f)``, ``log(m) = f - s (f - R(s^2))`` with its minimax ``R`` (Lg1-Lg7)."""
+    n = y.shape[0]
+    mant = work[0]
+    expo = work[1]
+    y_bits = y[:n].view(np.int64)
+    m_bits = mant[:n].view(np.int64)
+    e_bits = expo[:n].view(np.int64)
+    for i in range(n):
+        b = y_bits[i]
+        m_bits[i] = (b & 0x000FFFFFFFFFFFFF) | 0x3FF0000000000000  # m in [1, 2)
+        e_bits[i] = (b >> 52) | 0x4330000000000000  # 2^52 + biased exponent, as a double
+    for i in range(n):
+        m = mant[i]
+        big = 1.0 if m > 1.4142135623730951 else 0.0
+        m = m * (1.0 - 0.5 * big)
+        k = expo[i] - 4503599627371519.0 + big  # - (2^52 + 1023)
+        f = m - 1.0
+        s = f / (2.0 + f)
+        z = s * s
+        w = z * z
+        t1 = w * (3.999999999940941908e-01 + w * (2.222219843214978396e-01 + w * 1.531383769920937332e-01))
+        t2 = z * (6.666666666666735130e-01 + w * (2.857142874366239149e-01
+                                                  + w * (1.818357216161805012e-01 + w * 1.479819860511658591e-01)))
+        hfsq = 0.5 * f * f
+        out[i] = k * _LN2_HI - ((hfsq - (s * (hfsq + (t2 + t1)) + k * _LN2_LO)) - f)
+
+
+@njit(cache=True)
+def column_offsets(ix0: int, cols: int, h: float, x_m: float) -> np.ndarray:
+    """``(ix0 + x + 0.5) h - x_m`` for x < ``cols``: the x offsets (metres) of a box's columns from a
+    device at ``x_m``, float64 (cols,), as :func:`aiotlib.model.coverage.log_miss_box` computes them."""
+    dx = np.empty(cols, dtype=np.float64)
     for x in range(cols):
-        dx = (float(ix0 + x) + 0.5) * h - x_m
-        r2 = dx * dx + dy * dy
-        if r2 <= range_sq:
-            r = math.sqrt(r2)
-            if not angular or dx * ux + dy * uy >= r * cos_limit:
-                arg[m] = r * neg_eta
-                col[m] = x
-                m += 1
-    for q in range(m):
-        arg[q] = math.exp(arg[q])
-    for q in range(m):
-        v = math.log1p(-arg[q])
-        arg[q] = v if v >= floor else floor
-    return m
+        dx[x] = (float(ix0 + x) + 0.5) * h - x_m
+    return dx
+
+
+@njit(cache=True, error_model="numpy")
+def row_log_miss(out: np.ndarray, work: np.ndarray, dx: np.ndarray, dy: float, range_sq: float, neg_eta: float,
+                 angular: bool, ux: float, uy: float, cos_limit: float, floor: float) -> tuple[int, int]:
+    """``out[x] = max(log(1 - exp(-eta r)), floor)`` (eqs. 1-3) on one grid row, 0 outside the sector.
+
+    The row's points are at offsets ``(dx[x], dy)`` from the device (:func:`column_offsets`), x <
+    ``out.shape[0]``; ``work`` is float64 scratch (4, at least that). Returns ``(lo, hi)``: the
+    points inside the sector lie in ``[lo, hi)`` (``lo == hi``: none). The sector test is
+    :func:`aiotlib.model.geometry.sector_distance`'s, to the bit (``r^2 <= range_sq``, and
+    ``dx ux + dy uy >= r cos_limit`` where ``angular``); then, over ``[lo, hi)``, ``e = exp(-eta r)``
+    (:func:`vector_exp`) and ``log1p(-e)`` as ``log(y) + (-e - (y - 1)) / y`` with ``y = 1 - e``
+    rounded (:func:`vector_log`; the second term is the first order of the rounding error of
+    ``y``, which ``y - 1`` gives exactly: accurate as ``log1p`` is, also where ``e`` is tiny), and
+    ``floor`` where ``e = 1`` (a device on a point). Within a few ulp of the numpy
+    :func:`aiotlib.model.coverage.log_miss_box` (tested).
+    """
+    cols = out.shape[0]
+    dist = work[2]
+    for x in range(cols):  # the sector test, every point of the row (vectorised); out = -eta r inside, else 0
+        r2 = dx[x] * dx[x] + dy * dy
+        r = math.sqrt(r2)
+        inside = (r2 <= range_sq) & ((not angular) | (dx[x] * ux + dy * uy >= r * cos_limit))
+        dist[x] = r if inside else -1.0
+        out[x] = r * neg_eta if inside else 0.0
+    lo = 0
+    while lo < cols and dist[lo] < 0.0:
+        lo += 1
+    hi = cols
+    while hi > lo and dist[hi - 1] < 0.0:
+        hi -= 1
+    if lo == hi:
+        return lo, hi
+    vals = out[lo:hi]
+    span = dist[lo:hi]
+    vector_exp(vals, vals, work)
+    correction = work[3]
+    for x in range(hi - lo):
+        e = vals[x]
+        y = 1.0 - e  # rounded (exact for e >= 1/2); y - 1 is exact, so -e - (y - 1) is the rounding error
+        positive = y > 0.0
+        correction[x] = (-e - (y - 1.0)) / (y if positive else 1.0) if positive else -math.inf  # -inf: e = 1
+        vals[x] = y if positive else 1.0
+    vector_log(vals, vals, work)
+    for x in range(hi - lo):
+        v = vals[x] + correction[x]  # log(1 - e) = log(y) + log(1 + err / y), about log(y) + err / y
+        v = floor if v < floor else v
+        vals[x] = v if span[x] >= 0.0 else 0.0
+    return lo, hi
 
 
 @njit(cache=True)
@@ -471,20 +590,16 @@ def log_miss_fill(out: np.ndarray, spans: np.ndarray, x_m: float, y_m: float, h:
     points inside the sector, columns ``[spans[y, 0], spans[y, 1])`` (``0, 0``: none).
 
     The compiled form of :func:`aiotlib.model.coverage.log_miss_box` (float64), row by row
-    (:func:`_row_log_miss`), tested against it bit for bit. ``range_sq, angular, ux, uy, cos_limit``
+    (:func:`row_log_miss`; the same sector, values within a few ulp, tested). ``range_sq, angular, ux, uy, cos_limit``
     are :func:`aiotlib.model.geometry.sector_test`'s numbers, ``neg_eta = -eta``, ``floor = LOG_FLOOR``."""
     rows, cols = out.shape
-    arg = np.empty(cols, dtype=np.float64)
-    col = np.empty(cols, dtype=np.int64)
+    work = np.empty((4, cols), dtype=np.float64)
+    dx = column_offsets(ix0, cols, h, x_m)
     for y in range(rows):
-        row = out[y]
-        row[:] = 0.0
-        m = _row_log_miss(arg, col, (float(iy0 + y) + 0.5) * h - y_m, x_m, h, ix0, cols, range_sq, neg_eta, angular,
-                          ux, uy, cos_limit, floor)
-        for q in range(m):
-            row[col[q]] = arg[q]
-        spans[y, 0] = col[0] if m else 0
-        spans[y, 1] = col[m - 1] + 1 if m else 0
+        spans[y, 0], spans[y, 1] = row_log_miss(out[y], work, dx, (float(iy0 + y) + 0.5) * h - y_m, range_sq, neg_eta,
+                                                angular, ux, uy, cos_limit, floor)
+        if spans[y, 0] == spans[y, 1]:
+            spans[y, 0] = spans[y, 1] = 0
 
 
 @njit(cache=True)
@@ -518,11 +633,11 @@ def nonzero_spans(log_miss: np.ndarray) -> np.ndarray:
 def sparse_log_miss(x_m: np.ndarray, y_m: np.ndarray, boxes: np.ndarray, h: float, n_side: int, range_sq: float,
                     neg_eta: float, angular: bool, ux: np.ndarray, uy: np.ndarray, cos_limit: float,
                     floor: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The non-zero ``log(1 - p)`` (:func:`_row_log_miss`) of S devices' boxes ``(iy0, iy1, ix0, ix1)`` (S, 4), as a CSR
+    """The non-zero ``log(1 - p)`` (:func:`row_log_miss`) of S devices' boxes ``(iy0, iy1, ix0, ix1)`` (S, 4), as a CSR
     bank ``(ptr (S + 1,), index (E,), log_miss (E,))``: device s's entries at ``ptr[s]:ptr[s + 1]``,
-    row-major point indices ascending; the values are :func:`aiotlib.model.coverage.log_miss_box`'s,
-    to the bit (tested). A first pass counts the points inside the sectors (geometry only), the
-    second computes them."""
+    row-major point indices ascending; the values are those of
+    :func:`aiotlib.model.coverage.device_footprint` (tested). A first pass counts the points
+    inside the sectors (geometry only), the second computes them."""
     n_dev = x_m.shape[0]
     cap = 0
     widest = 0
@@ -538,18 +653,19 @@ def sparse_log_miss(x_m: np.ndarray, y_m: np.ndarray, boxes: np.ndarray, h: floa
     ptr = np.zeros(n_dev + 1, dtype=np.int64)
     index = np.empty(cap, dtype=np.int64)
     values = np.empty(cap, dtype=np.float64)
-    arg = np.empty(widest, dtype=np.float64)
-    col = np.empty(widest, dtype=np.int64)
+    row = np.empty(widest, dtype=np.float64)
+    work = np.empty((4, widest), dtype=np.float64)
     q = 0
     for s in range(n_dev):
-        ix0 = boxes[s, 2]
+        ix0, width = boxes[s, 2], boxes[s, 3] - boxes[s, 2]
+        dx = column_offsets(ix0, width, h, x_m[s])
         for iy in range(boxes[s, 0], boxes[s, 1]):
-            m = _row_log_miss(arg, col, (float(iy) + 0.5) * h - y_m[s], x_m[s], h, ix0, boxes[s, 3] - ix0, range_sq,
-                              neg_eta, angular, ux[s], uy[s], cos_limit, floor)
-            for t in range(m):
-                if arg[t] != 0.0:  # exp underflowed to 0: log(1 - p) = -0.0, as if outside
-                    index[q] = iy * n_side + ix0 + col[t]
-                    values[q] = arg[t]
+            lo, hi = row_log_miss(row[:width], work, dx, (float(iy) + 0.5) * h - y_m[s], range_sq, neg_eta, angular,
+                                  ux[s], uy[s], cos_limit, floor)
+            for t in range(lo, hi):
+                if row[t] != 0.0:  # inside the sector, and exp did not underflow
+                    index[q] = iy * n_side + ix0 + t
+                    values[q] = row[t]
                     q += 1
         ptr[s + 1] = q
     return ptr, index[:q].copy(), values[:q].copy()
@@ -577,11 +693,12 @@ def accumulate_tile(acc: np.ndarray, arrays, which: np.ndarray, row0: np.ndarray
     FMA without fastmath): the same bits as numpy's ``tmp = v * n; acc += tmp``.
 
     Once a row of the tile holds its sums, it is replaced by the miss probabilities ``exp(S_k(i))``
-    (libm's ``exp``, as numpy's), except that a sum below ``_EXP_NORMAL_MIN`` gives 0: its ``exp``
-    would be a subnormal number (below 2.2e-308), which the CPU computes many times slower, and a
-    point's miss probability is then off by less than 2.2e-308.
+    (:func:`vector_exp`: within 1 ulp of libm's ``exp``, and 0 where the sum is below
+    ``_EXP_NORMAL_MIN``, where ``exp`` would be subnormal: a point's miss probability is then off
+    by less than 2.2e-308).
     """
     n_win = acc.shape[0]
+    work = np.empty((2, acc.shape[2]), dtype=np.float64)
     for y in range(acc.shape[1]):
         for p in range(which.shape[0]):
             yy = y - y0[p]
@@ -604,10 +721,7 @@ def accumulate_tile(acc: np.ndarray, arrays, which: np.ndarray, row0: np.ndarray
                 for x in range(b - a):
                     dst[x] += cf * src[x]
         for k in range(n_win):  # the row is complete: its miss probabilities, while it is in cache
-            dst = acc[k, y]
-            for x in range(dst.shape[0]):
-                v = dst[x]
-                dst[x] = math.exp(v) if v >= _EXP_NORMAL_MIN else 0.0
+            vector_exp(acc[k, y], acc[k, y], work)
 
 
 @njit(cache=True, inline="always")
