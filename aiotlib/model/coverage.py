@@ -27,7 +27,7 @@ from aiotlib.errors import ConfigError, check_memory, count_text, require_instan
 from numba import typed
 
 from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance, sector_test
-from aiotlib.model.jit import (accumulate_tile, fill_pieces, log_miss_fill, nonzero_spans, row_modes, row_spans,
+from aiotlib.model.jit import (accumulate_tile, accumulate_tile_computed, log_miss_fill, nonzero_spans, row_modes, row_spans,
                                sparse_log_miss, window_miss_sums)
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays finite and exact
@@ -287,9 +287,12 @@ def _tiled_miss_sums(
     tile only the devices whose sector box meets it are visited, and ``S`` lives in a small
     ``(K_chunk, tile)`` accumulator, so memory traffic stays in cache and nothing of size
     points x devices is ever built. Each tile's pieces of ``log(1 - p)`` come from the cached
-    footprints ``fps``, or are computed for the tile (compiled, :func:`aiotlib.model.jit.fill_pieces`)
-    into one buffer; :func:`aiotlib.model.jit.accumulate_tile` adds them row by row, and within a
-    point in device order, so the result does not depend on the tiling or on the cache.
+    footprints ``fps`` (:func:`aiotlib.model.jit.accumulate_tile`), or are computed row by row where
+    they are added (:func:`aiotlib.model.jit.accumulate_tile_computed`; the rows of the footprints,
+    computed again for each chunk of windows where the budget cuts the windows into several). Both
+    add a tile row by row, within a point in device order, so the result does not depend on the
+    tiling or on the cache. Then each point's miss probability ``exp(S)`` (0 where it would be
+    subnormal, below 2.2e-308: :func:`aiotlib.model.jit.vector_exp`).
     """
     n = grid.n_side
     n_dev, n_win = counts.shape
@@ -306,9 +309,6 @@ def _tiled_miss_sums(
         boxes = device_boxes(xs, ys, os_, sensor, grid)
         range_sq, angular, _, _, cos_limit = sector_test(0.0, sensor)
         ux, uy = sector_directions(os_, sensor)
-        buf = np.empty(TILE * TILE, dtype=np.float64)  # the pieces of one tile, back to back (grown as needed)
-        arrays = typed.List([buf])
-        spans = np.empty((TILE, 2), dtype=np.int64)  # their rows' spans
     active = counts.any(axis=1)
     miss_sum = np.zeros(n_win, dtype=np.float64)
     map_sum = np.zeros((n, n), dtype=np.float64) if with_map else None
@@ -333,24 +333,18 @@ def _tiled_miss_sums(
                 which, stride, col0 = hit, b[:, 3] - b[:, 2], ix0 - b[:, 2]
                 row0 = (iy0 - b[:, 0]) * stride
                 span_at = first_span[hit] + (iy0 - b[:, 0])
-            else:  # piece p computed into the tile's buffer
-                which, stride, col0 = np.zeros(hit.size, dtype=np.int64), piece_cols, np.zeros(hit.size, dtype=np.int64)
-                sizes = piece_rows * piece_cols
-                row0 = np.concatenate(([0], np.cumsum(sizes)[:-1])).astype(np.int64)
-                span_at = np.concatenate(([0], np.cumsum(piece_rows)[:-1])).astype(np.int64)
-                if int(sizes.sum()) > arrays[0].size:
-                    arrays[0] = np.empty(int(sizes.sum()), dtype=np.float64)
-                if int(piece_rows.sum()) > spans.shape[0]:
-                    spans = np.empty((int(piece_rows.sum()), 2), dtype=np.int64)
-                fill_pieces(arrays[0], spans, row0, span_at, xs[hit], ys[hit], iy0, ix0, piece_rows, piece_cols,
-                            grid.resolution_m, range_sq, -sensor.eta_per_m, angular, ux[hit], uy[hit], cos_limit,
-                            LOG_FLOOR)
             for k0 in range(0, n_win, k_chunk):
                 k1 = min(n_win, k0 + k_chunk)
                 acc = acc_buf[: (k1 - k0) * n_pts].reshape(k1 - k0, ty1 - ty0, tx1 - tx0)
                 acc.fill(0.0)
-                accumulate_tile(acc, arrays, which, row0, stride, col0, spans[:, 0], spans[:, 1], span_at, iy0 - ty0,
-                                ix0 - tx0, piece_rows, piece_cols, counts_c, hit, k0)  # acc is now exp(S): each point's miss probability per window
+                if fps is not None:
+                    accumulate_tile(acc, arrays, which, row0, stride, col0, spans[:, 0], spans[:, 1], span_at,
+                                    iy0 - ty0, ix0 - tx0, piece_rows, piece_cols, counts_c, hit, k0)
+                else:  # each piece row computed where it is added
+                    accumulate_tile_computed(acc, xs[hit], ys[hit], iy0, ix0, iy0 - ty0, ix0 - tx0, piece_rows,
+                                             piece_cols, grid.resolution_m, range_sq, -sensor.eta_per_m, angular,
+                                             ux[hit], uy[hit], cos_limit, LOG_FLOOR, counts_c, hit, k0)
+                # acc is now exp(S): each point's miss probability in each window
                 miss_sum[k0:k1] += acc.reshape(k1 - k0, -1).sum(axis=1)
                 if map_sum is not None:
                     map_sum[ty0:ty1, tx0:tx1] += (k1 - k0) - acc.sum(axis=0)

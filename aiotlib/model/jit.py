@@ -603,21 +603,6 @@ def log_miss_fill(out: np.ndarray, spans: np.ndarray, x_m: float, y_m: float, h:
 
 
 @njit(cache=True)
-def fill_pieces(buf: np.ndarray, spans: np.ndarray, offset: np.ndarray, span_at: np.ndarray, x_m: np.ndarray,
-                y_m: np.ndarray, iy0: np.ndarray, ix0: np.ndarray, rows: np.ndarray, cols: np.ndarray, h: float,
-                range_sq: float, neg_eta: float, angular: bool, ux: np.ndarray, uy: np.ndarray, cos_limit: float,
-                floor: float) -> None:
-    """:func:`log_miss_fill` of P pieces at once: piece p (``rows[p] x cols[p]`` grid points from
-    ``(iy0[p], ix0[p])``, a device at ``(x_m[p], y_m[p])`` with direction ``(ux[p], uy[p])``) row-major
-    in ``buf[offset[p]:]``, its rows' spans at ``spans[span_at[p]:]``."""
-    for p in range(offset.shape[0]):
-        size = rows[p] * cols[p]
-        log_miss_fill(buf[offset[p]:offset[p] + size].reshape((rows[p], cols[p])),
-                      spans[span_at[p]:span_at[p] + rows[p]], x_m[p], y_m[p], h, iy0[p], ix0[p], range_sq, neg_eta,
-                      angular, ux[p], uy[p], cos_limit, floor)
-
-
-@njit(cache=True)
 def nonzero_spans(log_miss: np.ndarray) -> np.ndarray:
     """Each row's span of non-zero entries of a 2-d array, ``(rows, 2)`` int64 (``0, 0``: none): the
     :class:`aiotlib.model.coverage.Footprint` ``spans`` of a footprint built without them."""
@@ -711,6 +696,48 @@ def accumulate_tile(acc: np.ndarray, arrays, which: np.ndarray, row0: np.ndarray
                 continue
             start = row0[p] + yy * stride[p] + col0[p]
             src = arrays[which[p]][start + a:start + b]
+            j = device[p]
+            for k in range(n_win):
+                n = counts[j, k0 + k]
+                if n == 0:
+                    continue
+                cf = float(n)
+                dst = acc[k, y, x0[p] + a:x0[p] + b]
+                for x in range(b - a):
+                    dst[x] += cf * src[x]
+        for k in range(n_win):  # the row is complete: its miss probabilities, while it is in cache
+            vector_exp(acc[k, y], acc[k, y], work)
+
+
+@njit(cache=True)
+def accumulate_tile_computed(acc: np.ndarray, x_m: np.ndarray, y_m: np.ndarray, iy0: np.ndarray, ix0: np.ndarray,
+                             y0: np.ndarray, x0: np.ndarray, rows: np.ndarray, cols: np.ndarray, h: float,
+                             range_sq: float, neg_eta: float, angular: bool, ux: np.ndarray, uy: np.ndarray,
+                             cos_limit: float, floor: float, counts: np.ndarray, device: np.ndarray, k0: int) -> None:
+    """:func:`accumulate_tile` with each piece's rows computed where they are added (footprints not
+    cached): piece p covers ``rows[p] x cols[p]`` grid points from ``(iy0[p], ix0[p])``, a device at
+    ``(x_m[p], y_m[p])`` with direction ``(ux[p], uy[p])``, placed at ``(y0[p], x0[p])`` in the tile;
+    each of its rows is :func:`row_log_miss`'s (so the same numbers as the cached footprints', and
+    the same sums), added into the tile's K windows while it is in cache."""
+    n_win = acc.shape[0]
+    n_pieces = x_m.shape[0]
+    widest = max(1, cols.max()) if n_pieces else 1
+    work = np.empty((4, max(widest, acc.shape[2])), dtype=np.float64)
+    row = np.empty(widest, dtype=np.float64)
+    dxs = np.empty((n_pieces, widest), dtype=np.float64)
+    for p in range(n_pieces):
+        dxs[p, :cols[p]] = column_offsets(ix0[p], cols[p], h, x_m[p])
+    for y in range(acc.shape[1]):
+        for p in range(n_pieces):
+            yy = y - y0[p]
+            if yy < 0 or yy >= rows[p]:
+                continue
+            c = cols[p]
+            a, b = row_log_miss(row[:c], work, dxs[p, :c], (float(iy0[p] + yy) + 0.5) * h - y_m[p], range_sq, neg_eta,
+                                angular, ux[p], uy[p], cos_limit, floor)
+            if a >= b:
+                continue
+            src = row[a:b]
             j = device[p]
             for k in range(n_win):
                 n = counts[j, k0 + k]
