@@ -656,6 +656,21 @@ def sparse_log_miss(x_m: np.ndarray, y_m: np.ndarray, boxes: np.ndarray, h: floa
     return ptr, index[:q].copy(), values[:q].copy()
 
 
+@njit(cache=True, inline="always")
+def _add_piece_row(acc: np.ndarray, y: int, x_start: int, src: np.ndarray, counts: np.ndarray, j: int,
+                   k0: int) -> None:
+    """``acc[k, y, x_start + x] += n_j(k0 + k) * src[x]`` for every window k of ``acc`` whose count is
+    not 0: one row of one device's piece, ``acc + (n * v)`` (a product rounded, then a sum)."""
+    for k in range(acc.shape[0]):
+        n = counts[j, k0 + k]
+        if n == 0:
+            continue
+        cf = float(n)
+        dst = acc[k, y, x_start:x_start + src.shape[0]]
+        for x in range(src.shape[0]):
+            dst[x] += cf * src[x]
+
+
 @njit(cache=True)
 def accumulate_tile(acc: np.ndarray, arrays, which: np.ndarray, row0: np.ndarray, stride: np.ndarray,
                     col0: np.ndarray, span_lo: np.ndarray, span_hi: np.ndarray, span_at: np.ndarray,
@@ -695,16 +710,7 @@ def accumulate_tile(acc: np.ndarray, arrays, which: np.ndarray, row0: np.ndarray
             if a >= b:
                 continue
             start = row0[p] + yy * stride[p] + col0[p]
-            src = arrays[which[p]][start + a:start + b]
-            j = device[p]
-            for k in range(n_win):
-                n = counts[j, k0 + k]
-                if n == 0:
-                    continue
-                cf = float(n)
-                dst = acc[k, y, x0[p] + a:x0[p] + b]
-                for x in range(b - a):
-                    dst[x] += cf * src[x]
+            _add_piece_row(acc, y, x0[p] + a, arrays[which[p]][start + a:start + b], counts, device[p], k0)
         for k in range(n_win):  # the row is complete: its miss probabilities, while it is in cache
             vector_exp(acc[k, y], acc[k, y], work)
 
@@ -737,16 +743,7 @@ def accumulate_tile_computed(acc: np.ndarray, x_m: np.ndarray, y_m: np.ndarray, 
                                 angular, ux[p], uy[p], cos_limit, floor)
             if a >= b:
                 continue
-            src = row[a:b]
-            j = device[p]
-            for k in range(n_win):
-                n = counts[j, k0 + k]
-                if n == 0:
-                    continue
-                cf = float(n)
-                dst = acc[k, y, x0[p] + a:x0[p] + b]
-                for x in range(b - a):
-                    dst[x] += cf * src[x]
+            _add_piece_row(acc, y, x0[p] + a, row[a:b], counts, device[p], k0)
         for k in range(n_win):  # the row is complete: its miss probabilities, while it is in cache
             vector_exp(acc[k, y], acc[k, y], work)
 
