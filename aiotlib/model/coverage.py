@@ -113,8 +113,8 @@ def log_miss_box(
     builder, and the reference the compiled float64 builders (:func:`device_footprint`,
     :func:`sparse_footprints` and the tiled kernel's pieces, all
     :func:`aiotlib.model.jit.row_log_miss`'s arithmetic) are tested against: the same sector
-    points, to the bit, and values within a few ulp. ``dtype`` (float64, or float32 for ``precision="float32"``) is the arithmetic of every step
-    after the offsets from the device, which are computed in float64 and then rounded (so a float32
+    points, to the bit, and values within a few ulp. ``dtype`` (float64, or float32 for
+    ``precision="float32"``) is the arithmetic of every step after the offsets from the device, which are computed in float64 and then rounded (so a float32
     point is misplaced by at most 6e-8 of its distance from the device, not of its coordinate).
     """
     h = grid.resolution_m
@@ -148,8 +148,8 @@ def _log_miss(r: np.ndarray, eta_per_m: float) -> np.ndarray:
 
 def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sensor, grid: EvaluationGrid) -> Footprint:
     """Footprint of one device on ``grid`` (eqs. 1-3 evaluated on its sector's bounding box):
-    :func:`log_miss_box`'s values, compiled (:func:`aiotlib.model.jit.log_miss_fill`, the
-    transcendentals only inside the sector)."""
+    :func:`log_miss_box`'s sector to the bit and its values within a few ulp, compiled
+    (:func:`aiotlib.model.jit.log_miss_fill`, the transcendentals only inside the sector)."""
     iy0, iy1, ix0, ix1 = device_box(x_m, y_m, orientation_deg, sensor, grid)
     log_miss = np.empty((iy1 - iy0, ix1 - ix0), dtype=np.float64)
     spans = np.empty((iy1 - iy0, 2), dtype=np.int64)
