@@ -19,6 +19,7 @@ SWEEP_ARGS  ?=
 STALE       ?= compute
 STRIDE      ?= 9
 PROFILE_ESTIMATE ?= paper
+ESTIMATE_FLAGS ?=
 COMMIT      ?= false
 
 .PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-scaling bench-render bench-candidates bench-paper lock clean-figures
@@ -101,8 +102,8 @@ bench-candidates: $(STAMP) ## the LP's and LP+RL's coarse candidate set against 
 bench-render: $(STAMP) ## re-render BENCHMARKS.md from the kept records, timing nothing (after a change of the library)
 	$(PY) -m aiotlib.experiments.bench render
 
-bench-paper: $(STAMP) ## estimate the paper profile's sweeps from a timed fraction of their parts -> BENCHMARKS.md (STRIDE=9)
-	$(PY) -m aiotlib.experiments.bench estimate --profile $(PROFILE_ESTIMATE) --stride $(STRIDE)
+bench-paper: $(STAMP) ## estimate the paper profile's sweeps from a timed fraction of their parts -> BENCHMARKS.md (STRIDE=9; ESTIMATE_FLAGS=--fresh times parts already stored too)
+	$(PY) -m aiotlib.experiments.bench estimate --profile $(PROFILE_ESTIMATE) --stride $(STRIDE) $(ESTIMATE_FLAGS)
 
 lab: $(STAMP) ## open JupyterLab on notebooks/ (extra flags: LAB_ARGS=--no-browser)
 	$(VENV)/bin/jupyter lab --notebook-dir=notebooks $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)

@@ -1,6 +1,7 @@
 """Committed results: replotting without the sweep, and a plain message when they are stale."""
 
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -131,6 +132,38 @@ def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     monkeypatch.undo()
     full = exp.load_or_compute(cfg, progress=False)  # computes only the other part
     pd.testing.assert_frame_equal(full[full.density == 0.02].reset_index(drop=True), original)
+
+
+def test_profile_estimate_that_timed_nothing_records_nothing(monkeypatch, capsys):
+    """After a full sweep every sampled part is stored and skipped: ``bench estimate`` must not
+    replace the record with an estimate of NaN, and ``--fresh`` times the parts in a temporary store."""
+    from aiotlib.experiments import bench
+
+    calls, kept = [], []
+
+    def fake_estimate(profile, figures, stride, progress=True, overrides=None):
+        calls.append(list(overrides or []))
+        fresh = bool(overrides)
+        rows = [{"figure": f, "parts": 4, "sampled": ["a"] if fresh else [], "sampled_s": [1.5] if fresh else [],
+                 "skipped": [] if fresh else ["a"], "store": "data/x", "estimate_s": 6.0 if fresh else float("nan")}
+                for f in figures]
+        return {"profile": profile, "stride": stride, "figures": rows, "code_version": "c",
+                "total_estimate_s": sum(r["estimate_s"] for r in rows)}
+
+    monkeypatch.setattr(bench, "estimate_profile", fake_estimate)
+    monkeypatch.setattr(bench, "keep_record", lambda name, record: kept.append((name, record)) or "kept")
+    assert bench.estimate_main(["--profile", "paper", "--figures", "min_density"]) == 2
+    err = capsys.readouterr().err
+    assert "no part of min_density was timed" in err and "--fresh" in err and kept == []
+    assert calls == [[]]  # the repository's store, no override
+    assert bench.estimate_main(["--profile", "paper", "--figures", "min_density", "--fresh"]) == 0
+    (override,) = calls[1]
+    assert override.startswith("paths.data_dir=") and "aiot-estimate-" in override
+    assert not Path(override.split("=", 1)[1]).parent.exists()  # the temporary store is gone
+    ((name, record),) = kept
+    assert name == bench.ESTIMATE_RECORD and record["fresh"] is True and record["total_estimate_s"] == 6.0
+    assert "temporary results store" in "\n".join(bench.estimate_markdown(record))
+    assert "kept in the figure's results store" in "\n".join(bench.estimate_markdown({**record, "fresh": False}))
 
 
 @pytest.mark.xdist_group("notebooks")  # one worker runs the kernels, one at a time (conftest.py)

@@ -35,6 +35,7 @@ import math
 import platform
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -827,8 +828,11 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
         "",
         f"`make bench-paper` computed every {est['stride']}-th part (scenario) of each figure below in one "
         "process, timed each, and scaled the sum by parts / sampled parts. One process on one core; "
-        "`make sweep JOBS=k` divides the wall time by about k. The sampled parts are kept in the "
-        "figure's results store, so a later sweep of the same code and config skips them.",
+        "`make sweep JOBS=k` divides the wall time by about k. "
+        + ("The sampled parts were timed in a temporary results store (`--fresh`) and discarded."
+           if est.get("fresh") else
+           "The sampled parts are kept in the figure's results store, so a later sweep of the same code "
+           "and config skips them."),
         "",
         "| figure | parts | sampled | sampled time (s) | estimate, all parts (h) |",
         "|---|---|---|---|---|",
@@ -1166,10 +1170,25 @@ def estimate_main(argv: list[str]) -> int:
     parser.add_argument("--figures", nargs="+", default=["coverage_vs_density", "min_density"])
     parser.add_argument("--merge", action="store_true",
                         help="add these figures to BENCHMARKS.estimate.json instead of replacing it")
+    parser.add_argument("--fresh", action="store_true",
+                        help="time the sampled parts in a temporary results store (discarded afterwards), so "
+                             "that parts already in the repository's store (after a sweep of this code) are "
+                             "timed too instead of skipped")
     args = parser.parse_args(argv)
     if args.stride < 1:
         parser.error(f"--stride={args.stride} must be >= 1")
-    est = estimate_profile(args.profile, args.figures, args.stride)
+    with tempfile.TemporaryDirectory(prefix="aiot-estimate-") as tmp:
+        overrides = [f"paths.data_dir={Path(tmp) / 'data'}"] if args.fresh else []
+        est = estimate_profile(args.profile, args.figures, args.stride, overrides=overrides)
+    est["fresh"] = bool(args.fresh)
+    untimed = [r["figure"] for r in est["figures"] if not r["sampled"]]
+    if untimed:  # an estimate of nothing would replace the record with NaN
+        print(f"bench estimate: no part of {', '.join(untimed)} was timed: every sampled part is already in "
+              f"the results store ({'; '.join(r['store'] for r in est['figures'] if not r['sampled'])}), "
+              f"computed earlier with this code and config. Nothing recorded; {ESTIMATE_RECORD} is left as "
+              f"it was. Rerun with --fresh (make bench-paper ESTIMATE_FLAGS=--fresh) to time them in a "
+              f"temporary store.", file=sys.stderr)
+        return 2
     path = REPO_DIR / ESTIMATE_RECORD
     if args.merge and path.exists():  # keep the other figures of an earlier estimate of this profile
         old = json.loads(path.read_text())
