@@ -1177,14 +1177,17 @@ def estimate_main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.stride < 1:
         parser.error(f"--stride={args.stride} must be >= 1")
-    with tempfile.TemporaryDirectory(prefix="aiot-estimate-") as tmp:
-        overrides = [f"paths.data_dir={Path(tmp) / 'data'}"] if args.fresh else []
-        est = estimate_profile(args.profile, args.figures, args.stride, overrides=overrides)
+    if args.fresh:
+        with tempfile.TemporaryDirectory(prefix="aiot-estimate-") as tmp:
+            est = estimate_profile(args.profile, args.figures, args.stride,
+                                   overrides=[f"paths.data_dir={Path(tmp) / 'data'}"])
+    else:
+        est = estimate_profile(args.profile, args.figures, args.stride)
     est["fresh"] = bool(args.fresh)
-    untimed = [r["figure"] for r in est["figures"] if not r["sampled"]]
+    untimed = [r for r in est["figures"] if not r["sampled"]]
     if untimed:  # an estimate of nothing would replace the record with NaN
-        print(f"bench estimate: no part of {', '.join(untimed)} was timed: every sampled part is already in "
-              f"the results store ({'; '.join(r['store'] for r in est['figures'] if not r['sampled'])}), "
+        print(f"bench estimate: no part of {', '.join(r['figure'] for r in untimed)} was timed: every sampled "
+              f"part is already in the results store ({'; '.join(r['store'] for r in untimed)}), "
               f"computed earlier with this code and config. Nothing recorded; {ESTIMATE_RECORD} is left as "
               f"it was. Rerun with --fresh (make bench-paper ESTIMATE_FLAGS=--fresh) to time them in a "
               f"temporary store.", file=sys.stderr)
