@@ -55,8 +55,9 @@ MAX_OFFSET_STEPS = 50
 MAX_EPISODES = 10**7
 
 
-def _finite(x: float) -> bool:
-    return isinstance(x, (int, float)) and math.isfinite(x)
+def is_finite_number(x: object) -> bool:
+    """A finite int or float, not a bool (the configs' numeric checks and the figure parameters')."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def _check_t_on(t_on_tti: int) -> None:
@@ -82,30 +83,30 @@ class ScenarioConfig:
     density: Optional[float] = None
 
     def __post_init__(self) -> None:
-        _require(_finite(self.region_m) and self.region_m > 0, f"scenario.region_m={self.region_m} must be > 0")
-        _require(_finite(self.tti_s) and self.tti_s >= 1e-9, f"scenario.tti_s={self.tti_s} must be >= 1e-9 s")
+        _require(is_finite_number(self.region_m) and self.region_m > 0, f"scenario.region_m={self.region_m} must be > 0")
+        _require(is_finite_number(self.tti_s) and self.tti_s >= 1e-9, f"scenario.tti_s={self.tti_s} must be >= 1e-9 s")
         _require(
-            _finite(self.fov_deg) and 0 < self.fov_deg <= 360,
+            is_finite_number(self.fov_deg) and 0 < self.fov_deg <= 360,
             f"scenario.fov_deg={self.fov_deg} is outside the allowed range (0, 360]",
         )
-        _require(_finite(self.r_max_m) and self.r_max_m > 0, f"scenario.r_max_m={self.r_max_m} must be > 0")
+        _require(is_finite_number(self.r_max_m) and self.r_max_m > 0, f"scenario.r_max_m={self.r_max_m} must be > 0")
         _require(self.r_max_m <= MAX_RANGE_M, f"scenario.r_max_m={self.r_max_m} must be at most {MAX_RANGE_M:g} m")
-        _require(_finite(self.eta_per_m) and self.eta_per_m >= 0, f"scenario.eta_per_m={self.eta_per_m} must be >= 0")
+        _require(is_finite_number(self.eta_per_m) and self.eta_per_m >= 0, f"scenario.eta_per_m={self.eta_per_m} must be >= 0")
         _require(
-            _finite(self.harvest_probability) and 0 < self.harvest_probability <= 1,
+            is_finite_number(self.harvest_probability) and 0 < self.harvest_probability <= 1,
             f"scenario.harvest_probability={self.harvest_probability} is outside the allowed range (0, 1]",
         )
         _require(
-            _finite(self.f_max) and 0 < self.f_max <= 1,
+            is_finite_number(self.f_max) and 0 < self.f_max <= 1,
             f"scenario.f_max={self.f_max} is outside the allowed range (0, 1]",
         )
         _require(
-            _finite(self.battery_capacity_e_act) and self.battery_capacity_e_act >= 1,
+            is_finite_number(self.battery_capacity_e_act) and self.battery_capacity_e_act >= 1,
             f"scenario.battery_capacity_e_act={self.battery_capacity_e_act} must be >= 1 (one activation)",
         )
-        _require(_finite(self.tti_s) and self.tti_s > 0, f"scenario.tti_s={self.tti_s} must be > 0")
-        _require(_finite(self.t_ev_s) and self.t_ev_s > 0, f"scenario.t_ev_s={self.t_ev_s} must be > 0")
-        _require(_finite(self.horizon_s) and self.horizon_s > 0, f"scenario.horizon_s={self.horizon_s} must be > 0")
+        _require(is_finite_number(self.tti_s) and self.tti_s > 0, f"scenario.tti_s={self.tti_s} must be > 0")
+        _require(is_finite_number(self.t_ev_s) and self.t_ev_s > 0, f"scenario.t_ev_s={self.t_ev_s} must be > 0")
+        _require(is_finite_number(self.horizon_s) and self.horizon_s > 0, f"scenario.horizon_s={self.horizon_s} must be > 0")
         for name in ("t_ev_s", "horizon_s"):
             ratio = getattr(self, name) / self.tti_s
             _require(
@@ -118,7 +119,7 @@ class ScenarioConfig:
         )
         if self.density is not None:
             _require(
-                _finite(self.density) and self.density > 0,
+                is_finite_number(self.density) and self.density > 0,
                 f"scenario.density={self.density} must be > 0 (devices per m^2)",
             )
             _require(
@@ -195,7 +196,7 @@ class GridMethodConfig:
         )
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
         _require(
-            _finite(self.duty_cycle_fraction) and 0 < self.duty_cycle_fraction <= 1,
+            is_finite_number(self.duty_cycle_fraction) and 0 < self.duty_cycle_fraction <= 1,
             f"method.duty_cycle_fraction={self.duty_cycle_fraction} is outside the allowed range (0, 1]",
         )
         _check_t_on(self.t_on_tti)
@@ -230,24 +231,24 @@ class LPMethodConfig:
 
     def __post_init__(self) -> None:
         _require(
-            _finite(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
+            is_finite_number(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
             f"method.candidate_spacing_m={self.candidate_spacing_m} must be > 0",
         )
         if self.orientation_step_deg is not None:
             _require(
-                _finite(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
+                is_finite_number(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
                 f"method.orientation_step_deg={self.orientation_step_deg} is outside the allowed range (0, 360]",
             )
         _require(
-            _finite(self.optimisation_resolution_m) and self.optimisation_resolution_m > 0,
+            is_finite_number(self.optimisation_resolution_m) and self.optimisation_resolution_m > 0,
             f"method.optimisation_resolution_m={self.optimisation_resolution_m} must be > 0",
         )
-        _require(_finite(self.cost_per_device) and self.cost_per_device > 0,
+        _require(is_finite_number(self.cost_per_device) and self.cost_per_device > 0,
                  f"method.cost_per_device={self.cost_per_device} must be > 0")
         _require(self.cost_per_device <= MAX_LP_COEFFICIENT,
                  f"method.cost_per_device={self.cost_per_device} must be at most {MAX_LP_COEFFICIENT:g} (the LP's coefficients)")
         if self.budget is not None:
-            _require(_finite(self.budget) and self.budget > 0, f"method.budget={self.budget} must be > 0 (or null for N)")
+            _require(is_finite_number(self.budget) and self.budget > 0, f"method.budget={self.budget} must be > 0 (or null for N)")
             _require(self.budget <= MAX_LP_COEFFICIENT,
                      f"method.budget={self.budget} must be at most {MAX_LP_COEFFICIENT:g} (the LP's coefficients)")
         _require(self.milp_time_limit_s > 0, f"method.milp_time_limit_s={self.milp_time_limit_s} must be > 0")
@@ -256,7 +257,7 @@ class LPMethodConfig:
                  f"method.lp_crossover=false needs method.lp_solver=highs-ipm (got {self.lp_solver!r})")
         _require(self.tie_break in TIE_BREAKS, f"method.tie_break={self.tie_break!r} must be one of {list(TIE_BREAKS)}")
         _require(
-            _finite(self.k_avg_fraction) and self.k_avg_fraction > 0,
+            is_finite_number(self.k_avg_fraction) and self.k_avg_fraction > 0,
             f"method.k_avg_fraction={self.k_avg_fraction} must be > 0",
         )
         _check_t_on(self.t_on_tti)
@@ -289,21 +290,21 @@ class DecayGreedyMethodConfig:
     phase: str = MISSING
 
     def __post_init__(self) -> None:
-        _require(_finite(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
+        _require(is_finite_number(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
                  f"method.candidate_spacing_m={self.candidate_spacing_m} must be > 0")
         if self.orientation_step_deg is not None:
-            _require(_finite(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
+            _require(is_finite_number(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
                      f"method.orientation_step_deg={self.orientation_step_deg} is outside the allowed range (0, 360]")
-        _require(_finite(self.optimisation_resolution_m) and self.optimisation_resolution_m > 0,
+        _require(is_finite_number(self.optimisation_resolution_m) and self.optimisation_resolution_m > 0,
                  f"method.optimisation_resolution_m={self.optimisation_resolution_m} must be > 0")
         _require(self.local_search_rounds >= 0, f"method.local_search_rounds={self.local_search_rounds} must be >= 0")
         if self.swap_radius_m is not None:
-            _require(_finite(self.swap_radius_m) and self.swap_radius_m > 0,
+            _require(is_finite_number(self.swap_radius_m) and self.swap_radius_m > 0,
                      f"method.swap_radius_m={self.swap_radius_m} must be > 0 (or null: anywhere)")
         if self.selection_resolution_m is not None:
-            _require(_finite(self.selection_resolution_m) and self.selection_resolution_m > 0,
+            _require(is_finite_number(self.selection_resolution_m) and self.selection_resolution_m > 0,
                      f"method.selection_resolution_m={self.selection_resolution_m} must be > 0 (or null)")
-        _require(_finite(self.selection_margin) and self.selection_margin >= 0,
+        _require(is_finite_number(self.selection_margin) and self.selection_margin >= 0,
                  f"method.selection_margin={self.selection_margin} must be >= 0")
         _require(self.schedule in SCHEDULES, f"method.schedule={self.schedule!r} must be one of {list(SCHEDULES)}")
         _check_t_on(self.t_on_tti)
@@ -354,25 +355,25 @@ class RLMethodConfig:
 
     def __post_init__(self) -> None:
         _require(self.name in ("rl", "lp_rl"), f"method.name={self.name!r} must be rl or lp_rl for this schema")
-        _require(_finite(self.mu) and self.mu > 0, f"method.mu={self.mu} must be > 0 (eq. 11)")
-        _require(_finite(self.gamma) and 0 < self.gamma <= 1, f"method.gamma={self.gamma} is outside the allowed range (0, 1]")
+        _require(is_finite_number(self.mu) and self.mu > 0, f"method.mu={self.mu} must be > 0 (eq. 11)")
+        _require(is_finite_number(self.gamma) and 0 < self.gamma <= 1, f"method.gamma={self.gamma} is outside the allowed range (0, 1]")
         _require(self.reward_step in REWARD_STEPS,
                  f"method.reward_step={self.reward_step!r} must be one of {list(REWARD_STEPS)}")
         _require(1 <= self.episodes <= MAX_EPISODES, f"method.episodes={self.episodes} must be >= 1" if self.episodes < 1
                  else f"method.episodes={self.episodes} must be <= {MAX_EPISODES:,} (hours of training)")
         _require(self.batch_episodes >= 2, f"method.batch_episodes={self.batch_episodes} must be >= 2 (baseline)")
-        _require(_finite(self.learning_rate) and self.learning_rate > 0, f"method.learning_rate={self.learning_rate} must be > 0")
-        _require(_finite(self.move_step_m) and self.move_step_m > 0, f"method.move_step_m={self.move_step_m} must be > 0")
+        _require(is_finite_number(self.learning_rate) and self.learning_rate > 0, f"method.learning_rate={self.learning_rate} must be > 0")
+        _require(is_finite_number(self.move_step_m) and self.move_step_m > 0, f"method.move_step_m={self.move_step_m} must be > 0")
         _require(self.max_offset_steps >= 0, f"method.max_offset_steps={self.max_offset_steps} must be >= 0")
         if self.orientation_step_deg is not None:
             _require(
-                _finite(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
+                is_finite_number(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
                 f"method.orientation_step_deg={self.orientation_step_deg} is outside the allowed range (0, 360]",
             )
         _require(self.duty_levels >= 2, f"method.duty_levels={self.duty_levels} must be >= 2 (0 and f_max)")
-        _require(_finite(self.init_logit) and self.init_logit >= 0, f"method.init_logit={self.init_logit} must be >= 0")
+        _require(is_finite_number(self.init_logit) and self.init_logit >= 0, f"method.init_logit={self.init_logit} must be >= 0")
         _require(
-            _finite(self.training_horizon_s) and self.training_horizon_s > 0,
+            is_finite_number(self.training_horizon_s) and self.training_horizon_s > 0,
             f"method.training_horizon_s={self.training_horizon_s} must be > 0",
         )
         _require(self.duty_levels <= MAX_DUTY_LEVELS,
@@ -384,7 +385,7 @@ class RLMethodConfig:
                  f"method.batch_episodes={self.batch_episodes} exceeds method.episodes={self.episodes}")
         for key in ("smoothing_window", "final_window", "patience"):
             _require(getattr(self, key) >= 1, f"method.{key}={getattr(self, key)} must be >= 1")
-        _require(_finite(self.tolerance) and self.tolerance > 0, f"method.tolerance={self.tolerance} must be > 0")
+        _require(is_finite_number(self.tolerance) and self.tolerance > 0, f"method.tolerance={self.tolerance} must be > 0")
         _check_t_on(self.t_on_tti)
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
         _require(self.device in DEVICES, f"method.device={self.device!r} must be one of {list(DEVICES)}")
@@ -435,7 +436,7 @@ class ProfileConfig:
             _require(name in METHOD_SCHEMAS, f"profile.method_overrides.{name}: unknown method; allowed: {sorted(METHOD_SCHEMAS)}")
         _require(len(self.densities) >= 1, "profile.densities must list at least one density")
         for d in self.densities:
-            _require(_finite(d) and d > 0, f"profile.densities has {d}; every density must be > 0 (devices per m^2)")
+            _require(is_finite_number(d) and d > 0, f"profile.densities has {d}; every density must be > 0 (devices per m^2)")
             _require(round(d * region_m**2) >= 1, f"profile.densities has {d}, which gives no device on the region")
             _require(d * region_m**2 <= MAX_DEVICES, f"profile.densities has {d}: {d * region_m**2:g} devices on the "
                      f"{region_m:g} m region, more than the {MAX_DEVICES:,} this library handles")
@@ -482,13 +483,13 @@ class PathsConfig:
     committed_dir: str = MISSING
 
 
-def _non_finite(node: Any, where: str) -> str | None:
+def _nonis_finite_number(node: Any, where: str) -> str | None:
     """The first entry of a plain config container that is a float but not finite (``inf``, ``nan``),
     as ``where.key=value``; no parameter of this library takes one (``null`` says "none" where allowed)."""
     items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
     for key, value in items:
         if isinstance(value, (dict, list)):
-            found = _non_finite(value, f"{where}.{key}")
+            found = _nonis_finite_number(value, f"{where}.{key}")
             if found:
                 return found
         elif isinstance(value, float) and not math.isfinite(value):
@@ -501,7 +502,7 @@ def _to_dataclass(schema: type, node: Any, where: str) -> Any:
     the dataclass (range checks)."""
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node)
-        found = _non_finite(OmegaConf.to_container(merged, resolve=True, throw_on_missing=False), where)
+        found = _nonis_finite_number(OmegaConf.to_container(merged, resolve=True, throw_on_missing=False), where)
         if found:
             raise ConfigError(f"{found} must be a finite number")
         return OmegaConf.to_object(merged)

@@ -116,6 +116,41 @@ def test_precomputed_footprints_must_belong_to_the_layout_and_grid():
             evaluate_counts(lay, counts, GRID, packed=bad)
 
 
+def test_precomputed_spans_must_fit_their_boxes():
+    """The compiled kernels read each footprint row inside its span without bounds checks: spans that
+    leave the box (or have the wrong shape or type) are refused before they reach numba."""
+    lay, counts = layout(), np.array([[3, 0, 1], [1, 2, 2]])
+    fps = footprints(lay, GRID)
+    want = evaluate_counts(lay, counts, GRID, fps=fps).window_effective_coverage
+    rows, cols = fps[1].iy1 - fps[1].iy0, fps[1].ix1 - fps[1].ix0
+    wide = fps[1].spans.copy()
+    wide[0] = (0, cols + 5)  # runs past the box's last column
+    backwards = fps[1].spans.copy()
+    backwards[0] = (3, 1)
+    negative = fps[1].spans.copy()
+    negative[0, 0] = -1
+    for spans in (wide, backwards, negative, fps[1].spans[:-1], fps[1].spans.astype(np.float64)):
+        bad = [fps[0], dataclasses.replace(fps[1], spans=spans)]
+        with pytest.raises(ConfigError, match=rf"fps\[1\]: its spans are not \({rows}, 2\) integer column ranges "
+                                              rf"0 <= lo <= hi <= {cols}"):
+            evaluate_counts(lay, counts, GRID, fps=bad)
+    # without spans (None) the kernel finds them itself; the same coverage either way
+    bare = [dataclasses.replace(fp, spans=None) for fp in fps]
+    np.testing.assert_array_equal(evaluate_counts(lay, counts, GRID, fps=bare).window_effective_coverage, want)
+    good = pack_footprints(fps)
+    n_rows = good.span_lo.size
+    for bad in (dataclasses.replace(good, span_hi=good.span_hi + 10**6),
+                dataclasses.replace(good, span_lo=good.span_lo[:-1]),
+                dataclasses.replace(good, first=good.first + 1),
+                dataclasses.replace(good, miss=good.miss[:-1]),
+                dataclasses.replace(good, deepest=good.deepest[:1]),
+                dataclasses.replace(good, span_lo=np.full(n_rows, -1, dtype=np.int64))):
+        with pytest.raises(ConfigError, match="packed: its miss, inverse, deepest, first, span_lo or span_hi arrays "
+                                              "do not fit its boxes"):
+            evaluate_counts(lay, counts, GRID, packed=bad)
+    np.testing.assert_array_equal(evaluate_counts(lay, counts, GRID, packed=good).window_effective_coverage, want)
+
+
 def test_candidate_spacing_must_divide_the_region():
     with pytest.raises(ConfigError, match=r"spacing_m=0.3 does not divide the region \(20.0 m into 66.6667 cells\); "
                                           r"use 0.298507 \(67 cells\) or 0.30303 \(66 cells\)"):

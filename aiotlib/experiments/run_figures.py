@@ -10,12 +10,11 @@ The executed notebook is kept under ``figures/executed/`` for reviewers. Noteboo
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 
-from aiotlib.config import compose, resolve_path
+from aiotlib.config import compose, is_finite_number, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.__main__ import INTERRUPTED, exit_promptly_on_interrupt
 from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
@@ -54,10 +53,6 @@ TABLES = {
 Kind = tuple[str, Callable[[object, object], bool]]
 
 
-def _is_number(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
 def _is_list(v: object) -> bool:
     return isinstance(v, Sequence) and not isinstance(v, str)
 
@@ -70,12 +65,12 @@ def _unique(v: Sequence) -> bool:
         return len(set(map(repr, v))) == len(v)
 
 
-NUMBER: Kind = ("a finite number", lambda v, cfg: _is_number(v))
+NUMBER: Kind = ("a finite number", lambda v, cfg: is_finite_number(v))
 INTEGER: Kind = ("an integer", lambda v, cfg: isinstance(v, int) and not isinstance(v, bool))
 TEXT: Kind = ("a string", lambda v, cfg: isinstance(v, str))
 MAPPING: Kind = ("a mapping {key: value, ...}", lambda v, cfg: isinstance(v, Mapping))
 AXIS: Kind = ("a non-empty list of distinct finite numbers, e.g. [0.01, 0.1]",
-              lambda v, cfg: _is_list(v) and len(v) > 0 and all(map(_is_number, v)) and _unique(v))
+              lambda v, cfg: _is_list(v) and len(v) > 0 and all(map(is_finite_number, v)) and _unique(v))
 METHODS: Kind = ("a non-empty list of distinct method names, each one of conf/method (methods.*)",
                  lambda v, cfg: _is_list(v) and len(v) > 0 and _unique(v)
                  and all(isinstance(m, str) and m in cfg.methods for m in v))

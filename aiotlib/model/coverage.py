@@ -22,10 +22,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
-
-from aiotlib.errors import ConfigError, check_memory, count_text, require_instance, require_vector
 from numba import typed
 
+from aiotlib.errors import ConfigError, check_memory, count_text, require_instance, require_vector
 from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance, sector_test
 from aiotlib.model.jit import (accumulate_tile, accumulate_tile_computed, log_miss_fill, nonzero_spans, row_modes, row_spans,
                                sparse_log_miss, window_miss_sums)
@@ -150,12 +149,21 @@ def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sen
     """Footprint of one device on ``grid`` (eqs. 1-3 evaluated on its sector's bounding box):
     :func:`log_miss_box`'s sector to the bit and its values within a few ulp, compiled
     (:func:`aiotlib.model.jit.log_miss_fill`, the transcendentals only inside the sector)."""
-    iy0, iy1, ix0, ix1 = device_box(x_m, y_m, orientation_deg, sensor, grid)
+    box = device_box(x_m, y_m, orientation_deg, sensor, grid)
+    range_sq, angular, ux, uy, cos_limit = sector_test(orientation_deg, sensor)
+    return _filled_footprint(box, x_m, y_m, sensor, grid, (range_sq, angular, ux, uy, cos_limit))
+
+
+def _filled_footprint(box, x_m: float, y_m: float, sensor: Sensor, grid: EvaluationGrid, test: tuple) -> Footprint:
+    """The :class:`Footprint` of a device at ``(x_m, y_m)`` on its box ``(iy0, iy1, ix0, ix1)``, with
+    :func:`aiotlib.model.geometry.sector_test`'s numbers ``test = (range_sq, angular, ux, uy,
+    cos_limit)`` (:func:`aiotlib.model.jit.log_miss_fill`)."""
+    iy0, iy1, ix0, ix1 = (int(v) for v in box)
+    range_sq, angular, ux, uy, cos_limit = test
     log_miss = np.empty((iy1 - iy0, ix1 - ix0), dtype=np.float64)
     spans = np.empty((iy1 - iy0, 2), dtype=np.int64)
-    range_sq, angular, ux, uy, cos_limit = sector_test(orientation_deg, sensor)
     log_miss_fill(log_miss, spans, float(x_m), float(y_m), grid.resolution_m, iy0, ix0, range_sq, -sensor.eta_per_m,
-                  angular, ux, uy, cos_limit, LOG_FLOOR)
+                  angular, float(ux), float(uy), cos_limit, LOG_FLOOR)
     return Footprint(iy0, iy1, ix0, ix1, log_miss, spans)
 
 
@@ -178,12 +186,7 @@ def iter_footprints(layout: Layout, grid: EvaluationGrid) -> Iterator[Footprint]
     range_sq, angular, _, _, cos_limit = sector_test(0.0, sensor)
     ux, uy = sector_directions(os_, sensor)
     for j in range(layout.n_devices):
-        iy0, iy1, ix0, ix1 = (int(v) for v in boxes[j])
-        log_miss = np.empty((iy1 - iy0, ix1 - ix0), dtype=np.float64)
-        spans = np.empty((iy1 - iy0, 2), dtype=np.int64)
-        log_miss_fill(log_miss, spans, float(xs[j]), float(ys[j]), grid.resolution_m, iy0, ix0, range_sq,
-                      -sensor.eta_per_m, angular, float(ux[j]), float(uy[j]), cos_limit, LOG_FLOOR)
-        yield Footprint(iy0, iy1, ix0, ix1, log_miss, spans)
+        yield _filled_footprint(boxes[j], xs[j], ys[j], sensor, grid, (range_sq, angular, ux[j], uy[j], cos_limit))
 
 
 def footprints(layout: Layout, grid: EvaluationGrid) -> list[Footprint]:
@@ -745,6 +748,43 @@ def check_footprints_match(fps: list[Footprint] | PackedFootprints, boxes: np.nd
         shaped = all(fp.log_miss.shape == (fp.iy1 - fp.iy0, fp.ix1 - fp.ix0) for fp in fps)
     if not shaped:
         raise ConfigError(f"{name}: a footprint's array does not have its box's shape")
+    # the compiled kernels read each row inside its span unchecked (numba does not bounds-check)
+    if packed and not packed_spans_fit(fps, boxes):
+        raise ConfigError(f"{name}: its miss, inverse, deepest, first, span_lo or span_hi arrays do not fit its "
+                          f"boxes; compute it with pack_footprints(footprints(layout, grid))")
+    if not packed:
+        for j, fp in enumerate(fps):
+            if fp.spans is not None and not spans_fit(fp.spans, fp.iy1 - fp.iy0, fp.ix1 - fp.ix0):
+                raise ConfigError(f"{name}[{j}]: its spans are not ({fp.iy1 - fp.iy0}, 2) integer column ranges "
+                                  f"0 <= lo <= hi <= {fp.ix1 - fp.ix0} of its box's rows; compute it with "
+                                  f"footprints(layout, grid)")
+
+
+def packed_spans_fit(packed: PackedFootprints, boxes: np.ndarray) -> bool:
+    """Whether the arrays of ``packed`` beside its ``log_miss`` fit the boxes (int64 (N, 4)): ``miss`` and
+    ``inverse`` of its size, ``deepest`` (N,), ``first`` the running sum of the boxes' rows and
+    ``span_lo``/``span_hi`` column ranges of those rows within each box's width."""
+    rows = np.maximum(boxes[:, 1] - boxes[:, 0], 0)  # as row_spans counts them
+    widths = boxes[:, 3] - boxes[:, 2]
+    size = np.size(packed.log_miss)
+    first = np.asarray(packed.first)
+    lo, hi = np.asarray(packed.span_lo), np.asarray(packed.span_hi)
+    if (np.size(packed.miss) != size or np.size(packed.inverse) != size or np.shape(packed.deepest) != rows.shape
+            or not np.array_equal(first, np.concatenate(([0], np.cumsum(rows))))
+            or lo.shape != (int(rows.sum()),) or hi.shape != lo.shape or lo.dtype.kind not in "iu"
+            or hi.dtype.kind not in "iu"):
+        return False
+    width = np.repeat(widths, rows)
+    return bool(((lo >= 0) & (lo <= hi) & (hi <= width)).all())
+
+
+def spans_fit(spans: np.ndarray, rows: int, cols: int) -> bool:
+    """Whether ``spans`` can be a :class:`Footprint`'s ``spans`` of a ``rows`` x ``cols`` box: an integer
+    array of shape (rows, 2) of column ranges ``0 <= lo <= hi <= cols``."""
+    s = np.asarray(spans)
+    if s.shape != (rows, 2) or s.dtype.kind not in "iu":
+        return False
+    return bool(s.size == 0 or ((s[:, 0] >= 0) & (s[:, 0] <= s[:, 1]) & (s[:, 1] <= cols)).all())
 
 
 def _float64_miss_sums(layout: Layout, counts: np.ndarray, grid: EvaluationGrid, with_map: bool,

@@ -418,15 +418,33 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _nonzero_span(values: np.ndarray) -> tuple[int, int]:
-    """``(a, b)``: ``values[a:b]`` holds every non-zero entry of the 1-d ``values`` (``a == b``: none)."""
+def _span_without(values: np.ndarray, outside: float) -> tuple[int, int]:
+    """``(a, b)``: ``values[a:b]`` holds every entry of the 1-d ``values`` other than ``outside``
+    (``a == b``: none)."""
     a = 0
-    while a < values.size and values[a] == 0.0:
+    while a < values.size and values[a] == outside:
         a += 1
     b = values.size
-    while b > a and values[b - 1] == 0.0:
+    while b > a and values[b - 1] == outside:
         b -= 1
     return a, b
+
+
+@njit(cache=True, inline="always")
+def _nonzero_span(values: np.ndarray) -> tuple[int, int]:
+    """``(a, b)``: ``values[a:b]`` holds every non-zero entry of the 1-d ``values`` (``a == b``: none)."""
+    return _span_without(values, 0.0)
+
+
+@njit(cache=True, inline="always")
+def _in_sector(dx: float, dy: float, range_sq: float, angular: bool, ux: float, uy: float,
+               cos_limit: float) -> tuple[bool, float]:
+    """:func:`aiotlib.model.geometry.sector_distance`'s test of one point at offset ``(dx, dy)``
+    (metres) from the device, to the bit: ``(inside, r)``, ``inside = r^2 <= range_sq`` and, where
+    ``angular``, ``dx ux + dy uy >= r cos_limit``; ``r`` the distance."""
+    r2 = dx * dx + dy * dy
+    r = math.sqrt(r2)
+    return (r2 <= range_sq) & ((not angular) | (dx * ux + dy * uy >= r * cos_limit)), r
 
 
 # ----------------------------------------------------------------------------------------------
@@ -549,17 +567,10 @@ def row_log_miss(out: np.ndarray, work: np.ndarray, dx: np.ndarray, dy: float, r
     cols = out.shape[0]
     dist = work[2]
     for x in range(cols):  # the sector test, every point of the row (vectorised); out = -eta r inside, else 0
-        r2 = dx[x] * dx[x] + dy * dy
-        r = math.sqrt(r2)
-        inside = (r2 <= range_sq) & ((not angular) | (dx[x] * ux + dy * uy >= r * cos_limit))
+        inside, r = _in_sector(dx[x], dy, range_sq, angular, ux, uy, cos_limit)
         dist[x] = r if inside else -1.0
         out[x] = r * neg_eta if inside else 0.0
-    lo = 0
-    while lo < cols and dist[lo] < 0.0:
-        lo += 1
-    hi = cols
-    while hi > lo and dist[hi - 1] < 0.0:
-        hi -= 1
+    lo, hi = _span_without(dist[:cols], -1.0)  # r >= 0 inside; work may be wider than the row
     if lo == hi:
         return lo, hi
     vals = out[lo:hi]
@@ -606,11 +617,13 @@ def log_miss_fill(out: np.ndarray, spans: np.ndarray, x_m: float, y_m: float, h:
 def nonzero_spans(log_miss: np.ndarray) -> np.ndarray:
     """Each row's span of non-zero entries of a 2-d array, ``(rows, 2)`` int64 (``0, 0``: none): the
     :class:`aiotlib.model.coverage.Footprint` ``spans`` of a footprint built without them."""
-    spans = np.zeros((log_miss.shape[0], 2), dtype=np.int64)
-    for y in range(log_miss.shape[0]):
-        a, b = _nonzero_span(log_miss[y])
-        if a < b:
-            spans[y, 0], spans[y, 1] = a, b
+    rows, cols = log_miss.shape
+    boxes = np.array([[0, rows, 0, cols]], dtype=np.int64)  # one box: row_spans of a packing of one footprint
+    _, lo, hi = row_spans(boxes, np.zeros(1, dtype=np.int64), np.ascontiguousarray(log_miss).reshape(-1))
+    spans = np.zeros((rows, 2), dtype=np.int64)
+    for y in range(rows):
+        if lo[y] < hi[y]:
+            spans[y, 0], spans[y, 1] = lo[y], hi[y]
     return spans
 
 
@@ -631,10 +644,8 @@ def sparse_log_miss(x_m: np.ndarray, y_m: np.ndarray, boxes: np.ndarray, h: floa
         for iy in range(boxes[s, 0], boxes[s, 1]):
             dy = (float(iy) + 0.5) * h - y_m[s]
             for ix in range(boxes[s, 2], boxes[s, 3]):
-                dx = (float(ix) + 0.5) * h - x_m[s]
-                r2 = dx * dx + dy * dy
-                if r2 <= range_sq and (not angular or dx * ux[s] + dy * uy[s] >= math.sqrt(r2) * cos_limit):
-                    cap += 1
+                inside, _ = _in_sector((float(ix) + 0.5) * h - x_m[s], dy, range_sq, angular, ux[s], uy[s], cos_limit)
+                cap += inside
     ptr = np.zeros(n_dev + 1, dtype=np.int64)
     index = np.empty(cap, dtype=np.int64)
     values = np.empty(cap, dtype=np.float64)
