@@ -109,7 +109,9 @@ def test_precomputed_footprints_must_belong_to_the_layout_and_grid():
     with pytest.raises(ConfigError, match="does not have its box's shape"):
         evaluate_counts(lay, counts, GRID, fps=torn)
     good = pack_footprints(fps)
-    short = dataclasses.replace(good, log_miss=good.log_miss[:-1])  # the last segment runs off the array
+    with pytest.raises(ConfigError, match="PackedFootprints: its miss, inverse"):  # shorter than its factors
+        dataclasses.replace(good, log_miss=good.log_miss[:-1])  # the last segment runs off the array
+    short = dataclasses.replace(good, log_miss=good.log_miss[:-1], miss=good.miss[:-1], inverse=good.inverse[:-1])
     shifted = dataclasses.replace(good, offsets=good.offsets + 1)  # same areas, one point off
     for bad in (short, shifted):
         with pytest.raises(ConfigError, match="packed: a footprint's array does not have its box's shape"):
@@ -117,8 +119,9 @@ def test_precomputed_footprints_must_belong_to_the_layout_and_grid():
 
 
 def test_precomputed_spans_must_fit_their_boxes():
-    """The compiled kernels read each footprint row inside its span without bounds checks: spans that
-    leave the box (or have the wrong shape or type) are refused before they reach numba."""
+    """The compiled kernels read each footprint row inside its span without bounds checks: a
+    Footprint (or PackedFootprints) whose spans leave its box, or have the wrong shape or type, is
+    refused where it is built, before any kernel can read it."""
     lay, counts = layout(), np.array([[3, 0, 1], [1, 2, 2]])
     fps = footprints(lay, GRID)
     want = evaluate_counts(lay, counts, GRID, fps=fps).window_effective_coverage
@@ -129,25 +132,25 @@ def test_precomputed_spans_must_fit_their_boxes():
     backwards[0] = (3, 1)
     negative = fps[1].spans.copy()
     negative[0, 0] = -1
-    for spans in (wide, backwards, negative, fps[1].spans[:-1], fps[1].spans.astype(np.float64)):
-        bad = [fps[0], dataclasses.replace(fps[1], spans=spans)]
-        with pytest.raises(ConfigError, match=rf"fps\[1\]: its spans are not \({rows}, 2\) integer column ranges "
+    for spans in (wide, backwards, negative, fps[1].spans[:-1], fps[1].spans.astype(np.float64),
+                  fps[1].spans.tolist()):
+        with pytest.raises(ConfigError, match=rf"Footprint: its spans are not \({rows}, 2\) integer column ranges "
                                               rf"0 <= lo <= hi <= {cols}"):
-            evaluate_counts(lay, counts, GRID, fps=bad)
+            dataclasses.replace(fps[1], spans=spans)
+    edge = fps[1].spans.copy()
+    edge[0] = (0, cols)  # the whole row is a valid span
+    dataclasses.replace(fps[1], spans=edge)
     # without spans (None) the kernel finds them itself; the same coverage either way
     bare = [dataclasses.replace(fp, spans=None) for fp in fps]
     np.testing.assert_array_equal(evaluate_counts(lay, counts, GRID, fps=bare).window_effective_coverage, want)
     good = pack_footprints(fps)
     n_rows = good.span_lo.size
-    for bad in (dataclasses.replace(good, span_hi=good.span_hi + 10**6),
-                dataclasses.replace(good, span_lo=good.span_lo[:-1]),
-                dataclasses.replace(good, first=good.first + 1),
-                dataclasses.replace(good, miss=good.miss[:-1]),
-                dataclasses.replace(good, deepest=good.deepest[:1]),
-                dataclasses.replace(good, span_lo=np.full(n_rows, -1, dtype=np.int64))):
-        with pytest.raises(ConfigError, match="packed: its miss, inverse, deepest, first, span_lo or span_hi arrays "
-                                              "do not fit its boxes"):
-            evaluate_counts(lay, counts, GRID, packed=bad)
+    for change in ({"span_hi": good.span_hi + 10**6}, {"span_lo": good.span_lo[:-1]}, {"first": good.first + 1},
+                   {"miss": good.miss[:-1]}, {"deepest": good.deepest[:1]},
+                   {"span_lo": np.full(n_rows, -1, dtype=np.int64)}, {"span_hi": good.span_hi.astype(np.float64)}):
+        with pytest.raises(ConfigError, match="PackedFootprints: its miss, inverse, deepest, first, span_lo or "
+                                              "span_hi arrays do not fit its boxes"):
+            dataclasses.replace(good, **change)
     np.testing.assert_array_equal(evaluate_counts(lay, counts, GRID, packed=good).window_effective_coverage, want)
 
 

@@ -27,7 +27,7 @@ from numba import typed
 from aiotlib.errors import ConfigError, check_memory, count_text, require_instance, require_vector
 from aiotlib.model.geometry import EvaluationGrid, Sensor, sector_bounding_boxes, sector_distance, sector_test
 from aiotlib.model.jit import (accumulate_tile, accumulate_tile_computed, log_miss_fill, nonzero_spans, row_modes, row_spans,
-                               sparse_log_miss, window_miss_sums)
+                               sparse_log_miss, spans_within, window_miss_sums)
 
 #: log(1 - p) is clamped here so that p = 1 (a device exactly on a point) stays finite and exact
 #: enough: exp(n * -745) is 1.0 for n = 0, the smallest subnormal (5e-324, so a coverage of 1.0
@@ -84,6 +84,21 @@ class Footprint:
     ix1: int
     log_miss: np.ndarray
     spans: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        # the compiled kernels read each row inside its span unchecked (numba does not bounds-check)
+        if self.spans is not None and not spans_fit(self.spans, self.iy1 - self.iy0, self.ix1 - self.ix0):
+            raise ConfigError(f"Footprint: its spans are not ({self.iy1 - self.iy0}, 2) integer column ranges "
+                              f"0 <= lo <= hi <= {self.ix1 - self.ix0} of its box's rows; build footprints with "
+                              f"footprints(layout, grid)")
+
+
+def spans_fit(spans: object, rows: int, cols: int) -> bool:
+    """Whether ``spans`` can be a :class:`Footprint`'s ``spans`` of a ``rows`` x ``cols`` box: an integer
+    array of shape (rows, 2) of column ranges ``0 <= lo <= hi <= cols``."""
+    if not (isinstance(spans, np.ndarray) and spans.shape == (rows, 2) and spans.dtype.kind in "iu"):
+        return False
+    return bool(spans_within(spans, cols))
 
 
 def device_boxes(x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor,
@@ -594,6 +609,12 @@ class PackedFootprints:
     span_lo: np.ndarray
     span_hi: np.ndarray
 
+    def __post_init__(self) -> None:
+        # the compiled kernels read each row inside its span unchecked (numba does not bounds-check)
+        if not packed_spans_fit(self, np.asarray(self.boxes).reshape(-1, 4)):
+            raise ConfigError("PackedFootprints: its miss, inverse, deepest, first, span_lo or span_hi arrays do not "
+                              "fit its boxes; build it with pack_footprints(footprints(layout, grid))")
+
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The first nine arguments of :func:`aiotlib.model.jit.window_miss_sums`."""
         return (self.boxes, self.offsets, self.log_miss, self.miss, self.inverse, self.deepest,
@@ -748,16 +769,6 @@ def check_footprints_match(fps: list[Footprint] | PackedFootprints, boxes: np.nd
         shaped = all(fp.log_miss.shape == (fp.iy1 - fp.iy0, fp.ix1 - fp.ix0) for fp in fps)
     if not shaped:
         raise ConfigError(f"{name}: a footprint's array does not have its box's shape")
-    # the compiled kernels read each row inside its span unchecked (numba does not bounds-check)
-    if packed and not packed_spans_fit(fps, boxes):
-        raise ConfigError(f"{name}: its miss, inverse, deepest, first, span_lo or span_hi arrays do not fit its "
-                          f"boxes; compute it with pack_footprints(footprints(layout, grid))")
-    if not packed:
-        for j, fp in enumerate(fps):
-            if fp.spans is not None and not spans_fit(fp.spans, fp.iy1 - fp.iy0, fp.ix1 - fp.ix0):
-                raise ConfigError(f"{name}[{j}]: its spans are not ({fp.iy1 - fp.iy0}, 2) integer column ranges "
-                                  f"0 <= lo <= hi <= {fp.ix1 - fp.ix0} of its box's rows; compute it with "
-                                  f"footprints(layout, grid)")
 
 
 def packed_spans_fit(packed: PackedFootprints, boxes: np.ndarray) -> bool:
@@ -776,15 +787,6 @@ def packed_spans_fit(packed: PackedFootprints, boxes: np.ndarray) -> bool:
         return False
     width = np.repeat(widths, rows)
     return bool(((lo >= 0) & (lo <= hi) & (hi <= width)).all())
-
-
-def spans_fit(spans: np.ndarray, rows: int, cols: int) -> bool:
-    """Whether ``spans`` can be a :class:`Footprint`'s ``spans`` of a ``rows`` x ``cols`` box: an integer
-    array of shape (rows, 2) of column ranges ``0 <= lo <= hi <= cols``."""
-    s = np.asarray(spans)
-    if s.shape != (rows, 2) or s.dtype.kind not in "iu":
-        return False
-    return bool(s.size == 0 or ((s[:, 0] >= 0) & (s[:, 0] <= s[:, 1]) & (s[:, 1] <= cols)).all())
 
 
 def _float64_miss_sums(layout: Layout, counts: np.ndarray, grid: EvaluationGrid, with_map: bool,

@@ -614,6 +614,16 @@ def log_miss_fill(out: np.ndarray, spans: np.ndarray, x_m: float, y_m: float, h:
 
 
 @njit(cache=True)
+def spans_within(spans: np.ndarray, cols: int) -> bool:
+    """Whether every row ``(lo, hi)`` of ``spans`` (R, 2) is a column range ``0 <= lo <= hi <= cols``."""
+    for r in range(spans.shape[0]):
+        lo, hi = spans[r, 0], spans[r, 1]
+        if lo < 0 or lo > hi or hi > cols:
+            return False
+    return True
+
+
+@njit(cache=True)
 def nonzero_spans(log_miss: np.ndarray) -> np.ndarray:
     """Each row's span of non-zero entries of a 2-d array, ``(rows, 2)`` int64 (``0, 0``: none): the
     :class:`aiotlib.model.coverage.Footprint` ``spans`` of a footprint built without them."""
