@@ -483,13 +483,13 @@ class PathsConfig:
     committed_dir: str = MISSING
 
 
-def _nonis_finite_number(node: Any, where: str) -> str | None:
+def _non_finite(node: Any, where: str) -> str | None:
     """The first entry of a plain config container that is a float but not finite (``inf``, ``nan``),
     as ``where.key=value``; no parameter of this library takes one (``null`` says "none" where allowed)."""
     items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
     for key, value in items:
         if isinstance(value, (dict, list)):
-            found = _nonis_finite_number(value, f"{where}.{key}")
+            found = _non_finite(value, f"{where}.{key}")
             if found:
                 return found
         elif isinstance(value, float) and not math.isfinite(value):
@@ -502,7 +502,7 @@ def _to_dataclass(schema: type, node: Any, where: str) -> Any:
     the dataclass (range checks)."""
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), node)
-        found = _nonis_finite_number(OmegaConf.to_container(merged, resolve=True, throw_on_missing=False), where)
+        found = _non_finite(OmegaConf.to_container(merged, resolve=True, throw_on_missing=False), where)
         if found:
             raise ConfigError(f"{found} must be a finite number")
         return OmegaConf.to_object(merged)

@@ -98,7 +98,7 @@ def spans_fit(spans: object, rows: int, cols: int) -> bool:
     array of shape (rows, 2) of column ranges ``0 <= lo <= hi <= cols``."""
     if not (isinstance(spans, np.ndarray) and spans.shape == (rows, 2) and spans.dtype.kind in "iu"):
         return False
-    return bool(spans_within(spans, cols))
+    return bool(spans_within(spans[:, 0], spans[:, 1], np.full(rows, cols, dtype=np.int64)))
 
 
 def device_boxes(x_m: np.ndarray, y_m: np.ndarray, orientation_deg: np.ndarray, sensor: Sensor,
@@ -165,8 +165,7 @@ def device_footprint(x_m: float, y_m: float, orientation_deg: float, sensor: Sen
     :func:`log_miss_box`'s sector to the bit and its values within a few ulp, compiled
     (:func:`aiotlib.model.jit.log_miss_fill`, the transcendentals only inside the sector)."""
     box = device_box(x_m, y_m, orientation_deg, sensor, grid)
-    range_sq, angular, ux, uy, cos_limit = sector_test(orientation_deg, sensor)
-    return _filled_footprint(box, x_m, y_m, sensor, grid, (range_sq, angular, ux, uy, cos_limit))
+    return _filled_footprint(box, x_m, y_m, sensor, grid, sector_test(orientation_deg, sensor))
 
 
 def _filled_footprint(box, x_m: float, y_m: float, sensor: Sensor, grid: EvaluationGrid, test: tuple) -> Footprint:
@@ -785,8 +784,7 @@ def packed_spans_fit(packed: PackedFootprints, boxes: np.ndarray) -> bool:
             or lo.shape != (int(rows.sum()),) or hi.shape != lo.shape or lo.dtype.kind not in "iu"
             or hi.dtype.kind not in "iu"):
         return False
-    width = np.repeat(widths, rows)
-    return bool(((lo >= 0) & (lo <= hi) & (hi <= width)).all())
+    return bool(spans_within(lo, hi, np.repeat(widths, rows)))
 
 
 def _float64_miss_sums(layout: Layout, counts: np.ndarray, grid: EvaluationGrid, with_map: bool,

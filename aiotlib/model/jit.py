@@ -614,11 +614,12 @@ def log_miss_fill(out: np.ndarray, spans: np.ndarray, x_m: float, y_m: float, h:
 
 
 @njit(cache=True)
-def spans_within(spans: np.ndarray, cols: int) -> bool:
-    """Whether every row ``(lo, hi)`` of ``spans`` (R, 2) is a column range ``0 <= lo <= hi <= cols``."""
-    for r in range(spans.shape[0]):
-        lo, hi = spans[r, 0], spans[r, 1]
-        if lo < 0 or lo > hi or hi > cols:
+def spans_within(lo: np.ndarray, hi: np.ndarray, width: np.ndarray) -> bool:
+    """Whether every row ``r`` of ``lo``, ``hi`` and ``width`` (R,) is a column range
+    ``0 <= lo[r] <= hi[r] <= width[r]`` (a :class:`aiotlib.model.coverage.Footprint`'s spans, one width
+    for all rows, or a :class:`aiotlib.model.coverage.PackedFootprints`' spans, each row its box's)."""
+    for r in range(lo.shape[0]):
+        if lo[r] < 0 or lo[r] > hi[r] or hi[r] > width[r]:
             return False
     return True
 
