@@ -22,7 +22,7 @@ PROFILE_ESTIMATE ?= paper
 ESTIMATE_FLAGS ?=
 COMMIT      ?= false
 
-.PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-scaling bench-render bench-candidates bench-paper lock clean-figures
+.PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-scaling bench-render bench-candidates bench-budget bench-paper lock clean-figures
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-17s %s\n", $$1, $$2}'
@@ -98,6 +98,9 @@ bench-scaling: $(STAMP) ## the kernel's and the methods' scaling in N and P besi
 
 bench-candidates: $(STAMP) ## the LP's and LP+RL's coarse candidate set against their defaults over the quick coverage grid (about 6 minutes, resumable) -> BENCHMARKS.candidates.json and BENCHMARKS.md
 	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench candidates
+
+bench-budget: $(STAMP) ## RL's and LP+RL's coverage, training objective and time against their episode budget, N = 100 (about 6 minutes, resumable) -> BENCHMARKS.budget.json and BENCHMARKS.md
+	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench budget
 
 bench-render: $(STAMP) ## re-render BENCHMARKS.md from the kept records, timing nothing (after a change of the library)
 	$(PY) -m aiotlib.experiments.bench render

@@ -301,15 +301,108 @@ def test_candidate_study_refuses_too_few_candidates_and_resumes_from_its_partial
 
 
 @pytest.mark.parametrize("argv, needle", [
-    (["--resolution-m", "0.3"], "--resolution-m=0.3 does not divide the region"),
-    (["--resolution-m", "0"], "--resolution-m=0.0 must be in (0, region_m=20.0]"),
-    (["--seeds", "0", "-1"], "--seeds: -1 is negative"),
-    (["--profile", "nope"], "Could not find 'profile/nope'; available: paper, quick, tiny"),
-    (["--methods", "grid"], "argument --methods: invalid choice: 'grid'"),
+    (["candidates", "--resolution-m", "0.3"], "--resolution-m=0.3 does not divide the region"),
+    (["candidates", "--resolution-m", "0"], "--resolution-m=0.0 must be in (0, region_m=20.0]"),
+    (["candidates", "--seeds", "0", "-1"], "--seeds: -1 is negative"),
+    (["candidates", "--profile", "nope"], "Could not find 'profile/nope'; available: paper, quick, tiny"),
+    (["candidates", "--methods", "grid"], "argument --methods: invalid choice: 'grid'"),
+    (["budget", "--seeds", "0", "-1"], "--seeds: -1 is negative"),
+    (["budget", "--episodes", "-16"], "--episodes: -16 is negative"),
+    (["budget", "--objective-runs", "0"], "--objective-runs=0 must be >= 1"),
+    (["budget", "--methods", "lp"], "argument --methods: invalid choice: 'lp'"),
 ])
-def test_candidate_study_refuses_bad_arguments_before_any_work(argv, needle, tmp_path, monkeypatch, capsys):
+def test_the_studies_refuse_bad_arguments_before_any_work(argv, needle, tmp_path, monkeypatch, capsys):
+    """``bench candidates`` and ``bench budget``: a clear usage error, nothing written."""
     monkeypatch.setattr(bench, "REPO_DIR", tmp_path)
     with pytest.raises(SystemExit) as exc:
-        bench.main(["candidates", *argv])
+        bench.main(argv)
     assert exc.value.code == 2 and needle in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+def _rl_scenario(*overrides):
+    from aiotlib.config import compose, method_from, scenario_from
+
+    cfg = compose("optimize", ["method=rl", *overrides])
+    scenario = scenario_from(cfg.scenario)
+    return scenario, method_from(cfg.method, scenario.region_m)
+
+
+def test_training_objective_of_switched_off_devices_is_the_discounted_energy_term():
+    """Duty cycle 0: no sensing, EffCov = 0 and the energy term is 1 in each of the 3 windows of the
+    3 s training horizon, so J = 1 + 0.99 + 0.99^2 by hand."""
+    import dataclasses
+
+    from aiotlib.methods import rl
+
+    scenario, method = _rl_scenario("scenario.n_devices=9")
+    dep = rl.starting_deployment(scenario, method, np.random.default_rng(0))[0]  # the grid
+    off = dataclasses.replace(dep, duty_cycle=np.zeros(dep.n_devices))
+    got = bench.training_objective(off, method, scenario, seed=0, runs=2)
+    assert got == {"objective": pytest.approx(1 + 0.99 + 0.99**2, abs=1e-12), "objective_coverage": 0.0,
+                   "objective_energy": 1.0}
+
+
+def test_training_objective_equals_the_rl_environments_return_at_the_start_configuration():
+    """With certain harvests every request is served and f = 0.1 makes 100 requests per 1 s window
+    for any phase, so the episode is deterministic: the objective of a deployment must be the return
+    that the RL environment (``run_episodes``) gives the actions that keep every device where it is."""
+    from aiotlib.config import evaluation_grid
+    from aiotlib.methods import rl
+
+    scenario, method = _rl_scenario("scenario.n_devices=16", "scenario.harvest_probability=1.0",
+                                    "scenario.fov_deg=60", "scenario.f_max=0.1")
+    start = rl.starting_deployment(scenario, method, np.random.default_rng(0))[0]
+    space = rl.action_space(scenario, method)
+    grid = evaluation_grid(scenario.region_m, method.training_resolution_m, "r")
+    bank = rl.FootprintBank(start, space, scenario, grid)
+    n, b = start.n_devices, 3
+    stay = int(np.flatnonzero(np.all(space.offsets_m == 0.0, axis=1))[0])
+    moves = np.full((b, n), stay)
+    orients = np.tile(rl.nearest_index(space.orientations_deg, start.orientation_deg, period=360.0), (b, 1))
+    levels = np.tile(rl.nearest_index(space.duty_levels, start.duty_cycle), (b, 1))
+    returns, coverage = rl.run_episodes(bank, moves, orients, levels, scenario, method, np.random.default_rng(1))
+    got = bench.training_objective(start, method, scenario, seed=0, runs=2)
+    assert np.ptp(returns) == 0.0 and 0.0 < coverage[0] < 1.0
+    assert got["objective"] == pytest.approx(returns[0], rel=1e-12)
+    assert got["objective_coverage"] == pytest.approx(coverage[0], rel=1e-12)
+
+
+def _budget_cell(method, seed, episodes, coverage, start_key="s", **extra):
+    cell = {"method": method, "fov_deg": 60.0, "f_max": 0.1, "seed": seed, "episodes": episodes, "coverage": coverage,
+            "objective": 5.0 + coverage, "runtime_s": 1.0 + episodes / 1000, "start_key": start_key}
+    if episodes:
+        cell.update({"convergence_episode": extra.get("conv"), "first_batch_return": 5.0, "last_batch_return": 5.1,
+                     "moved": extra.get("moved", 0), "turned": 0, "lower_duty": 1})
+    return cell
+
+
+def test_budget_summary_pairs_each_budget_with_its_seeds_start_against_hand_computed_numbers():
+    cells = [_budget_cell("lp_rl", 0, 0, 0.90), _budget_cell("lp_rl", 1, 0, 0.80),
+             _budget_cell("lp_rl", 0, 16, 0.90, conv=None), _budget_cell("lp_rl", 1, 16, 0.84, conv=3, moved=2)]
+    rows = bench.budget_summary(cells)["lp_rl"]
+    assert [r["episodes"] for r in rows] == [0, 16]
+    assert rows[0]["coverage_change"] == 0.0 and rows[0]["coverage"] == pytest.approx(0.85)
+    assert rows[1]["coverage_change"] == pytest.approx(0.02) and rows[1]["coverage"] == pytest.approx(0.87)
+    assert (rows[1]["min_coverage"], rows[1]["max_coverage"]) == (0.84, 0.90)
+    assert rows[1]["convergence_episode"] == 3 and rows[1]["moved"] == 1.0 and rows[1]["objective"] == pytest.approx(5.87)
+    text = "\n".join(bench.budget_markdown({"summary": {"lp_rl": rows}, "seeds": [0, 1], "episodes": [0, 16],
+                                            "density": 0.25, "resolution_m": 0.1, "objective_runs": 20,
+                                            "code_version": "0" * 16}))
+    assert "| 60° | 0.1 | 0.8500 | +0.0200 | 5.8500 → 5.8700 |" in text
+    assert "| 16 | 0.8700 (0.8400 … 0.9000) | 5.8700 | 5.1000 | 1.016 | 3 | 1.0 / 0.0 / 1.0 |" in text
+    with pytest.raises(ValueError, match="did not start from its starting method's deployment"):
+        bench.budget_summary([*cells[:2], _budget_cell("lp_rl", 0, 16, 0.9, start_key="other")])
+    with pytest.raises(ValueError, match="no start"):
+        bench.budget_summary(cells[2:])
+
+
+def test_budget_study_reads_one_training_at_checkpoints_on_shared_operation_draws():
+    """Budget 0 is the grid itself; one gradient step (16 episodes) cannot move the mode past the start's
+    logit bonus, so its coverage is the start's on the same draws; every cell started from the grid."""
+    record = bench.budget_study(("rl",), (0,), (16, 64), scenarios=((360.0, 0.01),), objective_runs=1, progress=False)
+    cells = record["cells"]
+    assert [c["episodes"] for c in cells] == [0, 16, 64] and record["episodes"] == [0, 16, 64]
+    assert len({c["start_key"] for c in cells}) == 1 and cells[0]["n_devices"] == 100
+    assert cells[1]["coverage"] == cells[0]["coverage"] and cells[1]["moved"] == 0
+    assert all(0.0 < c["coverage"] <= 1.0 for c in cells)

@@ -23,6 +23,11 @@ The default stride 9 takes each of the paper profile's 16 densities once (9 pane
 = 144 parts; part ``9k`` has density index ``9k mod 16``), since a part's cost grows with N. The
 result goes to ``BENCHMARKS.estimate.json`` and into ``BENCHMARKS.md``.
 
+``bench candidates`` (``make bench-candidates``) and ``bench budget`` (``make bench-budget``) are
+studies of coverage as much as of time: the LP's coarse candidate set against its defaults over the
+quick coverage grid, and RL's and LP+RL's coverage, training objective and time against their episode
+budget at N = 100. Both resume an interrupted run from their cells under ``data/bench/``.
+
 ``BENCHMARKS.md`` opens with where each target of the benchmark issue stands, computed from the
 records it renders (:func:`targets_markdown`).
 """
@@ -667,6 +672,9 @@ def write_markdown(data: dict[str, Any]) -> str:
     candidates = REPO_DIR / CANDIDATES_RECORD
     if candidates.exists():
         lines += candidates_markdown(json.loads(candidates.read_text()))
+    budget = REPO_DIR / BUDGET_RECORD
+    if budget.exists():
+        lines += budget_markdown(json.loads(budget.read_text()))
     estimate = REPO_DIR / ESTIMATE_RECORD
     if estimate.exists():
         lines += estimate_markdown(json.loads(estimate.read_text()))
@@ -937,14 +945,30 @@ def candidate_study(methods: tuple[str, ...] = ("lp", "lp_rl"), seeds: tuple[int
                     scenarios: list[tuple[float, float, float]] | None = None, partial: Path | None = None,
                     progress: bool = True) -> dict[str, Any]:
     """Every cell of ``methods`` x ``scenarios`` (default: ``profile``'s coverage grid) x ``seeds`` x both
-    settings, in one process, and the :func:`candidate_summary`. With ``partial`` (a JSON-lines file),
-    each finished cell is appended there at once and a rerun with the same file skips the cells it
-    holds, so an interrupted study resumes where it stopped (a torn last line is recomputed)."""
-    from tqdm import tqdm
-
+    settings, in one process, and the :func:`candidate_summary`; resumable from ``partial``
+    (:func:`resumable_cells`)."""
     scenarios = candidate_scenarios(profile) if scenarios is None else [tuple(map(float, s)) for s in scenarios]
     todo = [(name, setting, *s, int(seed)) for name in methods for s in scenarios for seed in seeds
             for setting in ("default", "coarse")]
+    cells = resumable_cells(todo, lambda key: candidate_cell(*key, resolution_m=resolution_m), partial,
+                            ("method", "setting", "fov_deg", "f_max", "density", "seed"), "candidate study",
+                            progress, warm_up=warm_up_torch if "lp_rl" in methods else None)
+    return {"cells": cells, "summary": candidate_summary(cells), "methods": list(methods), "seeds": list(seeds),
+            "scenarios": len(scenarios), "profile": profile, "resolution_m": resolution_m,
+            "coarse": {k: list(COARSE_CANDIDATES[k]) for k in methods},
+            "code_version": code_version()}
+
+
+def resumable_cells(todo: list[tuple], cell: Callable[[tuple], dict[str, Any]], partial: Path | None,
+                    key_fields: tuple[str, ...], desc: str, progress: bool = True,
+                    warm_up: Callable[[], None] | None = None) -> list[dict[str, Any]]:
+    """``cell(key)`` for every key of ``todo``, in order, with a progress bar. With ``partial`` (a
+    JSON-lines file), each finished cell is appended there at once, and a rerun with the same file
+    skips the cells it holds (a cell's key is its ``key_fields``, in order), so an interrupted study
+    resumes where it stopped; a torn last line is recomputed. ``warm_up`` runs once before the first
+    cell computed, so that a process's first-use costs are not timed as a cell's."""
+    from tqdm import tqdm
+
     done: dict[tuple, dict[str, Any]] = {}
     if partial is not None and partial.exists():
         for line in partial.read_text().splitlines():
@@ -952,28 +976,24 @@ def candidate_study(methods: tuple[str, ...] = ("lp", "lp_rl"), seeds: tuple[int
                 c = json.loads(line)
             except json.JSONDecodeError:  # the line being written when the study was stopped
                 continue
-            done[(c["method"], c["setting"], c["fov_deg"], c["f_max"], c["density"], c["seed"])] = c
-    if "lp_rl" in methods and any(key not in done for key in todo):
-        warm_up_torch()  # torch's first use in a process is not the method's time
+            done[tuple(c[f] for f in key_fields)] = c
+    if warm_up is not None and any(key not in done for key in todo):
+        warm_up()
     sink = None
     if partial is not None:
         partial.parent.mkdir(parents=True, exist_ok=True)
         sink = partial.open("a")
     try:
-        for key in tqdm(todo, desc="candidate study", unit="cell", disable=not progress):
+        for key in tqdm(todo, desc=desc, unit="cell", disable=not progress):
             if key not in done:
-                done[key] = candidate_cell(*key, resolution_m=resolution_m)
+                done[key] = cell(key)
                 if sink is not None:
                     sink.write(json.dumps(done[key]) + "\n")
                     sink.flush()
     finally:
         if sink is not None:
             sink.close()
-    cells = [done[key] for key in todo]
-    return {"cells": cells, "summary": candidate_summary(cells), "methods": list(methods), "seeds": list(seeds),
-            "scenarios": len(scenarios), "profile": profile, "resolution_m": resolution_m,
-            "coarse": {k: list(COARSE_CANDIDATES[k]) for k in methods},
-            "code_version": code_version()}
+    return [done[key] for key in todo]
 
 
 def candidates_markdown(record: dict[str, Any]) -> list[str]:
@@ -1040,6 +1060,240 @@ def candidates_main(argv: list[str]) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------------------------
+# The episode-budget study (make bench-budget): RL's and LP+RL's coverage and time against episodes
+# ----------------------------------------------------------------------------------------------
+
+#: Where ``bench budget`` (``make bench-budget``) keeps its study (read by :func:`write_markdown`).
+BUDGET_RECORD = "BENCHMARKS.budget.json"
+#: Training budgets (episodes; multiples of the default 16 episodes per gradient step). 0 is the start.
+BUDGET_EPISODES = (0, 16, 48, 96, 192, 480, 960)
+BUDGET_SEEDS = (0, 1, 2, 3, 4)
+#: (FoV in degrees, f_max) at density 0.25 (N = 100 on 20 x 20 m): the representative scenario first.
+BUDGET_SCENARIOS = tuple((fov, f_max) for fov in (60.0, 180.0, 360.0) for f_max in (0.1, 0.01, 0.001))
+BUDGET_DENSITY = 0.25
+#: Operation runs over which a deployment's training objective is averaged.
+BUDGET_OBJECTIVE_RUNS = 20
+
+
+def training_objective(deployment, method, scenario, seed: int, runs: int = BUDGET_OBJECTIVE_RUNS) -> dict[str, float]:
+    """What the policy is trained on, for one fixed deployment: the discounted return of eq. (11) read
+    per window (``Σ_w γ^w [(1 − mean_j n_j(w)/W) + μ EffCov(w)]``), its mean ``EffCov`` and mean energy
+    term, averaged over ``runs`` operations of ``method.training_horizon_s`` from empty batteries on the
+    ``method.training_resolution_m`` grid: the episode of ``aiotlib.methods.rl.run_episodes`` with every
+    action at the deployment's own configuration. Only ``reward_step: window`` (the default)."""
+    import dataclasses
+
+    from aiotlib.config import evaluation_grid
+    from aiotlib.model.operation import simulate_counts
+
+    if method.reward_step != "window":
+        raise ConfigError(f"method.reward_step={method.reward_step!r}: the budget study scores the window reading only")
+    dep = dataclasses.replace(deployment, horizon_tti=int(round(method.training_horizon_s / scenario.tti_s)))
+    grid = evaluation_grid(dep.region_m, method.training_resolution_m, "method.training_resolution_m")
+    fps = footprints(dep.layout, grid)
+    returns, coverage, energy = [], [], []
+    for run in range(runs):
+        counts, requests = simulate_counts(dep, derive_rng(seed, "budget-objective", run), phase_mode=method.phase,
+                                           with_requests=True)
+        cov = evaluate_counts(dep.layout, counts, grid, fps=fps, requests=requests).window_effective_coverage
+        term = 1.0 - counts.mean(axis=0) / dep.window_tti
+        returns.append(float(((term + method.mu * cov) * method.gamma ** np.arange(cov.size)).sum()))
+        coverage.append(float(cov.mean()))
+        energy.append(float(term.mean()))
+    return {"objective": statistics.fmean(returns), "objective_coverage": statistics.fmean(coverage),
+            "objective_energy": statistics.fmean(energy)}
+
+
+def layout_key(deployment) -> str:
+    """A short hash of a deployment's positions, orientations and duty cycles (equal iff identical)."""
+    import hashlib
+
+    parts = (deployment.x_m, deployment.y_m, deployment.orientation_deg, deployment.duty_cycle)
+    return hashlib.sha256(b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes() for a in parts)).hexdigest()[:16]
+
+
+def budget_cell(method_name: str, fov_deg: float, f_max: float, seed: int, episodes: int,
+                density: float = BUDGET_DENSITY, resolution_m: float = COVERAGE_RESOLUTION_M,
+                objective_runs: int = BUDGET_OBJECTIVE_RUNS, overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+    """One cell of the study: ``method_name`` ("rl" or "lp_rl") trained for ``episodes`` with ``seed``
+    (0: its starting method, the grid or the LP, run with the same generator as the training's start),
+    evaluated once at ``resolution_m`` from empty batteries (the operation's draws depend on the seed and
+    scenario only, so every budget of a scenario and seed sees the same) and scored on its training
+    objective (:func:`training_objective`). A training with E episodes is the first E episodes of a longer
+    one of the same seed, so the cells of a seed read one training at checkpoints. ``overrides`` are
+    more config overrides of the method (``method.learning_rate=0.03``, say), for a study beside the
+    default's."""
+    from aiotlib.experiments.optimize import optimize_and_evaluate
+    from aiotlib.methods import method_function
+
+    if method_name not in ("rl", "lp_rl"):
+        raise ValueError(f"method_name={method_name!r} must be 'rl' or 'lp_rl'")
+    scenario_overrides = [f"method={method_name}", f"scenario.density={density}", f"scenario.fov_deg={fov_deg}",
+                          f"scenario.f_max={f_max}"]
+    cfg = compose("optimize", [*scenario_overrides, *overrides] + ([f"method.episodes={episodes}"] if episodes else []))
+    scenario = scenario_from(cfg.scenario)
+    method = method_from(cfg.method, scenario.region_m)
+    keys = ("budget", float(fov_deg), float(f_max))
+    run = method_from(method.init, scenario.region_m) if episodes == 0 else method
+    result = method_function(run.name)(scenario, run, derive_rng(seed, *keys, "method"))
+    out = optimize_and_evaluate(scenario, run, resolution_m, seed, *keys, result_cache={keys: result, "deterministic": result})
+    start = result.deployment if episodes == 0 else result.start
+    dep = result.deployment
+    cell = {"method": method_name, "fov_deg": float(fov_deg), "f_max": float(f_max), "seed": int(seed),
+            "episodes": int(episodes), "n_devices": dep.n_devices, "coverage": out.coverage.mean_effective_coverage,
+            "runtime_s": result.runtime_s, "start_key": layout_key(start),
+            **training_objective(dep, method, scenario, seed, objective_runs)}
+    if episodes:
+        returns = result.episode_returns
+        cell.update({
+            "convergence_episode": result.convergence_episode,
+            "first_batch_return": float(returns[:method.batch_episodes].mean()),
+            "last_batch_return": float(returns[-method.batch_episodes:].mean()),
+            "moved": int(np.sum((dep.x_m != start.x_m) | (dep.y_m != start.y_m))),
+            "turned": int(np.sum(dep.orientation_deg != start.orientation_deg)),
+            "lower_duty": int(np.sum(dep.duty_cycle < start.duty_cycle)),
+        })
+    return cell
+
+
+def budget_summary(cells: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    """Per method, one row per (FoV, f_max, episodes): means over the seeds of the coverage, of its
+    change from the start (paired by seed) and of the training objective (and of the last batch's sample
+    return, the devices moved, turned and with a lower duty cycle), the coverage's min and max, and the
+    median time and convergence episode. Raises if the cells of one seed did not start from the same
+    deployment (the study's pairing)."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    starts: dict[tuple, dict[str, Any]] = {}
+    for c in cells:
+        key = (c["method"], c["fov_deg"], c["f_max"], c["seed"])
+        if c["episodes"] == 0:
+            starts[key] = c
+    for c in cells:
+        key = (c["method"], c["fov_deg"], c["f_max"], c["seed"])
+        if key not in starts:
+            raise ValueError(f"budget study: no start (episodes=0) cell for {key}")
+        if c["start_key"] != starts[key]["start_key"]:
+            raise ValueError(f"budget study: the training of {key} with {c['episodes']} episodes did not start "
+                             "from its starting method's deployment")
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for c in cells:
+        groups.setdefault((c["method"], c["fov_deg"], c["f_max"], c["episodes"]), []).append(c)
+    for (name, fov, f_max, episodes), group in sorted(groups.items()):
+        change = [c["coverage"] - starts[(name, fov, f_max, c["seed"])]["coverage"] for c in group]
+        row = {"fov_deg": fov, "f_max": f_max, "episodes": episodes, "runs": len(group),
+               "coverage": statistics.fmean(c["coverage"] for c in group),
+               "min_coverage": min(c["coverage"] for c in group), "max_coverage": max(c["coverage"] for c in group),
+               "coverage_change": statistics.fmean(change),
+               "objective": statistics.fmean(c["objective"] for c in group),
+               "runtime_s": statistics.median(c["runtime_s"] for c in group)}
+        if episodes:
+            conv = [c["convergence_episode"] for c in group if c["convergence_episode"] is not None]
+            row.update({"convergence_episode": statistics.median(conv) if conv else None,
+                        **{k: statistics.fmean(c[k] for c in group)
+                           for k in ("last_batch_return", "first_batch_return", "moved", "turned", "lower_duty")}})
+        out.setdefault(name, []).append(row)
+    return out
+
+
+def budget_study(methods: tuple[str, ...] = ("rl", "lp_rl"), seeds: tuple[int, ...] = BUDGET_SEEDS,
+                 episodes: tuple[int, ...] = BUDGET_EPISODES, scenarios: tuple = BUDGET_SCENARIOS,
+                 resolution_m: float = COVERAGE_RESOLUTION_M, objective_runs: int = BUDGET_OBJECTIVE_RUNS,
+                 partial: Path | None = None, progress: bool = True) -> dict[str, Any]:
+    """Every cell of ``methods`` x ``scenarios`` x ``seeds`` x ``episodes`` (0 is added: the start), in
+    one process, and the :func:`budget_summary`; resumable from ``partial`` (:func:`resumable_cells`)."""
+    budgets = tuple(sorted({0, *map(int, episodes)}))
+    todo = [(name, float(fov), float(f_max), int(seed), e) for name in methods for fov, f_max in scenarios
+            for seed in seeds for e in budgets]
+    cells = resumable_cells(
+        todo, lambda key: budget_cell(*key, resolution_m=resolution_m, objective_runs=objective_runs), partial,
+        ("method", "fov_deg", "f_max", "seed", "episodes"), "budget study", progress, warm_up=warm_up_torch)
+    return {"cells": cells, "summary": budget_summary(cells), "methods": list(methods), "seeds": list(seeds),
+            "episodes": list(budgets), "scenarios": [list(map(float, s)) for s in scenarios], "density": BUDGET_DENSITY,
+            "resolution_m": resolution_m, "objective_runs": objective_runs, "code_version": code_version()}
+
+
+def budget_markdown(record: dict[str, Any]) -> list[str]:
+    """The section of ``BENCHMARKS.md`` for :data:`BUDGET_RECORD` (``make bench-budget``)."""
+    budgets = [e for e in record["episodes"] if e]
+    seeds = len(record["seeds"])
+    lines = [
+        "",
+        "## RL and LP+RL against their episode budget (`make bench-budget`)",
+        "",
+        f"Each method trained with seeds {', '.join(map(str, record['seeds']))} for each budget on N = "
+        f"{round(record['density'] * 400)} (density {record['density']:g}), every FoV × f_max below; a "
+        "training with fewer episodes is the start of a longer one of the same seed. Each result is evaluated "
+        f"once at h = {record['resolution_m'] * 100:g} cm from empty batteries, every budget of a seed on the "
+        "same operation draws; budget 0 is the starting method (the grid for RL, the LP for LP+RL). "
+        f"*J* is the training objective of the final (most likely) deployment: eq. (11) read per window over "
+        f"the training horizon on the training grid, mean of {record['objective_runs']} operations. "
+        f"Coverage changes from the start are means over the {seeds} seeds.",
+        "",
+        *provenance_lines(record, "It was timed before and after the study.", "`make bench-budget`"),
+    ]
+    for name, rows in record["summary"].items():
+        by: dict[tuple, dict[int, dict[str, Any]]] = {}
+        for r in rows:
+            by.setdefault((r["fov_deg"], r["f_max"]), {})[r["episodes"]] = r
+        last = max(budgets, default=0)
+        lines += ["", f"**{name}: coverage change from the start** (the start's coverage; then per budget in "
+                  f"episodes; last, *J* of the start and of the deployment after {last} episodes)", "",
+                  "| FoV | f_max | start | " + " | ".join(str(e) for e in budgets) + f" | *J*: start → {last} |",
+                  "|---|---|---|" + "---|" * len(budgets) + "---|"]
+        for (fov, fm), row in by.items():
+            cells = " | ".join(f"{row[e]['coverage_change']:+.4f}" if e in row else "—" for e in budgets)
+            j = f"{row[0]['objective']:.4f} → {row[last]['objective']:.4f}" if last in row else "—"
+            lines.append(f"| {fov:g}° | {fm:g} | {row[0]['coverage']:.4f} | {cells} | {j} |")
+        rep = by.get(REPRESENTATIVE_SCENARIO[:2])
+        if rep is None:
+            continue
+        lines += ["", f"**{name} at N = 100, FoV 60°, f_max = 0.1, in detail** (means over the seeds; time and "
+                  "convergence episode: medians)", "",
+                  "| episodes | coverage (min … max) | *J* of the deployment | last batch's sample return | "
+                  "time (s) | convergence episode (eq. 16) | devices moved / turned / lower duty |",
+                  "|---|---|---|---|---|---|---|"]
+        for e, r in sorted(rep.items()):
+            if e:
+                conv = "—" if r["convergence_episode"] is None else f"{r['convergence_episode']:g}"
+                extra = (f"{r['last_batch_return']:.4f} | {r['runtime_s']:.3f} | {conv} | "
+                         f"{r['moved']:.1f} / {r['turned']:.1f} / {r['lower_duty']:.1f}")
+            else:
+                extra = f"— | {r['runtime_s']:.3f} | — | —"
+            lines.append(f"| {e} | {r['coverage']:.4f} ({r['min_coverage']:.4f} … {r['max_coverage']:.4f}) | "
+                         f"{r['objective']:.4f} | {extra} |")
+    return lines
+
+
+def budget_main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench budget",
+                                     description="RL's and LP+RL's coverage, training objective and time against "
+                                                 f"their episode budget -> {BUDGET_RECORD} and BENCHMARKS.md (resumable).")
+    parser.add_argument("--methods", nargs="+", default=["rl", "lp_rl"], choices=["lp_rl", "rl"])
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(BUDGET_SEEDS))
+    parser.add_argument("--episodes", type=int, nargs="+", default=[e for e in BUDGET_EPISODES if e],
+                        help="training budgets (0, the start, is always added)")
+    parser.add_argument("--objective-runs", type=int, default=BUDGET_OBJECTIVE_RUNS,
+                        help="operations over which each deployment's training objective is averaged")
+    args = parser.parse_args(argv)
+    if min(args.seeds) < 0:
+        parser.error(f"--seeds: {min(args.seeds)} is negative; seeds are integers >= 0")
+    if min(args.episodes) < 0:
+        parser.error(f"--episodes: {min(args.episodes)} is negative")
+    if args.objective_runs < 1:
+        parser.error(f"--objective-runs={args.objective_runs} must be >= 1")
+    key = config_hash({"methods": args.methods, "seeds": args.seeds, "episodes": sorted(set(args.episodes)),
+                       "objective_runs": args.objective_runs, "code_version": code_version()})
+    partial = REPO_DIR / "data" / "bench" / f"budget-{key}.jsonl"  # git-ignored; resumed by the same command
+    before = machine_reference()
+    record = budget_study(tuple(args.methods), tuple(args.seeds), tuple(args.episodes),
+                          objective_runs=args.objective_runs, partial=partial)
+    record["reference"] = merge_references(before, machine_reference())
+    print(keep_record(BUDGET_RECORD, record))
+    partial.unlink()
+    return 0
+
+
 def provenance_lines(record: dict[str, Any], when: str, rerun: str) -> list[str]:
     """A measured record's machine reference (``when`` it was timed) and its code line, a blank line
     between: what every timed section of ``BENCHMARKS.md`` says of where and with what it was measured."""
@@ -1073,6 +1327,8 @@ def main(argv: list[str] | None = None) -> int:
         return render_main(argv[1:])
     if argv[:1] == ["candidates"]:
         return candidates_main(argv[1:])
+    if argv[:1] == ["budget"]:
+        return budget_main(argv[1:])
     parser = argparse.ArgumentParser(
         prog="python -m aiotlib.experiments.bench",
         description="The benchmark suite (make bench): kernel, energy simulator and methods -> BENCHMARKS.md/json.",
@@ -1083,6 +1339,8 @@ def main(argv: list[str] | None = None) -> int:
                "render (make bench-render: BENCHMARKS.md re-rendered from the records, timing nothing), "
                "candidates (make bench-candidates: the LP's coarse candidate set against its defaults over the "
                "coverage grid, resumable), "
+               "budget (make bench-budget: RL's and LP+RL's coverage and time against their episode budget, "
+               "resumable), "
                "reference (the machine reference alone, a few seconds: is the VM slow today?)")
     parser.add_argument("--repeat", type=int, default=3, help="timed calls per case (median reported)")
     parser.add_argument("--resolutions", type=float, nargs="+", default=[0.01, 0.02, 0.05, 0.1],
