@@ -823,7 +823,8 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
             times.append(time.perf_counter() - t0)
             timed_ids.append(pid)
         rows.append({"figure": name, "parts": len(ids), "sampled": timed_ids, "sampled_s": times,
-                     "skipped": skipped, "store": str(store.folder),
+                     "skipped": skipped,  # the results folder below the data folder (no path of this machine)
+                     "store": f"{store.folder.parent.name}/{store.folder.name}",
                      "estimate_s": sum(times) * len(ids) / len(times) if times else float("nan")})
     return {"profile": profile, "stride": stride, "figures": rows, "code_version": code_version(),
             "total_estimate_s": sum(r["estimate_s"] for r in rows)}
