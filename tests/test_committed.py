@@ -152,6 +152,8 @@ def test_profile_estimate_that_timed_nothing_records_nothing(monkeypatch, capsys
 
     monkeypatch.setattr(bench, "estimate_profile", fake_estimate)
     monkeypatch.setattr(bench, "keep_record", lambda name, record: kept.append((name, record)) or "kept")
+    reference = {"min_s": 0.05, "median_s": 0.055, "calls": 15, "points": 4_000_000, "processor": "P"}
+    monkeypatch.setattr(bench, "machine_reference", lambda calls=15: dict(reference))
     assert bench.estimate_main(["--profile", "paper", "--figures", "min_density"]) == 2
     err = capsys.readouterr().err
     assert "no part of min_density was timed" in err and "--fresh" in err and kept == []
@@ -162,7 +164,9 @@ def test_profile_estimate_that_timed_nothing_records_nothing(monkeypatch, capsys
     assert not Path(override.split("=", 1)[1]).parent.exists()  # the temporary store is gone
     ((name, record),) = kept
     assert name == bench.ESTIMATE_RECORD and record["fresh"] is True and record["total_estimate_s"] == 6.0
+    assert record["reference"]["calls"] == 30  # taken before and after the estimate, merged
     assert "temporary results store" in "\n".join(bench.estimate_markdown(record))
+    assert "median 55 ms over 30 calls" in "\n".join(bench.estimate_markdown(record))
     assert "kept in the figure's results store" in "\n".join(bench.estimate_markdown({**record, "fresh": False}))
 
 

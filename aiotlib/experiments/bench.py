@@ -850,6 +850,7 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
         lines.append(f"| {r['figure']} | {r['parts']} | {len(r['sampled'])} | {sum(r['sampled_s']):.0f} | "
                      f"{r['estimate_s'] / 3600:.2f} |")
     lines += ["", f"Total of these figures: about {est['total_estimate_s'] / 3600:.1f} h in one process.",
+              "", reference_line(est.get("reference"), "It was timed before and after the estimate."),
               "", code_line(est.get("code_version"), "Timed", "`make bench-paper`")]
     return lines
 
@@ -1436,6 +1437,7 @@ def estimate_main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.stride < 1:
         parser.error(f"--stride={args.stride} must be >= 1")
+    before = machine_reference()
     if args.fresh:
         with tempfile.TemporaryDirectory(prefix="aiot-estimate-") as tmp:
             est = estimate_profile(args.profile, args.figures, args.stride,
@@ -1451,6 +1453,7 @@ def estimate_main(argv: list[str]) -> int:
               f"it was. Rerun with --fresh (make bench-paper ESTIMATE_FLAGS=--fresh) to time them in a "
               f"temporary store.", file=sys.stderr)
         return 2
+    est["reference"] = merge_references(before, machine_reference())
     path = REPO_DIR / ESTIMATE_RECORD
     if args.merge and path.exists():  # keep the other figures of an earlier estimate of this profile
         old = json.loads(path.read_text())
