@@ -309,6 +309,7 @@ def test_candidate_study_refuses_too_few_candidates_and_resumes_from_its_partial
     (["budget", "--seeds", "0", "-1"], "--seeds: -1 is negative"),
     (["budget", "--episodes", "-16"], "--episodes: -16 is negative"),
     (["budget", "--objective-runs", "0"], "--objective-runs=0 must be >= 1"),
+    (["budget", "--episodes", "16", "20"], "--episodes: 20 is not a multiple of method.batch_episodes=16"),
     (["budget", "--methods", "lp"], "argument --methods: invalid choice: 'lp'"),
 ])
 def test_the_studies_refuse_bad_arguments_before_any_work(argv, needle, tmp_path, monkeypatch, capsys):

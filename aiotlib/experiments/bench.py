@@ -1120,8 +1120,8 @@ def budget_cell(method_name: str, fov_deg: float, f_max: float, seed: int, episo
                 objective_runs: int = BUDGET_OBJECTIVE_RUNS, overrides: tuple[str, ...] = ()) -> dict[str, Any]:
     """One cell of the study: ``method_name`` ("rl" or "lp_rl") trained for ``episodes`` with ``seed``
     (0: its starting method, the grid or the LP, run with the same generator as the training's start),
-    evaluated once at ``resolution_m`` from empty batteries (the operation's draws depend on the seed and
-    scenario only, so every budget of a scenario and seed sees the same) and scored on its training
+    evaluated once at ``resolution_m`` from empty batteries (the operation's draws depend on the seed, the
+    FoV and f_max only, so every budget and setting of a scenario and seed sees the same) and scored on its training
     objective (:func:`training_objective`). A training with E episodes is the first E episodes of a longer
     one of the same seed, so the cells of a seed read one training at checkpoints. ``overrides`` are
     more config overrides of the method (``method.learning_rate=0.03``, say), for a study beside the
@@ -1282,6 +1282,11 @@ def budget_main(argv: list[str]) -> int:
         parser.error(f"--seeds: {min(args.seeds)} is negative; seeds are integers >= 0")
     if min(args.episodes) < 0:
         parser.error(f"--episodes: {min(args.episodes)} is negative")
+    batch = int(compose("optimize", ["method=rl"]).method.batch_episodes)
+    uneven = [e for e in args.episodes if e % batch]
+    if uneven:  # a training runs whole gradient steps: 20 episodes would train 32
+        parser.error(f"--episodes: {uneven[0]} is not a multiple of method.batch_episodes={batch}, the episodes "
+                     "of one gradient step")
     if args.objective_runs < 1:
         parser.error(f"--objective-runs={args.objective_runs} must be >= 1")
     key = config_hash({"methods": args.methods, "seeds": args.seeds, "episodes": sorted(set(args.episodes)),
