@@ -407,3 +407,27 @@ def test_budget_study_reads_one_training_at_checkpoints_on_shared_operation_draw
     assert len({c["start_key"] for c in cells}) == 1 and cells[0]["n_devices"] == 100
     assert cells[1]["coverage"] == cells[0]["coverage"] and cells[1]["moved"] == 0
     assert all(0.0 < c["coverage"] <= 1.0 for c in cells)
+
+
+def test_keep_resumable_study_keeps_the_record_with_a_merged_reference_and_drops_its_cells(tmp_path, monkeypatch):
+    """``bench candidates`` and ``bench budget`` both end here: the study gets its cells' file under
+    data/bench/ (named by the settings and the code), the record gets the references from before and
+    after, and the cells' file goes once the record is kept."""
+    monkeypatch.setattr(bench, "REPO_DIR", tmp_path)
+    monkeypatch.setattr(bench, "machine_reference",
+                        lambda calls=15: {"min_s": 0.05, "median_s": 0.06, "calls": 15, "points": 10})
+    seen = []
+
+    def study(partial):
+        seen.append(partial)
+        partial.parent.mkdir(parents=True, exist_ok=True)
+        partial.write_text("{}\n")
+        return {"cells": [1]}
+
+    assert bench.keep_resumable_study("x", {"a": 1}, "BENCHMARKS.x.json", study) == 0
+    (partial,) = seen
+    assert partial.parent == tmp_path / "data" / "bench" and partial.name.startswith("x-") and not partial.exists()
+    record = json.loads((tmp_path / "BENCHMARKS.x.json").read_text())
+    assert record["cells"] == [1] and record["reference"]["calls"] == 30
+    bench.keep_resumable_study("x", {"a": 2}, "BENCHMARKS.x.json", study)
+    assert seen[1] != partial  # other settings: another cells' file

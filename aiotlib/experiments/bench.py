@@ -1051,13 +1051,22 @@ def candidates_main(argv: list[str]) -> int:
         profile_from(cfg.profile, scenario_from(cfg.scenario).region_m, sweep=False)
     except ConfigError as exc:
         parser.error(str(exc).replace("profile.resolution_m=", "--resolution-m=", 1))
-    key = config_hash({"methods": args.methods, "seeds": args.seeds, "profile": args.profile,
-                       "resolution_m": args.resolution_m, "code_version": code_version()})
-    partial = REPO_DIR / "data" / "bench" / f"candidates-{key}.jsonl"  # git-ignored; resumed by the same command
+    settings = {"methods": args.methods, "seeds": args.seeds, "profile": args.profile, "resolution_m": args.resolution_m}
+    return keep_resumable_study("candidates", settings, CANDIDATES_RECORD, lambda partial: candidate_study(
+        tuple(args.methods), tuple(args.seeds), args.resolution_m, args.profile, partial=partial))
+
+
+def keep_resumable_study(name: str, settings: dict[str, Any], record_name: str,
+                         study: Callable[[Path], dict[str, Any]]) -> int:
+    """Run ``study(partial)`` between two machine references and keep its record as ``record_name``.
+    Its finished cells wait in ``data/bench/<name>-<hash of settings and the code version>.jsonl``
+    (git-ignored), so the same command resumes an interrupted run; the file goes once the record is kept."""
+    key = config_hash({**settings, "code_version": code_version()})
+    partial = REPO_DIR / "data" / "bench" / f"{name}-{key}.jsonl"
     before = machine_reference()
-    record = candidate_study(tuple(args.methods), tuple(args.seeds), args.resolution_m, args.profile, partial=partial)
+    record = study(partial)
     record["reference"] = merge_references(before, machine_reference())
-    print(keep_record(CANDIDATES_RECORD, record))
+    print(keep_record(record_name, record))
     partial.unlink()
     return 0
 
@@ -1289,16 +1298,11 @@ def budget_main(argv: list[str]) -> int:
                      "of one gradient step")
     if args.objective_runs < 1:
         parser.error(f"--objective-runs={args.objective_runs} must be >= 1")
-    key = config_hash({"methods": args.methods, "seeds": args.seeds, "episodes": sorted(set(args.episodes)),
-                       "objective_runs": args.objective_runs, "code_version": code_version()})
-    partial = REPO_DIR / "data" / "bench" / f"budget-{key}.jsonl"  # git-ignored; resumed by the same command
-    before = machine_reference()
-    record = budget_study(tuple(args.methods), tuple(args.seeds), tuple(args.episodes),
-                          objective_runs=args.objective_runs, partial=partial)
-    record["reference"] = merge_references(before, machine_reference())
-    print(keep_record(BUDGET_RECORD, record))
-    partial.unlink()
-    return 0
+    settings = {"methods": args.methods, "seeds": args.seeds, "episodes": sorted(set(args.episodes)),
+                "objective_runs": args.objective_runs}
+    return keep_resumable_study("budget", settings, BUDGET_RECORD, lambda partial: budget_study(
+        tuple(args.methods), tuple(args.seeds), tuple(args.episodes), objective_runs=args.objective_runs,
+        partial=partial))
 
 
 def provenance_lines(record: dict[str, Any], when: str, rerun: str) -> list[str]:
