@@ -7,7 +7,7 @@ import pytest
 
 from aiotlib.config import compose, method_from, scenario_from
 from aiotlib.experiments.optimize import run_optimize
-from aiotlib.methods.rl import action_space, convergence_episode, optimize_rl, smooth
+from aiotlib.methods.rl import action_space, convergence_episode, discounted_return, optimize_rl, smooth
 from aiotlib.model.energy import periodic_requests, simulate_energy
 from aiotlib.model.geometry import EvaluationGrid
 from aiotlib.model.operation import evaluate_deployment
@@ -16,6 +16,14 @@ from aiotlib.rng import derive_rng
 
 def test_smooth_is_a_trailing_mean():
     np.testing.assert_allclose(smooth([1, 2, 3, 4], 2), [1, 1.5, 2.5, 3.5])
+
+
+def test_discounted_return_by_hand():
+    """Eqs. (11)-(12): (1 + 2 * 0.5) + 0.5 (1 + 0) + 0.25 (0.5 + 2 * 1) = 2 + 0.5 + 0.625, per row."""
+    energy = np.array([[1.0, 1.0, 0.5], [0.0, 0.0, 0.0]])
+    coverage = np.array([[0.5, 0.0, 1.0], [0.0, 0.0, 0.0]])
+    np.testing.assert_allclose(discounted_return(energy, coverage, mu=2.0, gamma=0.5), [3.125, 0.0])
+    assert discounted_return(energy[0], coverage[0], mu=2.0, gamma=0.5) == pytest.approx(3.125)
 
 
 def test_convergence_detector_on_hand_made_curves():
@@ -41,7 +49,7 @@ def tiny(name="rl", *extra):
     cfg = compose("optimize", [
         f"method={name}", "scenario.region_m=6", "scenario.n_devices=4", "scenario.fov_deg=60",
         "scenario.f_max=0.1", "scenario.t_ev_s=0.1", "scenario.horizon_s=1", "method.training_horizon_s=0.5",
-        "method.episodes=192", "method.batch_episodes=16", "method.mu=5", "method.training_resolution_m=0.5",
+        "method.episodes=384", "method.batch_episodes=16", "method.mu=5", "method.training_resolution_m=0.5",
         "method.init.candidate_spacing_m=1.5" if name == "lp_rl" else "method.init.lattice=square",
         *extra,
     ])

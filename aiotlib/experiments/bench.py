@@ -1096,6 +1096,7 @@ def training_objective(deployment, method, scenario, seed: int, runs: int = BUDG
     import dataclasses
 
     from aiotlib.config import evaluation_grid
+    from aiotlib.methods.rl import discounted_return
     from aiotlib.model.operation import simulate_counts
 
     if method.reward_step != "window":
@@ -1109,7 +1110,7 @@ def training_objective(deployment, method, scenario, seed: int, runs: int = BUDG
                                            with_requests=True)
         cov = evaluate_counts(dep.layout, counts, grid, fps=fps, requests=requests).window_effective_coverage
         term = 1.0 - counts.mean(axis=0) / dep.window_tti
-        returns.append(float(((term + method.mu * cov) * method.gamma ** np.arange(cov.size)).sum()))
+        returns.append(float(discounted_return(term, cov, method.mu, method.gamma)))
         coverage.append(float(cov.mean()))
         energy.append(float(term.mean()))
     return {"objective": statistics.fmean(returns), "objective_coverage": statistics.fmean(coverage),

@@ -180,6 +180,15 @@ class FootprintBank:
         return slots
 
 
+def discounted_return(energy_term: np.ndarray, coverage: np.ndarray, mu: float, gamma: float) -> np.ndarray:
+    """Discounted return of eqs. (11)-(12) along the last axis, the reward steps:
+    ``Σ_k γ^k [energy_term_k + μ coverage_k]``, where ``energy_term_k = 1 − mean_j δ_j`` over step k
+    (dimensionless) and ``coverage_k`` is EffCov(w) (window steps) or Cov(t) (TTI steps). Shapes
+    ``(..., K)`` in, ``(...)`` out."""
+    discount = gamma ** np.arange(coverage.shape[-1])
+    return ((energy_term + mu * coverage) * discount).sum(axis=-1)
+
+
 def run_episodes(
     bank: FootprintBank, moves: np.ndarray, orients: np.ndarray, levels: np.ndarray,
     scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator,
@@ -208,8 +217,7 @@ def run_episodes(
 
     cov = coverage(counts)  # (B, K) EffCov(w), or (B, T) Cov(t) of eq. (9)
     energy_term = 1.0 - counts.mean(axis=1) / step  # eq. (11), first term, per step: (B, K) or (B, T)
-    discount = method.gamma ** np.arange(counts.shape[2])
-    returns = ((energy_term + method.mu * cov) * discount).sum(axis=1)
+    returns = discounted_return(energy_term, cov, method.mu, method.gamma)
     if step == 1:  # report the episode's EffCov all the same: its aligned windows of delta_j(t)
         k = horizon // w
         cov = coverage(np.ascontiguousarray(counts[:, :, :k * w].reshape(b, n, k, w).sum(axis=3)))

@@ -13,7 +13,8 @@ move_step_m: 0.5             # position move step
 max_offset_steps: 2          # offsets in {-2..2} x {-2..2} steps from the start (25 moves)
 orientation_step_deg: null   # null: FoV / 2 (one orientation at 360 deg)
 duty_levels: 5               # duty cycle in f_max * {0, 1/4, 1/2, 3/4, 1}
-init_logit: 4.0              # logit bonus of the starting configuration (grid or LP): local exploration
+init_logit: 6.0              # logit bonus of the starting configuration (grid or LP): local exploration (4 until
+                             # 2026-12-24: README "RL and LP+RL", "Coverage and time against the episode budget")
 training_resolution_m: 0.5   # coarse grid used during training; the result is evaluated on the profile's
 training_horizon_s: 3.0      # simulated time per episode (from empty batteries)
 smoothing_window: 16         # eq. (16): moving average of the episode returns
