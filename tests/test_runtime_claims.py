@@ -224,6 +224,12 @@ def test_mu_error_bar_rule_follows_the_slope_of_the_standard_deviation():
     shrink = {c.claim[:40]: c.verdict for c in claims.mu_claims(table([0.03, 0.02, 0.01]), TABLE)}
     key = [k for k in grow if "error bars" in k][0]
     assert grow[key] == "reproduced" and shrink[key] == "not reproduced"
+    # deployments that do not move: the same coverage in every run and at every mu; rounding is no trend
+    flat = table([0.0, 0.0, 0.0])
+    flat.loc[flat.method == "rl", "mean_effective_coverage"] += np.array([0, 2e-16, 4e-16, 0] * 3)
+    still = {c.claim[:40]: c.verdict for c in claims.mu_claims(flat, TABLE)}
+    assert still[key] == "not reproduced"
+    assert all(v == "not reproduced" for k, v in still.items() if "sensitive" in k or "tends to decrease" in k)
 
 
 def test_trace_peak_rules():

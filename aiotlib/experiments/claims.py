@@ -46,6 +46,11 @@ def verdict(ok: bool) -> str:
     return "reproduced" if ok else "not reproduced"
 
 
+#: A slope or a difference of coverages (in [0, 1]) smaller than this is rounding, not a trend: where the
+#: learned deployments do not move, RL's std over μ is 0 in every cell and its fitted slope about 1e-18.
+NUMERICAL_ZERO = 1e-9
+
+
 # ----------------------------------------------------------------------------------------------
 # Helpers on the coverage-vs-density table
 # ----------------------------------------------------------------------------------------------
@@ -319,18 +324,18 @@ def mu_claims(results: pd.DataFrame, table: DictConfig) -> list[Claim]:
         out.append(Claim(
             "RL is more sensitive to mu than LP+RL", "Sec. V-C", "RL varies more",
             f"range over mu: RL {spread['rl']:.3f}, LP+RL {spread['lp_rl']:.3f}", "RL's range > LP+RL's",
-            verdict(spread["rl"] > spread["lp_rl"])))
+            verdict(spread["rl"] > spread["lp_rl"] + NUMERICAL_ZERO)))
         rl = summary[summary.method == "rl"].sort_values("mu")
         slope = float(np.polyfit(np.log(rl.mu), rl["mean"], 1)[0]) if len(rl) > 1 else float("nan")
         out.append(Claim(
             "As mu increases, RL's coverage tends to decrease", "Sec. V-C", "decreasing in mu",
-            f"slope of coverage vs log(mu): {slope:+.4f}", "slope < 0", verdict(slope < 0)))
+            f"slope of coverage vs log(mu): {slope:+.4f}", "slope < 0", verdict(slope < -NUMERICAL_ZERO)))
         spread_slope = float(np.polyfit(np.log(rl.mu), rl["std"], 1)[0]) if len(rl) > 1 else float("nan")
         out.append(Claim(
             "As mu increases, RL's error bars (standard deviation over runs) become larger", "Sec. V-C",
             "growing in mu", f"RL's std {rl['std'].iloc[0]:.4f} at mu {rl.mu.iloc[0]:g} to "
             f"{rl['std'].iloc[-1]:.4f} at mu {rl.mu.iloc[-1]:g} (largest {rl['std'].max():.4f}); slope of std "
-            f"vs log(mu): {spread_slope:+.5f}", "slope > 0", verdict(spread_slope > 0)))
+            f"vs log(mu): {spread_slope:+.5f}", "slope > 0", verdict(spread_slope > NUMERICAL_ZERO)))
     return out
 
 
