@@ -108,8 +108,14 @@ def test_commit_option_is_true_or_false(tmp_path, value, shown):
 def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     from aiotlib.experiments.bench import estimate_markdown, estimate_profile
 
+    from aiotlib.experiments import bench
+
+    references = []
+    monkeypatch.setattr(bench, "machine_reference", lambda calls=15: references.append(calls) or
+                        {"min_s": 0.05, "median_s": 0.055, "calls": calls, "points": 4_000_000, "processor": "P"})
     overrides = [*SMALL[1:], *paths(tmp_path)]
     est = estimate_profile("tiny", ["coverage_vs_density"], stride=2, progress=False, overrides=overrides)
+    assert references == [15, 15] and est["reference"]["calls"] == 30  # before the timed part and after
     (row,) = est["figures"]
     assert row["parts"] == 2 and row["sampled"] == ["fov60_fmax0.1_rho0.02"]  # parts 0, 2, ...: the first
     assert row["estimate_s"] == pytest.approx(2 * row["sampled_s"][0]) and row["skipped"] == []
@@ -128,6 +134,7 @@ def test_profile_estimate_scales_a_timed_fraction(tmp_path, monkeypatch):
     monkeypatch.setattr(exp, "compute_part", must_not_compute)
     again = estimate_profile("tiny", ["coverage_vs_density"], stride=2, progress=False, overrides=overrides)
     assert again["figures"][0]["skipped"] == ["fov60_fmax0.1_rho0.02"] and again["figures"][0]["sampled"] == []
+    assert again["reference"] is None and references == [15, 15]  # nothing timed: no machine reference either
     original = pd.read_csv(store.part_path("fov60_fmax0.1_rho0.02"))
     monkeypatch.undo()
     full = exp.load_or_compute(cfg, progress=False)  # computes only the other part
@@ -148,12 +155,13 @@ def test_profile_estimate_that_timed_nothing_records_nothing(monkeypatch, capsys
                  "skipped": [] if fresh else ["a"], "store": "data/x", "estimate_s": 6.0 if fresh else float("nan")}
                 for f in figures]
         return {"profile": profile, "stride": stride, "figures": rows, "code_version": "c",
-                "total_estimate_s": sum(r["estimate_s"] for r in rows)}
+                "total_estimate_s": sum(r["estimate_s"] for r in rows),
+                "reference": bench.merge_references(dict(reference), dict(reference)) if fresh else None}
 
     monkeypatch.setattr(bench, "estimate_profile", fake_estimate)
     monkeypatch.setattr(bench, "keep_record", lambda name, record: kept.append((name, record)) or "kept")
     reference = {"min_s": 0.05, "median_s": 0.055, "calls": 15, "points": 4_000_000, "processor": "P"}
-    monkeypatch.setattr(bench, "machine_reference", lambda calls=15: dict(reference))
+    monkeypatch.setattr(bench, "machine_reference", must_not_compute)  # estimate_profile times it
     assert bench.estimate_main(["--profile", "paper", "--figures", "min_density"]) == 2
     err = capsys.readouterr().err
     assert "no part of min_density was timed" in err and "--fresh" in err and kept == []
@@ -164,7 +172,7 @@ def test_profile_estimate_that_timed_nothing_records_nothing(monkeypatch, capsys
     assert not Path(override.split("=", 1)[1]).parent.exists()  # the temporary store is gone
     ((name, record),) = kept
     assert name == bench.ESTIMATE_RECORD and record["fresh"] is True and record["total_estimate_s"] == 6.0
-    assert record["reference"]["calls"] == 30  # taken before and after the estimate, merged
+    assert record["reference"]["calls"] == 30  # estimate_profile's, taken before and after the timed parts
     assert "temporary results store" in "\n".join(bench.estimate_markdown(record))
     assert "median 55 ms over 30 calls" in "\n".join(bench.estimate_markdown(record))
     assert "kept in the figure's results store" in "\n".join(bench.estimate_markdown({**record, "fresh": False}))

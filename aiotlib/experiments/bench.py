@@ -796,7 +796,9 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
     Each sampled part is computed into the figure's results store (as a sweep shard would write
     it), so the work counts towards the real sweep: ``make sweep`` / ``make figures`` later skip
     those parts. A sampled part that is already in the store is not recomputed and not timed
-    (``skipped``); the estimate scales the timed parts by ``parts / timed``.
+    (``skipped``); the estimate scales the timed parts by ``parts / timed``. The machine reference
+    is timed just before the first timed part and after the last (``reference``, merged); it is
+    ``None`` when no part was timed, so that an estimate of nothing costs no reference either.
     """
     from tqdm import tqdm
 
@@ -805,7 +807,7 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
     from aiotlib.experiments.store import compute_parts
 
     cfg = compose("figures", [f"profile={profile}", *(overrides or [])])
-    rows = []
+    rows, before = [], None
     for name in figures:
         module = FIGURES[name]
         module.validate(cfg)
@@ -817,6 +819,8 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
             if store.part_path(pid).exists():
                 skipped.append(pid)
                 continue
+            if before is None:
+                before = machine_reference()
             t0 = time.perf_counter()
             compute_parts(store, ids, lambda p: module.compute_part(cfg, *params[p]), progress=False,
                           only=[pid], assemble=False)
@@ -826,8 +830,9 @@ def estimate_profile(profile: str, figures: list[str], stride: int, progress: bo
                      "skipped": skipped,  # the results folder below the data folder (no path of this machine)
                      "store": f"{store.folder.parent.name}/{store.folder.name}",
                      "estimate_s": sum(times) * len(ids) / len(times) if times else float("nan")})
+    reference = None if before is None else merge_references(before, machine_reference())
     return {"profile": profile, "stride": stride, "figures": rows, "code_version": code_version(),
-            "total_estimate_s": sum(r["estimate_s"] for r in rows)}
+            "total_estimate_s": sum(r["estimate_s"] for r in rows), "reference": reference}
 
 
 def estimate_markdown(est: dict[str, Any]) -> list[str]:
@@ -1447,7 +1452,6 @@ def estimate_main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     if args.stride < 1:
         parser.error(f"--stride={args.stride} must be >= 1")
-    before = machine_reference()
     if args.fresh:
         with tempfile.TemporaryDirectory(prefix="aiot-estimate-") as tmp:
             est = estimate_profile(args.profile, args.figures, args.stride,
@@ -1463,7 +1467,6 @@ def estimate_main(argv: list[str]) -> int:
               f"it was. Rerun with --fresh (make bench-paper ESTIMATE_FLAGS=--fresh) to time them in a "
               f"temporary store.", file=sys.stderr)
         return 2
-    est["reference"] = merge_references(before, machine_reference())
     path = REPO_DIR / ESTIMATE_RECORD
     if args.merge and path.exists():  # keep the other figures of an earlier estimate of this profile
         old = json.loads(path.read_text())
