@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
@@ -156,9 +156,14 @@ def test_decay_bound_never_above_the_paper_bound(n, f, w, k, tail, sensor, regio
 @given(st.integers(1, 300), st.sampled_from([1e-3, 1e-2, 1e-1, 1.0]), st.sampled_from([10, 100, 1000]),
        st.sampled_from([60.0, 180.0, 360.0]), st.sampled_from([0.1, 0.25, 0.5]))
 def test_grid_aware_decay_bound_below_grid_aware_paper_bound(n, f, w, fov, h):
+    """Where the paper's bound is below 1 (at 1 both bounds saturate and the comparison says nothing;
+    ``n`` is scaled down with ``f`` so that most draws stay below)."""
+    n = max(1, round(n * min(1.0, 0.05 / f)))
     s = Sensor(fov, 3.0, 1.0)
+    paper = paper_upper_bound(np.full(n, f), w, s, 20.0, resolution_m=h)
+    assume(paper < 1.0)
     ours = decay_aware_upper_bound(n, f, w, 10 * w, s, 20.0, resolution_m=h)
-    assert ours <= paper_upper_bound(np.full(n, f), w, s, 20.0, resolution_m=h) * (1 + 1e-9)
+    assert ours <= paper * (1 + 1e-9)
 
 
 def test_activation_budget_and_hand_value():
@@ -306,6 +311,24 @@ def test_simulated_coverage_never_exceeds_the_bound(f_max, window):
     # overlap and boundary loss of six devices)
     if activation_budget(f_max, window, 3 * window + window // 2) >= 0.9:
         assert max(ratios)[0] >= 0.4, max(ratios)
+
+
+@given(n=st.integers(1, 12), sensor=sensors, region=st.sampled_from([2.0, 5.0, 8.0]), h=st.sampled_from([0.1, 0.25, 0.5]),
+       window=st.integers(1, 50), k=st.integers(1, 4), seed=st.integers(0, 2**32 - 1))
+def test_any_layout_and_counts_stay_below_the_realised_bound(n, sensor, region, h, window, k, seed):
+    """Whatever the positions (edges and corners included), orientations and window counts, a run's
+    mean effective coverage on the grid is at most its realised bound, per window and averaged, and
+    the averaged bound is at least the per-window one (the bound's steps 1-3 hold for every realisation)."""
+    g = np.random.default_rng(seed)
+    snap = g.random((n, 2)) < 0.2  # some devices exactly on the border
+    xy = np.where(snap, g.choice([0.0, region], size=(n, 2)), g.uniform(0.0, region, (n, 2)))
+    layout = Layout(xy[:, 0], xy[:, 1], g.uniform(-360.0, 360.0, n), sensor)
+    counts = g.integers(0, window + 1, size=(n, k)) * (g.random((n, 1)) < 0.8)  # a few devices never sense
+    cov = evaluate_counts(layout, counts, EvaluationGrid(region, h)).mean_effective_coverage
+    per_window = realised_upper_bound(counts, sensor, region, h, per_window=True)
+    averaged = realised_upper_bound(counts, sensor, region, h)
+    assert 0.0 <= cov <= per_window * (1 + 1e-12) + 1e-15
+    assert per_window <= averaged * (1 + 1e-12) + 1e-15
 
 
 def test_bound_is_nearly_attained_by_one_omni_device():

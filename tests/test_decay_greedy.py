@@ -150,8 +150,9 @@ def test_method_is_deterministic_energy_neutral_and_not_below_its_greedy():
     scenario, method = scenario_and_method()
     a = dg.optimize_decay_greedy(scenario, method, np.random.default_rng(0))
     b = dg.optimize_decay_greedy(scenario, method, np.random.default_rng(99))
-    np.testing.assert_array_equal(a.deployment.x_m, b.deployment.x_m)
-    np.testing.assert_array_equal(a.deployment.orientation_deg, b.deployment.orientation_deg)
+    for key in ("x_m", "y_m", "orientation_deg", "duty_cycle"):  # no randomness: any seed, the same deployment
+        np.testing.assert_array_equal(getattr(a.deployment, key), getattr(b.deployment, key))
+    assert a.deployment.schedule_policy == b.deployment.schedule_policy
     assert a.final_objective >= a.greedy_objective - 1e-12
     dep = a.deployment
     assert dep.n_devices == 12 and np.all(dep.duty_cycle <= scenario.f_max)
@@ -207,13 +208,19 @@ def test_beats_the_grid_on_a_small_scenario():
     assert ours > base
 
 
-def test_cli_writes_a_deferred_schedule_deployment(tmp_path):
+def test_cli_writes_a_deferred_schedule_deployment(tmp_path, cli_in_process):
+    """The written file is the optimised deployment, and ``evaluate`` on it gives the reported coverage."""
     out = tmp_path / "ours.json"
-    run_optimize(["method=decay_greedy", "scenario.n_devices=10", "scenario.region_m=8", f"output={out}",
-                  "profile.resolution_m=0.5"])
+    outcome, _ = run_optimize(["method=decay_greedy", "scenario.n_devices=10", "scenario.region_m=8", f"output={out}",
+                               "profile.resolution_m=0.5"])
     data = json.loads(out.read_text())
     assert data["schedule"]["policy"] == "deferred" and data["method"] == "decay_greedy"
-    assert 0 <= data["reported"]["mean_effective_coverage"] <= 1
+    assert len(data["devices"]) == 10 and all(0 < d["duty_cycle"] <= 0.1 for d in data["devices"])
+    rep = data["reported"]["mean_effective_coverage"]
+    assert rep == outcome.coverage.mean_effective_coverage and 0 < rep < 1
+    res = cli_in_process("evaluate", str(out))
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["mean_effective_coverage"] == rep
 
 
 def test_bad_config_names_the_parameter():

@@ -4,7 +4,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from aiotlib.errors import ConfigError
@@ -236,13 +236,14 @@ def test_harvest_times_are_bernoulli_harvests():
 
 
 @given(
-    n_dev=st.integers(1, 6), n_tti=st.integers(1, 700), window=st.integers(1, 80), t_on=st.integers(1, 3),
+    n_dev=st.integers(1, 6), n_tti=st.integers(1, 3000), window=st.integers(1, 400), t_on=st.integers(1, 3),
     lam=st.sampled_from([0.05, 0.1, 0.5, 1.0]), f_max=st.sampled_from([0.001, 0.01, 0.1, 0.3]),
     capacity=st.sampled_from([1.0, 3.0, 10.0]), seed=st.integers(0, 2**32 - 1),
 )
 def test_event_counts_equal_the_tti_loop(n_dev, n_tti, window, t_on, lam, f_max, capacity, seed):
     """static_window_counts == window_counts(simulate_energy(periodic_requests)) from the same
-    generator state, bit for bit (duty cycles from 0 to f_max, any horizon and window)."""
+    generator state, bit for bit (duty cycles from 0 to f_max, device 0 at f_max, any horizon and
+    window). Only cases where something is sensed count: two all-zero arrays would compare nothing."""
     from aiotlib.model.energy import static_window_counts
 
     if window > n_tti:
@@ -250,10 +251,12 @@ def test_event_counts_equal_the_tti_loop(n_dev, n_tti, window, t_on, lam, f_max,
     e = EnergyModel(lam, f_max, capacity)
     g = np.random.default_rng(seed)
     f = g.choice([0.0, f_max / 2, f_max], size=n_dev)
+    f[0] = f_max
     ph = g.random(n_dev)
-    fast = static_window_counts(f, ph, n_tti, window, e, np.random.default_rng(seed + 1), t_on_tti=t_on)
     req = periodic_requests(f, ph, n_tti, t_on)
     slow = window_counts(simulate_energy(req, e, rng=np.random.default_rng(seed + 1)).sensed, window)
+    assume(slow.any())
+    fast = static_window_counts(f, ph, n_tti, window, e, np.random.default_rng(seed + 1), t_on_tti=t_on)
     np.testing.assert_array_equal(fast, slow)
 
 

@@ -28,10 +28,21 @@ def test_tiny_results_cache_and_resume(paths):
     from aiotlib.model.coverage import paper_upper_bound
     from aiotlib.model.geometry import Sensor
 
+    keys = ["fov_deg", "f_max", "n_devices"]
+    bound_rows = {name: first[first.method == name].set_index(keys).mean_effective_coverage
+                  for name in ("upper_bound", "decay_bound")}
     sims = first[~first.method.isin(["upper_bound", "decay_bound"])]
-    for (fov, f_max, n), group in sims.groupby(["fov_deg", "f_max", "n_devices"]):
+    for (fov, f_max, n), group in sims.groupby(keys):
         ub = paper_upper_bound([f_max] * n, 1000, Sensor(fov, 3.0, 1.0), 20.0, resolution_m=cfg.profile.resolution_m)
         assert group.mean_effective_coverage.max() <= ub
+        # the table's upper_bound row is the paper's continuous bound (no allowance for the grid)
+        continuous = paper_upper_bound([f_max] * n, 1000, Sensor(fov, 3.0, 1.0), 20.0)
+        assert bound_rows["upper_bound"][(fov, f_max, n)] == pytest.approx(continuous, rel=1e-12)
+        # UB_decay (grid-aware, as plotted) bounds the expected coverage: each method's mean over its runs
+        # stays below it (the tiny profile's largest is about 0.8 of it); it is never above the paper's
+        # grid-aware bound
+        decay = bound_rows["decay_bound"][(fov, f_max, n)]
+        assert group.groupby("method").mean_effective_coverage.mean().max() <= decay <= ub * (1 + 1e-9)
     store = exp.results_store(cfg)
     # a killed sweep: the assembled table and one part are gone; only that part is recomputed
     store.results_path.unlink()

@@ -48,7 +48,7 @@ def valid_file(tmp_path_factory):
 
 
 def test_every_mutated_field_is_evaluated_or_refused_in_one_line(valid_file, tmp_path, cli_in_process):
-    cases = [(".".join(map(str, p)) + f"={v!r}", json.dumps(replaced(valid_file, p, v)))
+    cases = [(".".join(map(str, p)) + (" removed" if v is REMOVED else f"={v!r}"), json.dumps(replaced(valid_file, p, v)))
              for p in field_paths(valid_file) for v in (*ODD_VALUES, REMOVED)]
     counts = valid_file["activity_counts"]
     cases += [
@@ -62,18 +62,36 @@ def test_every_mutated_field_is_evaluated_or_refused_in_one_line(valid_file, tmp
     ]
     assert len(cases) > 300
     path = tmp_path / "case.json"
-    failures, refused = [], 0
+    failures, accepted = [], set()
     for label, text in cases:
         path.write_text(text)
         res = cli_in_process("evaluate", str(path))
         errors = [line for line in res.stderr.splitlines() if line.startswith("error: ")]
         if res.returncode == 0:
+            accepted.add(label)
             continue
-        refused += 1
         if res.returncode not in (1, 2) or len(errors) != 1 or "Traceback" in res.stderr:
             failures.append(f"{label}: status {res.returncode}, stderr {res.stderr[-300:]!r}")
     assert not failures, "\n".join(failures)
-    assert refused > len(cases) / 2  # most odd values are refused, not evaluated
+    # every other case is refused: a newly accepted odd value (or a newly refused good one) fails here
+    assert accepted == ACCEPTED, (f"newly accepted: {sorted(accepted - ACCEPTED)}; "
+                                  f"newly refused: {sorted(ACCEPTED - accepted)}")
+
+
+#: The mutations of the valid file that are still a valid deployment, each for a reason: a FoV, range,
+#: decay, position or orientation that is legal (a 1.5 deg FoV, eta = 0: no decay, eta = 1e300: sensing
+#: only at the device, a device on the border, any angle); a device that never senses; counts of 0; an
+#: optional block removed or emptied (the evaluation simulates without counts, the battery, horizon and
+#: schedule take their defaults, method, config and reported are provenance).
+ACCEPTED = {
+    "sensor.fov_deg=1.5", "sensor.r_max_m=1.5", "sensor.eta_per_m=0", "sensor.eta_per_m=1e+300",
+    "sensor.eta_per_m=1.5", "devices.0.x_m=0", "devices.0.x_m=1.5", "devices.0.y_m=0", "devices.0.y_m=1.5",
+    "devices.0.orientation_deg=-1", "devices.0.orientation_deg=0", "devices.0.orientation_deg=1.5",
+    "devices.0.orientation_deg=-1e-09", "devices.0.duty_cycle=0", "activity_counts removed",
+    "activity_counts.0.0=0", "energy removed", "energy.battery_capacity_e_act removed", "horizon_tti removed",
+    "schedule={}", "schedule removed", "schedule.t_on_tti removed", "schedule.policy removed", "method='abc'",
+    "method removed", "config={}", "config removed", "reported={}", "reported removed",
+}
 
 
 @pytest.mark.parametrize("args", [

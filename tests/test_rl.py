@@ -106,14 +106,6 @@ def test_hybrid_starts_from_lp_and_respects_f_max_and_energy():
     dep = res.deployment
     assert np.all(dep.duty_cycle <= scenario.f_max) and np.all(dep.duty_cycle >= 0)
     assert np.all((dep.x_m >= 0) & (dep.x_m <= 6) & (dep.y_m >= 0) & (dep.y_m <= 6))
-    # the learned schedule, operated: no sensing without a request or without energy
-    g = np.random.default_rng(0)
-    req = periodic_requests(dep.duty_cycle, g.random(dep.n_devices), 5000)
-    harv = g.random(req.shape) < scenario.harvest_probability
-    tr = simulate_energy(req, scenario.energy, harvests=harv)
-    q_act, q_h = scenario.energy.quanta
-    assert not np.any(tr.sensed & ~req)
-    assert np.all(tr.sensed.sum(axis=0) * q_act <= harv.sum(axis=0) * q_h)
     assert res.runtime_breakdown_s["init_s"] > 0
     # the start is the LP method's deployment from the same generator state, duty cycles included
     from aiotlib.methods import optimize_lp
@@ -130,13 +122,49 @@ def test_hybrid_starts_from_lp_and_respects_f_max_and_energy():
     assert set(dep.duty_cycle.tolist()) <= set(space.duty_levels.tolist())
 
 
-def test_cli_optimize_rl_reports_convergence(tmp_path):
+@pytest.mark.parametrize("name", ["rl", "lp_rl"])
+def test_learned_deployment_operates_only_with_requests_and_energy(name):
+    """The learned deployment as the figures operate it (:func:`simulate_trace`, the deployment's own
+    energy block, horizon and duty cycles): the phases and harvests are replayed from the same
+    generator state, and every sensed TTI is one the static pattern asked for, paid from harvested
+    energy (sensed E_act + what is left <= harvested: equal unless the battery was full at a harvest)."""
+    from aiotlib.model.energy import draw_harvests
+    from aiotlib.model.operation import draw_phases, simulate_trace
+
+    scenario, method = tiny(name)
+    dep = optimize_rl(scenario, method, derive_rng(0, name)).deployment
+    assert np.all(dep.duty_cycle <= scenario.f_max) and dep.duty_cycle.max() > 0
+    q_act, q_h = dep.energy.quanta
+    for seed in (0, 1):
+        trace = simulate_trace(dep, np.random.default_rng(seed))
+        replay = np.random.default_rng(seed)
+        phases = draw_phases(dep.n_devices, "random", replay)
+        harvests = draw_harvests(dep.energy, dep.horizon_tti, dep.n_devices, replay)
+        requests = periodic_requests(dep.duty_cycle, phases, dep.horizon_tti, dep.t_on_tti)
+        assert trace.sensed.any() and not np.any(trace.sensed & ~requests)
+        assert np.all(trace.min_battery_quanta >= 0)
+        left = np.rint(trace.final_battery_e_act * q_act).astype(np.int64)
+        assert np.all(trace.sensed.sum(axis=0) * q_act + left <= harvests.sum(axis=0) * q_h)
+
+
+def test_cli_optimize_rl_reports_convergence(tmp_path, cli_in_process):
     out = tmp_path / "rl.json"
-    run_optimize(["method=rl", "scenario.n_devices=9", "method.episodes=64", "profile.resolution_m=0.5",
-                  "method.training_horizon_s=1", f"output={out}"])
-    rep = json.loads(out.read_text())["reported"]
-    assert rep["method"]["episodes"] == 64 and "convergence_episode" in rep["method"]
+    outcome, _ = run_optimize(["method=rl", "scenario.n_devices=9", "method.episodes=64", "profile.resolution_m=0.5",
+                               "method.training_horizon_s=1", f"output={out}"])
+    data = json.loads(out.read_text())
+    rep = data["reported"]
+    assert rep["method"]["episodes"] == 64
+    conv = rep["method"]["convergence_episode"]
+    assert conv is None or (isinstance(conv, int) and 0 <= conv < 64)
+    assert (rep["method"]["convergence_time_s"] is None) == (conv is None)
     assert set(rep["runtime_breakdown_s"]) == {"init_s", "environment_s", "learning_s"}
+    assert sum(rep["runtime_breakdown_s"].values()) == pytest.approx(rep["runtime_s"], rel=1e-9)
+    assert len(data["devices"]) == 9 and all(0 <= d["duty_cycle"] <= 0.1 for d in data["devices"])
+    # the file is the trained deployment: evaluate gives the coverage the run reported
+    assert rep["mean_effective_coverage"] == outcome.coverage.mean_effective_coverage
+    res = cli_in_process("evaluate", str(out))
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["mean_effective_coverage"] == rep["mean_effective_coverage"]
 
 
 def test_rl_config_errors():
@@ -155,15 +183,17 @@ def test_rl_config_errors():
 def test_reward_curve_can_be_plotted(tmp_path):
     from aiotlib.plotting import plot_reward_curve
 
-    scenario, method = tiny()
-    res = optimize_rl(scenario, method, derive_rng(0, "rl"))
-    fig = plot_reward_curve(res.episode_returns, method.smoothing_window, res.convergence_episode, label="RL")
+    # a noisy ramp to a plateau, as a training run's returns look (the plot needs no training)
+    returns = np.r_[np.linspace(1.0, 2.0, 200), np.full(184, 2.0)] + np.random.default_rng(0).normal(0, 0.02, 384)
+    conv = convergence_episode(returns, 16, 32)
+    assert conv is not None and 150 < conv < 220
+    fig = plot_reward_curve(returns, 16, conv, label="RL")
     fig.savefig(tmp_path / "curve.png")
     assert (tmp_path / "curve.png").stat().st_size > 1000
     ax = fig.axes[0]
-    assert len(ax.lines) >= 2 and len(ax.lines[0].get_xdata()) == res.episode_returns.size
+    assert len(ax.lines) >= 2 and len(ax.lines[0].get_xdata()) == returns.size
     assert ax.get_ylabel() == r"Return $\sum_w \gamma^w r_w$"
-    tti = plot_reward_curve(res.episode_returns, method.smoothing_window, reward_step="tti")
+    tti = plot_reward_curve(returns, 16, reward_step="tti")
     assert tti.axes[0].get_ylabel() == r"Return $\sum_t \gamma^t r_t$"  # eq. (11) as written: over TTIs
 
 
