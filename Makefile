@@ -35,7 +35,9 @@ help: ## list the targets
 $(STAMP): environment.lock pyproject.toml
 	@echo ">> creating $(VENV) from environment.lock (pip, quietly: about 1-3 minutes the first time)"
 	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
+	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; } \
+	  || { echo "error: pip could not install environment.lock. If it found no torch==2.13.0+cpu (not on PyPI):" >&2; \
+	       echo "  export PIP_EXTRA_INDEX_URL=https://download.pytorch.org/whl/cpu, then make again (README 'CPU-only PyTorch')" >&2; exit 1; }
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; }
 	$(PY) -m ipykernel install --sys-prefix --name $(KERNEL) --display-name "Python (aiot-coverage)" >/dev/null
 	@if $(PY) -m pip list 2>/dev/null | grep -qi '^nvidia-'; then echo "error: CUDA (nvidia-*) wheels were installed; see README 'CPU-only PyTorch'" >&2; exit 1; fi

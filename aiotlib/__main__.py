@@ -241,6 +241,39 @@ def lp_notice(cfg) -> str | None:
             f"regions\")")
 
 
+def milp_notice(cfg) -> str | None:
+    """One line for stderr where the LP method solves eq. (13) exactly (``method.exact_milp=true``):
+    branch and bound runs up to its time limit, silently otherwise."""
+    method = cfg.method
+    if str(method.get("name")) == "lp" and method.get("exact_milp") is True:
+        return (f"note: method.exact_milp=true solves eq. (13) by branch and bound, for up to "
+                f"method.milp_time_limit_s={method.get('milp_time_limit_s')} s")
+    return None
+
+
+#: Config groups of ``conf/optimize.yaml``: ``optimize`` takes one name of each (Hydra would merge a list).
+CONFIG_GROUPS = ("method", "scenario", "profile")
+
+
+def check_list_overrides(argv: list[str]) -> None:
+    """Refuse, naming the key, the two list values a user may plausibly try: a list of config names
+    (``method=[grid,lp]``, which Hydra would merge into one config, then report a clash of settings)
+    and ``scenario.region_m=[20,20]`` (the deployment file's spelling of the side)."""
+    from aiotlib.config import conf_dir
+
+    for arg in argv:
+        key, sep, value = arg.partition("=")
+        key, value = key.lstrip("+~"), value.strip()
+        if not sep or not value.startswith("["):
+            continue
+        if key in CONFIG_GROUPS:
+            names = " | ".join(sorted(p.stem for p in (conf_dir() / key).glob("*.yaml")))
+            raise ConfigError(f"{key}={value} is a list: optimize takes one {key} ({names}); run it once per {key}")
+        if key == "scenario.region_m":
+            raise ConfigError(f"scenario.region_m={value} is a list: it is the side L (m) of the square region, "
+                              f"one number (a deployment file writes it as [L, L])")
+
+
 def _optimize(argv: list[str]) -> int:
     from aiotlib.config import compose
     from aiotlib.experiments.optimize import run_optimize
@@ -251,16 +284,20 @@ def _optimize(argv: list[str]) -> int:
     for arg in argv:
         if arg.startswith("-"):
             raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")
+    check_list_overrides(argv)
     try:  # composed once for the note and the warm-up; run_optimize composes its own and names any error
         cfg = compose("optimize", argv)
     except ConfigError:
         cfg = None
     if cfg is not None:
-        notice = lp_notice(cfg)
-        if notice:
-            print(notice, file=sys.stderr)
+        for notice in (lp_notice(cfg), milp_notice(cfg)):
+            if notice:
+                print(notice, file=sys.stderr)
         warm_up(cfg)
     outcome, path = run_optimize(argv)
+    if outcome.method_report.get("milp_optimal") is False:
+        print(f"note: the exact MILP stopped at its time limit with a relative gap of {outcome.method_report['milp_gap']:.3g} "
+              f"to its dual bound (reported.method.milp_gap); a larger method.milp_time_limit_s may close it", file=sys.stderr)
     print(json.dumps({
         "output": path,
         "mean_effective_coverage": outcome.coverage.mean_effective_coverage,

@@ -153,18 +153,27 @@ def test_evaluate_counts_exactly_and_simulates_without(tmp_path):
         (lambda d: d.update(devices=[]), "devices"),
     ],
 )
-def test_bad_files_name_the_field(tmp_path, mutate, field):
+def test_bad_files_name_the_field(tmp_path, mutate, field, cli_in_process):
     data = small_file()
     mutate(data)
     p = tmp_path / "bad.json"
     p.write_text(json.dumps(data))
     with pytest.raises(ConfigError, match=__import__("re").escape(field)):
         load_deployment(p)
-    res = cli("evaluate", str(p))
+    res = cli_in_process("evaluate", str(p))  # the real process prints the same: the test below
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and field in lines[0]
     assert "Traceback" not in res.stderr
+
+
+def test_the_real_evaluate_process_prints_what_the_in_process_run_prints(tmp_path, cli_in_process):
+    data = small_file()
+    data["devices"][0]["duty_cycle"] = "high"
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(data))
+    real, here = cli("evaluate", str(p)), cli_in_process("evaluate", str(p))
+    assert (real.returncode, real.stdout, real.stderr) == (here.returncode, here.stdout, here.stderr) and real.returncode == 2
 
 
 def test_nan_and_broken_json(tmp_path):
@@ -211,7 +220,7 @@ def test_nan_and_broken_json(tmp_path):
         ("~seed", "~seed removes seed, which the optimize config needs"),
         ("~scenario", "~scenario removes scenario, which the optimize config needs"),
         ("method=5", "Config group override must be a string or a list. Got int (a config group such as method="),
-        ("profile=[1,2]", "profile=[1,2]: a config group names one of its files"),  # was a TypeError from Hydra
+        ("profile=[1,2]", "profile=[1,2] is a list: optimize takes one profile (paper | quick | tiny)"),  # was a TypeError from Hydra
         ("method=null", "Got NoneType"),
         ("seed=${oc.env:AIOT_SURELY_UNSET}", "seed: KeyError raised while resolving interpolation"),
         # absurdly fine grids: a named error with a readable size, never an OverflowError or ZeroDivisionError
@@ -591,6 +600,46 @@ def test_ctrl_c_in_python_code_is_one_line_too(cli_in_process, monkeypatch):
     assert res.returncode == 130 and res.stderr == "interrupted\n" and res.stdout == ""
 
 
+@pytest.mark.parametrize("override, needle", [
+    ("method=[grid,lp]", "method=[grid,lp] is a list: optimize takes one method (decay_greedy | grid | lp | lp_rl | rl)"),
+    ("profile=[tiny,quick]", "optimize takes one profile (paper | quick | tiny)"),
+    ("scenario.region_m=[20,20]", "scenario.region_m=[20,20] is a list: it is the side L (m) of the square region"),
+])
+def test_a_list_where_optimize_takes_one_value_is_one_line(override, needle, cli_in_process, tmp_path):
+    res = cli_in_process("optimize", override, cwd=tmp_path)
+    assert res.returncode == 2 and res.stderr.startswith("error: ") and needle in res.stderr, res.stderr
+    assert res.stderr.count("\n") == 1 and list(tmp_path.iterdir()) == []
+    assert cli_in_process("optimize", "scenario.region_m=8", "scenario.n_devices=4", "profile=tiny",
+                          f"output={tmp_path / 'ok.json'}").returncode == 0  # one number is fine
+
+
+def test_compose_itself_names_a_list_given_to_a_config_group():
+    """The figure driver and the sweeps compose without the CLI's own check: Hydra's TypeError is named too."""
+    from aiotlib.config import compose
+
+    with pytest.raises(ConfigError, match=r"profile=\[1,2\]: a config group names one of its files"):
+        compose("optimize", ["profile=[1,2]"])
+
+
+def test_the_exact_milp_says_its_time_limit_and_when_it_stopped_there(cli_in_process, tmp_path):
+    out = tmp_path / "milp.json"
+    res = cli_in_process("optimize", "method=lp", "method.exact_milp=true", "method.milp_time_limit_s=1", "profile=tiny",
+                         "scenario.region_m=12", "scenario.n_devices=12", f"output={out}")
+    lines = res.stderr.splitlines()
+    assert lines[0] == "note: method.exact_milp=true solves eq. (13) by branch and bound, for up to method.milp_time_limit_s=1 s"
+    if res.returncode == 1:  # a much slower machine: no incumbent within 1 s (here one comes in 0.2 s, optimality in 2.4 s)
+        assert len(lines) == 2 and "Time limit reached" in lines[1] and not out.exists()
+        return
+    assert res.returncode == 0, res.stderr
+    reported = json.loads(out.read_text())["reported"]["method"]
+    if reported["milp_optimal"]:  # a much faster machine proved it within 1 s: then no second note
+        assert len(lines) == 1
+        return
+    assert reported["milp_gap"] > 0  # here: 1 s does not prove this instance
+    assert len(lines) == 2 and lines[1].startswith(f"note: the exact MILP stopped at its time limit with a relative gap of "
+                                                   f"{reported['milp_gap']:.3g} ")
+
+
 def test_an_unknown_command_or_a_bare_word_after_optimize_is_one_line(cli_in_process):
     res = cli_in_process("frobnicate")
     assert res.returncode == 2 and res.stderr == "error: unknown command 'frobnicate'; use evaluate or optimize\n"
@@ -601,13 +650,16 @@ def test_an_unknown_command_or_a_bare_word_after_optimize_is_one_line(cli_in_pro
     assert res.stderr.count("\n") == 1 and res.stdout == ""
 
 
-@pytest.mark.parametrize("method", ["lp", "rl", "lp_rl", "decay_greedy"])
-def test_two_processes_give_the_same_deployment_bit_for_bit(method, tmp_path):
+@pytest.mark.parametrize("method, extra", [("grid", ["method.orientation=random", "method.lattice=triangular"]),
+                                           ("lp", []), ("rl", ["method.episodes=32"]),
+                                           ("lp_rl", ["method.episodes=32"]), ("decay_greedy", [])])
+def test_two_processes_give_the_same_deployment_bit_for_bit(method, extra, tmp_path):
     """The same config and seed in two fresh processes, with different string-hash seeds (so no set or
     dict order can leak into a result), write the same deployment file, to the last bit of every
-    number; only the wall times and the output name differ."""
+    number; only the wall times and the output name differ (grid: its random orientations and the
+    random phases of the evaluation come from the seed too)."""
     args = ["optimize", f"method={method}", "profile=tiny", "scenario.n_devices=6", "scenario.fov_deg=90",
-            "seed=3", *(["method.episodes=32"] if method in ("rl", "lp_rl") else [])]
+            "seed=3", *extra]
     files = []
     for hash_seed in ("0", "1"):
         out = tmp_path / f"{method}-{hash_seed}.json"
