@@ -274,6 +274,17 @@ def check_list_overrides(argv: list[str]) -> None:
                               f"one number (a deployment file writes it as [L, L])")
 
 
+def repeated_override_notices(argv: list[str]) -> list[str]:
+    """One stderr line per key given more than once (Hydra takes the last without a word)."""
+    values: dict[str, list[str]] = {}
+    for arg in argv:
+        key, sep, value = arg.partition("=")
+        if sep:
+            values.setdefault(key.lstrip("+~"), []).append(value)
+    return [f"note: {key} is given {len(v)} times ({', '.join(v)}): the last, {v[-1]}, is used"
+            for key, v in values.items() if len(v) > 1]
+
+
 def _optimize(argv: list[str]) -> int:
     from aiotlib.config import compose
     from aiotlib.experiments.optimize import run_optimize
@@ -285,6 +296,8 @@ def _optimize(argv: list[str]) -> int:
         if arg.startswith("-"):
             raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")
     check_list_overrides(argv)
+    for notice in repeated_override_notices(argv):
+        print(notice, file=sys.stderr)
     try:  # composed once for the note and the warm-up; run_optimize composes its own and names any error
         cfg = compose("optimize", argv)
     except ConfigError:

@@ -613,6 +613,15 @@ def test_a_list_where_optimize_takes_one_value_is_one_line(override, needle, cli
                           f"output={tmp_path / 'ok.json'}").returncode == 0  # one number is fine
 
 
+def test_a_repeated_override_is_named_and_the_last_one_used(cli_in_process, tmp_path):
+    out = tmp_path / "d.json"
+    res = cli_in_process("optimize", "profile=tiny", "scenario.n_devices=4", "scenario.fov_deg=60", "scenario.fov_deg=90",
+                         f"output={out}")
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.splitlines() == ["note: scenario.fov_deg is given 2 times (60, 90): the last, 90, is used"]
+    assert json.loads(out.read_text())["sensor"]["fov_deg"] == 90
+
+
 def test_compose_itself_names_a_list_given_to_a_config_group():
     """The figure driver and the sweeps compose without the CLI's own check: Hydra's TypeError is named too."""
     from aiotlib.config import compose
