@@ -275,7 +275,8 @@ def check_list_overrides(argv: list[str]) -> None:
 
 
 def repeated_override_notices(argv: list[str]) -> list[str]:
-    """One stderr line per key given more than once (Hydra takes the last without a word)."""
+    """One stderr line per key given more than once (Hydra takes the last without a word), printed
+    once the run has succeeded."""
     values: dict[str, list[str]] = {}
     for arg in argv:
         key, sep, value = arg.partition("=")
@@ -296,8 +297,6 @@ def _optimize(argv: list[str]) -> int:
         if arg.startswith("-"):
             raise ConfigError(f"optimize takes Hydra overrides key=value, not {arg!r}")
     check_list_overrides(argv)
-    for notice in repeated_override_notices(argv):
-        print(notice, file=sys.stderr)
     try:  # composed once for the note and the warm-up; run_optimize composes its own and names any error
         cfg = compose("optimize", argv)
     except ConfigError:
@@ -308,6 +307,8 @@ def _optimize(argv: list[str]) -> int:
                 print(notice, file=sys.stderr)
         warm_up(cfg)
     outcome, path = run_optimize(argv)
+    for notice in repeated_override_notices(argv):  # after the run: bad input stays one line, the error
+        print(notice, file=sys.stderr)
     if outcome.method_report.get("milp_optimal") is False:
         print(f"note: the exact MILP stopped at its time limit with a relative gap of {outcome.method_report['milp_gap']:.3g} "
               f"to its dual bound (reported.method.milp_gap); a larger method.milp_time_limit_s may close it", file=sys.stderr)
