@@ -170,6 +170,45 @@ def warm_up(cfg) -> bool:
     return False
 
 
+#: Bytes per point of a sparse footprint (an int64 point index and a float64 ``log(1 - p)``).
+SPARSE_FOOTPRINT_BYTES_PER_POINT = 16
+
+
+def check_method_grids(scenario, method, prefix: str = "method.") -> None:
+    """Refuse, before any work, a grid of ``method`` that cannot fit in memory on ``scenario``'s region.
+
+    The run itself checks RL's and LP+RL's training grid only once its starting method has run (and
+    the CLI's warm-up ran the method on a small region before that), and decay_greedy's selection
+    grid not at all; a fine spacing of either then computed for minutes before it failed. Checked
+    here: each such grid's two float64 arrays of P points (as :func:`~aiotlib.config.evaluation_grid`
+    checks the evaluation grid) plus the sparse footprints of the N devices on it (N sector areas
+    over ``h^2`` points, ``SPARSE_FOOTPRINT_BYTES_PER_POINT`` each: a lower bound, as RL's bank holds
+    a footprint per move and orientation tried), and the LP method's relaxation (of LP+RL's start too)
+    with ``check_model_size``. ``prefix`` names the settings as the caller's config spells them."""
+    from aiotlib.config import evaluation_grid, method_from
+    from aiotlib.errors import check_memory, count_text
+
+    grids = {"rl": ("training_resolution_m",), "lp_rl": ("training_resolution_m",),
+             "decay_greedy": ("selection_resolution_m",)}.get(method.name, ())
+    for key in grids:
+        h = getattr(method, key)
+        if h is None:
+            continue
+        grid = evaluation_grid(scenario.region_m, h, f"{prefix}{key}", check_memory=True)
+        per_device = scenario.sensor.sector_area_m2 / h**2
+        check_memory(2 * 8 * grid.n_points + SPARSE_FOOTPRINT_BYTES_PER_POINT * per_device * scenario.devices,
+                     f"{prefix}{key}={h!r} gives {count_text(grid.n_points)} points, about "
+                     f"{count_text(round(per_device))} in each of the {scenario.devices} devices' sparse footprints,",
+                     f"use a coarser {prefix}{key}")
+    if method.name in ("lp", "lp_rl"):
+        lp = method if method.name == "lp" else method_from(method.init, scenario.region_m)
+        try:
+            lp_relaxation_size(scenario, lp, checked=True)
+        except ConfigError as exc:
+            inner = prefix if method.name == "lp" else f"{prefix}init."
+            raise ConfigError(str(exc).replace("method.", inner)) from None
+
+
 #: ``optimize`` says, before solving, that the LP method may be slow where its relaxation (eq. 13)
 #: is large, at least this many expected non-zeros in the coverage matrix (candidates M times the
 #: optimisation points in a sector; about 91,000 on the paper's 20 m region with FoV 60 deg) ...
@@ -287,7 +326,7 @@ def repeated_override_notices(argv: list[str]) -> list[str]:
 
 
 def _optimize(argv: list[str]) -> int:
-    from aiotlib.config import compose
+    from aiotlib.config import compose, method_from, scenario_from
     from aiotlib.experiments.optimize import run_optimize
 
     if any(arg in ("-h", "--help") for arg in argv):
@@ -302,6 +341,13 @@ def _optimize(argv: list[str]) -> int:
     except ConfigError:
         cfg = None
     if cfg is not None:
+        try:
+            scenario = scenario_from(cfg.scenario)
+            method = method_from(cfg.method, scenario.region_m)
+        except ConfigError:  # the run names it, in its own order
+            pass
+        else:
+            check_method_grids(scenario, method)
         for notice in (lp_notice(cfg), milp_notice(cfg)):
             if notice:
                 print(notice, file=sys.stderr)

@@ -281,7 +281,12 @@ def cli(*args, cwd):
         ("method=decay_greedy method.optimisation_resolution_m=0.001", "coverage matrix"),
         ("method=rl method.training_horizon_s=0.5", "shorter than one event window"),
         ("method=rl method.training_horizon_s=1.0005", "not a whole number of TTIs"),
-        ("method=rl method.training_resolution_m=0.0005", "method.training_resolution_m"),
+        ("method=rl method.training_resolution_m=0.0005", "method.training_resolution_m=0.0005 gives 1,600,000,000"),
+        ("method=lp_rl method.training_resolution_m=0.0005", "method.training_resolution_m=0.0005 gives 1,600,000,000"),
+        ("method=decay_greedy method.selection_resolution_m=0.0005",
+         "method.selection_resolution_m=0.0005 gives 1,600,000,000"),  # was minutes of work, then out of memory
+        ("method=lp_rl method.init.optimisation_resolution_m=0.005",
+         "the coverage matrix of 4800 candidates at method.init.optimisation_resolution_m=0.005"),
         ("method=rl method.max_offset_steps=100000", "max_offset_steps=100000 must be <= 50"),
         ("method=rl method.batch_episodes=64 method.episodes=4", "batch_episodes=64 exceeds"),
         ("method=rl method.orientation_step_deg=0", "method.orientation_step_deg=0.0 is outside the allowed range (0, 360]"),
@@ -296,6 +301,52 @@ def test_optimize_rejects_bad_settings_before_work(tmp_path, override, needle, c
     assert res.returncode == 2, res.stderr[-2000:]
     assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], lines
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]  # nothing written
+
+
+@pytest.mark.parametrize("override", ["method=rl method.training_resolution_m=0.0005",
+                                      "method=decay_greedy method.selection_resolution_m=0.0005",
+                                      "method=lp_rl method.init.optimisation_resolution_m=0.005"])
+def test_a_method_grid_that_cannot_fit_is_refused_before_the_warm_up(override, cli_in_process, monkeypatch, tmp_path):
+    """The CLI's warm-up runs the method on a small region, where such a grid fits: it took 44 s to
+    reach RL's own check (after its starting method), and decay_greedy's selection grid had none."""
+    from aiotlib.experiments import runtime_comparison
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the warm-up ran")
+
+    monkeypatch.setattr(runtime_comparison, "warm_up", no_work)
+    res = cli_in_process("optimize", "profile=tiny", "scenario.n_devices=5", *override.split(), cwd=tmp_path)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "needs" in res.stderr, res.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_method_grids_count_the_devices_sparse_footprints(monkeypatch):
+    """A grid whose points fit but whose N sparse footprints do not: 400 devices at FoV 360 on a 1 cm
+    grid, about 282,743 points each, 16 bytes a point: 1.7 GiB, above a 1 GiB budget (2 GiB machine)."""
+    from aiotlib import errors
+    from aiotlib.__main__ import check_method_grids
+    from aiotlib.config import compose, method_from, scenario_from
+
+    monkeypatch.setattr(errors, "physical_memory_bytes", lambda: 2 * 2**30)
+    cfg = compose("optimize", ["method=rl", "scenario.fov_deg=360", "scenario.n_devices=400", "method.training_resolution_m=0.01"])
+    scenario = scenario_from(cfg.scenario)
+    method = method_from(cfg.method, scenario.region_m)
+    with pytest.raises(ConfigError, match=r"method.training_resolution_m=0.01 gives 4,000,000 points, about 282,743 in "
+                                          r"each of the 400 devices' sparse footprints, and needs 1.7 GiB, more than the 1.0 GiB"):
+        check_method_grids(scenario, method)
+    check_method_grids(dataclasses.replace(scenario, n_devices=100), method)  # 0.4 GiB: fits
+    with pytest.raises(ConfigError, match=r"methods.rl.training_resolution_m=0.01 gives"):  # the driver's spelling
+        check_method_grids(scenario, method, prefix="methods.rl.")
+
+
+def test_the_driver_refuses_a_method_grid_that_cannot_fit_before_any_part():
+    from aiotlib.experiments.run_figures import checked_config
+
+    with pytest.raises(ConfigError, match=r"methods.rl.training_resolution_m=0.0005 gives 1,600,000,000"):
+        checked_config(["profile=quick", "figures=[mu_sensitivity]", "tables=[]", "methods.rl.training_resolution_m=0.0005"])
+    with pytest.raises(ConfigError, match=r"methods.decay_greedy.selection_resolution_m=0.0005 gives"):
+        checked_config(["profile=paper", "figures=[coverage_vs_density]", "tables=[]",
+                        "methods.decay_greedy.selection_resolution_m=0.0005"])
 
 
 @pytest.mark.parametrize("override", ["seed=-1", "output=nowhere/dep.json", "method=rl method.training_horizon_s=0.5",

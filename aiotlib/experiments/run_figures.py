@@ -184,7 +184,32 @@ def checked_config(overrides: list[str]):
         FIGURES[name].validate(cfg)
     for name in tables:
         TABLES[name].validate(cfg)
+    check_figure_method_grids(cfg, names)
     return cfg, names, tables
+
+
+def check_figure_method_grids(cfg, names: list[str]) -> None:
+    """:func:`aiotlib.__main__.check_method_grids` for every method (and reference) of the figures
+    ``names``, with the profile's overrides, at each figure's largest N (its densities, or the
+    scenario's N) and at each of its FoVs: a training or selection grid that cannot fit, or an LP
+    relaxation ``check_model_size`` refuses, is named before the first part is computed."""
+    import dataclasses
+
+    from aiotlib.__main__ import check_method_grids
+    from aiotlib.config import profile_method, scenario_from
+
+    scenario = scenario_from(cfg.scenario)
+    densities = [float(d) for d in cfg.profile.densities]
+    largest_n = max([scenario.devices, *(round(d * scenario.region_m**2) for d in densities)])
+    for name in names:
+        fig = cfg.figure_configs[name]
+        fovs = fig.get("fov_deg", (fig.get("scenario") or {}).get("fov_deg", scenario.fov_deg))
+        fovs = [float(f) for f in (fovs if isinstance(fovs, Sequence) else [fovs])]
+        for method_name in dict.fromkeys((*fig.get("methods", ()), *fig.get("references", ()))):
+            method = profile_method(cfg.methods, cfg.profile, method_name, scenario.region_m)
+            for fov in fovs:
+                worst = dataclasses.replace(scenario, fov_deg=fov, n_devices=largest_n, density=None)
+                check_method_grids(worst, method, prefix=f"methods.{method_name}.")
 
 
 def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
