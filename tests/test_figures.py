@@ -105,6 +105,27 @@ def test_driver_rejects_bad_config_before_work(paths, tmp_path):
     assert not (tmp_path / "data").exists()
 
 
+def test_the_driver_names_a_methods_override_that_the_profile_replaces(paths):
+    from aiotlib.experiments import run_figures
+
+    overrides = ["profile=tiny", *paths, "figures=[mu_sensitivity]", "tables=[]", "methods.rl.training_resolution_m=0.25",
+                 "methods.lp_rl.init.optimisation_resolution_m=0.5", "methods.rl.mu=2"]
+    cfg, _, _ = run_figures.checked_config(overrides)
+    notes = run_figures.shadowed_method_notes(cfg, overrides)
+    assert notes == [
+        "note: methods.rl.training_resolution_m=0.25 is replaced by profile tiny's method_overrides.rl.training_resolution_m=1.0; "
+        "to change it, override profile.method_overrides.rl.training_resolution_m=0.25",
+        "note: methods.lp_rl.init.optimisation_resolution_m=0.5 is replaced by profile tiny's "
+        "method_overrides.lp_rl.init.optimisation_resolution_m=1.0; to change it, override "
+        "profile.method_overrides.lp_rl.init.optimisation_resolution_m=0.5",
+    ]  # methods.rl.mu: no profile sets it, it takes effect
+    fixed, _, _ = run_figures.checked_config(["profile=tiny", "profile.method_overrides.rl.training_resolution_m=0.25"])
+    assert fixed.profile.method_overrides.rl.training_resolution_m == 0.25
+    assert run_figures.shadowed_method_notes(cfg, ["methods.rl.training_resolution_m=0.25"]) != []
+    quick, _, _ = run_figures.checked_config(["profile=quick", "methods.rl.training_resolution_m=0.25"])
+    assert run_figures.shadowed_method_notes(quick, ["methods.rl.training_resolution_m=0.25"]) == []  # quick has none
+
+
 def test_notebook_refuses_a_config_the_driver_did_not_compute(paths):
     from aiotlib.errors import ConfigError
 

@@ -212,12 +212,33 @@ def check_figure_method_grids(cfg, names: list[str]) -> None:
                 check_method_grids(worst, method, prefix=f"methods.{method_name}.")
 
 
+def shadowed_method_notes(cfg, overrides: list[str]) -> list[str]:
+    """One line per ``methods.<name>.<key>=...`` override that the profile's ``method_overrides``
+    replace (the profile is applied on top of ``methods``: tiny sets RL's episodes and grids), with
+    the override that does take effect."""
+    shadowed = cfg.profile.get("method_overrides") or {}
+    notes = []
+    for override in overrides:
+        key, eq, value = override.partition("=")
+        parts = key.lstrip("+~").split(".")
+        if not eq or len(parts) < 3 or parts[0] != "methods":
+            continue
+        node = shadowed.get(parts[1])
+        for part in parts[2:]:
+            node = node.get(part) if hasattr(node, "get") else None
+        if node is not None:
+            path = ".".join(parts[1:])
+            notes.append(f"note: {key}={value} is replaced by profile {cfg.profile.name}'s method_overrides.{path}={node}; "
+                         f"to change it, override profile.method_overrides.{path}={value}")
+    return notes
+
+
 def run(overrides: list[str], execute_notebooks: bool = True) -> list[str]:
     overrides = bracket_lists(overrides)
     cfg, names, tables = checked_config(overrides)
-    note = slow_lp_note(cfg, names)
-    if note:
-        print(note, file=sys.stderr, flush=True)
+    for note in (slow_lp_note(cfg, names), *shadowed_method_notes(cfg, overrides)):
+        if note:
+            print(note, file=sys.stderr, flush=True)
     profile = str(cfg.profile.name)
     passed = [o for o in overrides if not o.startswith(("profile=", "figures="))]
     done = []
