@@ -42,7 +42,8 @@ Prints one JSON line: output, mean_effective_coverage, runtime_s. runtime_s is t
 time; RL, LP+RL and decay_greedy first run once on 4 devices in a small region, untimed, so that it
 holds no one-off start-up (compiled kernels loading from numba's cache), as in the runtime figure
 and make bench. Where the LP method's relaxation (or LP+RL's) may take minutes, a note on stderr
-says so first, with smaller settings (README "Larger regions"); Ctrl-C ends the command within
+says so first, with smaller settings (README "Larger regions"), as it does where RL's training
+is far above the defaults' work; Ctrl-C ends the command within
 about 2 s (status 130), even inside the LP solver. Bad input exits with status 2, a solver that
 fails (HiGHS, or a solution that fails its check) with status 1; either writes no file.
 """
@@ -280,6 +281,41 @@ def lp_notice(cfg) -> str | None:
             f"regions\")")
 
 
+#: ``optimize`` says that RL's (or LP+RL's) training may take a while from this many point-window
+#: updates of the training grid's coverage on (episodes x N x sector points x windows per episode;
+#: the representative scenario at the defaults: about 5.4e6, under a second; at 0.01 m with
+#: N = 5, 6.8e8 took 38 s on this project's VM) ...
+RL_NOTICE_UPDATES = 2e8
+#: ... or this many energy requests (episodes x N x requests per episode; the defaults: 2.9e7)
+RL_NOTICE_REQUESTS = 1e9
+
+
+def rl_notice(cfg) -> str | None:
+    """One line for stderr where the RL method's (or LP+RL's) training is far above the defaults'
+    work: its coverage on the training grid (``RL_NOTICE_UPDATES``) or its energy simulation
+    (``RL_NOTICE_REQUESTS``); None otherwise, or where the input is bad (the run names it)."""
+    from aiotlib.config import method_from, scenario_from
+
+    try:
+        scenario = scenario_from(cfg.scenario)
+        if str(cfg.method.name) not in ("rl", "lp_rl"):
+            return None
+        method = method_from(cfg.method, scenario.region_m)
+    except ConfigError:
+        return None
+    windows = max(1, round(method.training_horizon_s / scenario.t_ev_s))
+    points = scenario.sensor.sector_area_m2 / method.training_resolution_m**2
+    updates = method.episodes * scenario.devices * points * windows
+    requests = method.episodes * scenario.devices * (method.training_horizon_s / scenario.tti_s) * scenario.f_max
+    if updates < RL_NOTICE_UPDATES and requests < RL_NOTICE_REQUESTS:
+        return None
+    return (f"note: the training may take minutes: {method.episodes} episodes of {scenario.devices} devices, about "
+            f"{updates:.2g} point-window updates on the training grid (method.training_resolution_m="
+            f"{method.training_resolution_m:g}) and {requests:.2g} energy requests (method.training_horizon_s="
+            f"{method.training_horizon_s:g}); the representative scenario at the defaults does about 5.4e+06 and 2.9e+07, "
+            f"in under a second")
+
+
 def milp_notice(cfg) -> str | None:
     """One line for stderr where the LP method solves eq. (13) exactly (``method.exact_milp=true``):
     branch and bound runs up to its time limit, silently otherwise."""
@@ -348,7 +384,7 @@ def _optimize(argv: list[str]) -> int:
             pass
         else:
             check_method_grids(scenario, method)
-        for notice in (lp_notice(cfg), milp_notice(cfg)):
+        for notice in (lp_notice(cfg), milp_notice(cfg), rl_notice(cfg)):
             if notice:
                 print(notice, file=sys.stderr)
         warm_up(cfg)

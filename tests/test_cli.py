@@ -613,6 +613,23 @@ def test_a_list_where_optimize_takes_one_value_is_one_line(override, needle, cli
                           f"output={tmp_path / 'ok.json'}").returncode == 0  # one number is fine
 
 
+def test_optimize_notes_a_training_far_above_the_defaults_work():
+    from aiotlib.__main__ import rl_notice
+    from aiotlib.config import compose
+
+    def note(*overrides):
+        return rl_notice(compose("optimize", list(overrides)))
+
+    assert note("method=rl") is None and note("method=lp_rl") is None and note("method=lp") is None
+    assert note("method=rl", "scenario.fov_deg=400") is None  # bad input: the run names it
+    fine = note("method=rl", "scenario.n_devices=5", "method.training_resolution_m=0.01")
+    # 960 episodes x 5 devices x (pi 3^2 / 6) / 0.01^2 sector points x 3 windows
+    assert fine.startswith("note: the training may take minutes: 960 episodes of 5 devices, about 6.8e+08 point-window "
+                           "updates on the training grid (method.training_resolution_m=0.01) and 1.4e+06 energy requests")
+    long = note("method=lp_rl", "method.training_horizon_s=300")  # 960 x 100 x 300,000 TTIs x 0.1
+    assert "and 2.9e+09 energy requests (method.training_horizon_s=300)" in long
+
+
 def test_a_repeated_override_is_named_and_the_last_one_used(cli_in_process, tmp_path):
     out = tmp_path / "d.json"
     res = cli_in_process("optimize", "profile=tiny", "scenario.n_devices=4", "scenario.fov_deg=60", "scenario.fov_deg=90",
