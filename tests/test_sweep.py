@@ -110,6 +110,8 @@ def test_bad_values_exit_2_before_any_job(tmp_path, args, names):
     (["figure.fov_deg=[60]"], "figure.fov_deg"),
     (["figure_configs.coverage_vs_density.fov_deg=[60,400]"], "scenario.fov_deg"),
     (["hydra.launcher.n_jobs=2"], "n_jobs"),
+    (["profile=quick", "figure=mu_sensitivity", "methods.rl.training_resolution_m=0.0005"],  # before any job computes
+     "methods.rl.training_resolution_m=0.0005 gives 1,600,000,000"),
 ])
 def test_check_sweep_names_the_parameter(overrides, names):
     with pytest.raises(ConfigError, match=names.replace("[", r"\[")):

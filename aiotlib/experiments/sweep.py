@@ -48,7 +48,7 @@ from aiotlib.__main__ import INTERRUPTED, exit_promptly_on_interrupt
 from aiotlib.config import compose, conf_dir, hydra_error_message, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import _committed, results_store
-from aiotlib.experiments.run_figures import FIGURES, check_parameter_kinds
+from aiotlib.experiments.run_figures import FIGURES, check_figure_method_grids, check_parameter_kinds
 from aiotlib.experiments.store import compute_parts
 
 CONFIG_NAME = "sweep"
@@ -79,6 +79,7 @@ def shard_parts(cfg: DictConfig) -> tuple[ModuleType, list[str]]:
     module = figure_module(str(cfg.figure.name))
     check_parameter_kinds(cfg, [module.FIGURE], [])
     module.validate(cfg)
+    check_figure_method_grids(cfg, [module.FIGURE])
     return module, [pid for i, pid in enumerate(module.part_params(cfg)) if i % n_shards == shard]
 
 
