@@ -248,3 +248,41 @@ def test_notebook_writes_the_figure(tiny, module, small):
     assert executed["metadata"]["kernelspec"]["name"] == "aiot-coverage"
     text = "".join("".join(c["source"]) for c in executed["cells"] if c["cell_type"] == "markdown")
     assert "Reading the figure" in text
+
+
+def test_the_notebooks_tables_and_findings_of_min_density(tiny):
+    """The library functions behind the notebook's tables and numbered lines, checked against the table."""
+    from aiotlib.plotting.min_density import density_table, findings, per_panel
+
+    cfg, df = tiny["md_cfg"], tiny["md"]
+    table = md.derived(df, cfg)
+    shown = density_table(table)
+    row = table[table.reached & ~table.at_sweep_min].iloc[0]
+    assert shown.loc[(row.t_ev_s, row.f_max, row.target), row.method] == f"{row.min_density:.3g}"
+    missed = table[~table.reached].iloc[0]
+    assert shown.loc[(missed.t_ev_s, missed.f_max, missed.target), missed.method] == "n.r."
+    panels = per_panel(table)
+    for (t_ev, f_max, method), g in table.groupby(["t_ev_s", "f_max", "method"]):
+        assert panels.loc[(t_ev, f_max), ("reached", method)] == g.reached.sum()
+    lines = findings(table, md.summarise(df), cfg)
+    methods = list(cfg.figure_configs.min_density.methods)
+    reached = table[table.method.isin(methods)].groupby("method").reached.sum()
+    assert lines[0] == (f"1. targets reached (of {2 * 2 * len(cfg.figure_configs.min_density.targets)} per method): "
+                        + ", ".join(f"{m} {reached[m]}" for m in methods))
+    assert [line[:2] for line in lines] == ["1.", "2.", "3.", "4.", "4.", "5.", "6.", "6."]  # 2 t_ev, 2 f_max
+
+
+def test_the_notebooks_findings_of_mu_sensitivity(tiny):
+    from aiotlib.plotting.mu_sensitivity import findings
+
+    df = tiny["mu"]
+    summary = mu.summarise(df)
+    lines = findings(df, summary)
+    for method in ("rl", "lp_rl"):
+        g = summary[summary.method == method]
+        assert any(line.startswith(f"{method}: mean coverage {g['mean'].min():.3f}-{g['mean'].max():.3f} over mu")
+                   for line in lines)
+    gap = summary.pivot_table(index="mu", columns="method", values="mean").eval("lp_rl - rl")
+    assert f"LP+RL above RL at {int((gap > 0).sum())}/2 mu values" in "\n".join(lines)
+    starts = mu.references(df).set_index("method")["mean"]
+    assert lines[-1].startswith(f"lp_rl vs its start lp ({starts['lp']:.3f}): ")

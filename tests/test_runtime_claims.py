@@ -303,3 +303,16 @@ def test_our_method_claim_names_each_scenario_it_loses():
     assert "smallest -0.100" in first.ours
     slow = runtime.assign(runtime_s=[3.0, 3.0, 2.0, 1.8])
     assert claims.ours_claims(table, slow, TABLE)[1].verdict == "not reproduced"
+
+
+def test_the_runtime_notebooks_findings_word_the_saving_as_the_paper_does():
+    import pandas as pd
+
+    from aiotlib.plotting.runtime_comparison import findings, saving_text
+
+    assert saving_text(0.89) == "89 % less" and saving_text(-1.06) == "106 % more" and saving_text(0.0) == "0 % less"
+    summary = pd.DataFrame({"method": ["grid", "rl", "lp_rl"], "median_s": [1e-4, 1.0, 2.5], "paper_s": [0.091, 21.508, 2.373],
+                            "convergence_episode": [float("nan"), 600.0, 400.0], "episodes": [float("nan"), 960.0, 960.0]})
+    assert findings(summary) == ["LP+RL total time vs RL: 150 % more here (paper: 89 % less)",
+                                 "eq. (16) convergence episode: RL 600, LP+RL 400 of 960 episodes"]
+    assert findings(summary[summary.method != "lp_rl"]) == []

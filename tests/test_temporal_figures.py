@@ -131,3 +131,30 @@ def test_bad_figure_configs_fail_early(module, override, match, tmp_path):
     cfg = module.figure_config("tiny", [f"paths.data_dir={tmp_path}", override])
     with pytest.raises(ConfigError, match=match):
         module.validate(cfg)
+
+
+def test_the_notebooks_findings_of_both_figures(built):
+    from aiotlib.plotting.instantaneous_trace import findings as trace_findings
+    from aiotlib.plotting.instantaneous_trace import static_period_tti
+    from aiotlib.plotting.layouts_time_maps import findings as map_findings
+
+    _, paths, _ = built
+    cfg = trace_exp.figure_config("tiny", paths)
+    period = static_period_tti(cfg)
+    assert period == round(1 / float(cfg.figure_configs[trace_exp.FIGURE].f_max))  # t_on = 1
+    df = trace_exp.load_or_compute(cfg, progress=False)
+    table = trace_exp.summarise(df).merge(trace_exp.periodicity(df, period), on="method")
+    lines = trace_findings(table, period)
+    top = table.sort_values("mean_cov", ascending=False).iloc[0]
+    assert lines[0].startswith("mean Cov(t), highest first: ") and f"{top.mean_cov:.4f}" in lines[0].split(" > ")[0]
+    assert lines[3].startswith(f"autocorrelation at {period} TTIs: ")
+    with pytest.raises(ConfigError, match="different burst lengths"):
+        static_period_tti(trace_exp.figure_config("tiny", [*paths, "methods.grid.t_on_tti=2"]))
+    cfg = maps_exp.figure_config("tiny", paths)
+    summary = maps_exp.summarise(maps_exp.load_or_compute(cfg, progress=False))
+    lines = map_findings(summary)
+    assert len(lines) == summary.f_max.nunique()
+    s = summary[summary.f_max == summary.f_max.min()].set_index("method")
+    gap = s.mean_effective_coverage["lp_rl"] - s.mean_effective_coverage["lp"]
+    assert f"LP+RL - LP = {gap:+.3f}" in lines[0]
+    assert "LP+RL - LP" not in map_findings(summary[summary.method != "lp_rl"])[0]

@@ -5,8 +5,10 @@ no creation date, so the same data give byte-identical files, and their metadata
 commit, config hash, profile and package versions.
 
 ``aiotlib/plotting/<figure>.py`` holds each figure's ``plot(df, cfg)`` (reached as
-``aiotlib.experiments.<figure>.plot``). The whole package is presentation code: it only draws
-tables that the experiments computed, and :func:`aiotlib.config.code_version` leaves it out, so
+``aiotlib.experiments.<figure>.plot``) and the lines and tables its notebook prints beside it
+(``findings``, and for min_density ``density_table`` and ``per_panel``), so that the notebooks stay
+a parameters cell, a load-or-compute call, a plot and text. The whole package is presentation
+code: it only draws and words tables that the experiments computed, and :func:`aiotlib.config.code_version` leaves it out, so
 restyling a figure never makes a committed result stale.
 """
 

@@ -53,3 +53,38 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                  ha="right", va="bottom", fontsize=5.5, color="0.35")
         fig.tight_layout(pad=0.3, rect=(0.02, 0.025, 1, 1), h_pad=0.3)
     return fig
+
+
+def static_period_tti(cfg: DictConfig) -> int:
+    """The static pattern's period ``t_on / f_max`` in TTIs, shared by the figure's methods (their
+    ``t_on_tti`` must agree), at which the notebook reads each trace's autocorrelation."""
+    from aiotlib.errors import ConfigError
+
+    fig_cfg = cfg.figure_configs[FIGURE]
+    t_on = {int(cfg.methods[m].t_on_tti) for m in fig_cfg.methods}
+    if len(t_on) != 1:
+        raise ConfigError(f"the methods of {FIGURE} use different burst lengths t_on_tti {sorted(t_on)}: no common period")
+    return round(t_on.pop() / float(fig_cfg.f_max))
+
+
+def findings(table: pd.DataFrame, period: int) -> list[str]:
+    """The numbers the notebook's text cites, from the per-method table (``summarise`` merged with
+    ``periodicity`` at ``period`` TTIs): the methods by mean and by peak Cov(t), the spread of the
+    means, the autocorrelation at the static period and the peak-to-mean ratios."""
+    from aiotlib.plotting import METHOD_STYLE
+
+    t = table.set_index("method")
+
+    def label(m: str) -> str:
+        return METHOD_STYLE.get(m, {"label": m})["label"]
+
+    ac = f"autocorr_lag{period}"
+    return [
+        "mean Cov(t), highest first: " + " > ".join(f"{label(m)} {t.mean_cov[m]:.4f}"
+                                                    for m in t.mean_cov.sort_values(ascending=False).index),
+        "peak Cov(t), highest first: " + " > ".join(f"{label(m)} {t.peak_cov[m]:.4f}"
+                                                    for m in t.peak_cov.sort_values(ascending=False).index),
+        f"spread of the means across methods: {t.mean_cov.max() / t.mean_cov.min() - 1:.1%} of the lowest",
+        f"autocorrelation at {period} TTIs: " + ", ".join(f"{label(m)} {t[ac][m]:.2f}" for m in t.index),
+        "peak-to-mean: " + ", ".join(f"{label(m)} {t.peak_to_mean[m]:.2f}" for m in t.index),
+    ]

@@ -92,3 +92,26 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                  f"N = {int(fig_cfg.n_devices)}, FoV = {fov:g}°.",
                  ha="left", va="bottom", fontsize=5.5, color="0.35")
     return fig
+
+
+def findings(summary: pd.DataFrame) -> list[str]:
+    """Per f_max, from :func:`aiotlib.experiments.layouts_time_maps.summarise`: the method with the
+    highest mean effective coverage, the one with the fewest persistent blind points (monitored with
+    probability below 0.05), LP+RL against LP and RL against the grid."""
+    from aiotlib.plotting import METHOD_STYLE
+
+    def label(m: str) -> str:
+        return METHOD_STYLE.get(m, {"label": m})["label"]
+
+    lines = []
+    for f_max, s in summary.groupby("f_max"):
+        s = s.set_index("method")
+        cov = s.mean_effective_coverage
+        best, fewest = cov.idxmax(), s["share_below_0.05"].idxmin()
+        line = (f"f_max = {f_max:g}: highest mean coverage {label(best)} ({cov[best]:.3f}); "
+                f"fewest blind points (< 0.05) {label(fewest)} ({s['share_below_0.05'][fewest]:.1%} of the area)")
+        gaps = [f"{name} = {cov[method] - cov[start]:+.3f}"
+                for method, start, name in (("lp_rl", "lp", "LP+RL - LP"), ("rl", "grid", "RL - grid"))
+                if method in cov.index and start in cov.index]
+        lines.append(f"{line}; {', '.join(gaps)}" if gaps else line)
+    return lines

@@ -102,3 +102,67 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         fig.text(0.995, 0.002, note, ha="right", va="bottom", fontsize=5.5, color="0.4")
         fig.tight_layout(rect=(0, 0.012, 1, 0.95 if ncol == len(labels) else 0.925))
     return fig
+
+
+# ----------------------------------------------------------------------------------------------
+# The notebook's tables and the numbers behind its "Reading the figure" text
+# ----------------------------------------------------------------------------------------------
+
+
+def density_table(table: pd.DataFrame) -> pd.DataFrame:
+    """The minimum density per (t_ev, f_max, target) and method, as text: ``n.r.`` where the target
+    is not reached within the sweep, ``≤ρ`` where it is reached already at the smallest density.
+    ``table`` is :func:`aiotlib.experiments.min_density.derived`'s."""
+    shown = table.assign(value=np.where(~table.reached, "n.r.",
+                                        np.where(table.at_sweep_min, "≤" + table.min_density.map("{:g}".format),
+                                                 table.min_density.map("{:.3g}".format))))
+    return (shown.pivot_table(index=["t_ev_s", "f_max", "target"], columns="method", values="value", aggfunc="first",
+                              sort=True).sort_index(level=[0, 1, 2], ascending=[False, True, True]))
+
+
+def per_panel(table: pd.DataFrame) -> pd.DataFrame:
+    """Per panel (t_ev, f_max) and method: how many targets the curve reaches, and the highest one."""
+    rows = [{"t_ev_s": t_ev, "f_max": f_max, "method": method, "reached": int(g.reached.sum()),
+             "highest": g.target[g.reached].max() if g.reached.any() else np.nan}
+            for (t_ev, f_max, method), g in table.groupby(["t_ev_s", "f_max", "method"])]
+    return (pd.DataFrame(rows).pivot_table(index=["t_ev_s", "f_max"], columns="method", values=["reached", "highest"])
+            .sort_index(ascending=[False, True]))
+
+
+def findings(table: pd.DataFrame, means: pd.DataFrame, cfg: DictConfig) -> list[str]:
+    """The numbered lines the notebook's text cites: targets reached per method (1), lowest densities
+    (2), the learning methods' density ratios to their starts (3), targets reachable per event window
+    (4), coverage at the hardest and at the smallest-density corners (5, 6). ``table`` is ``derived``'s,
+    ``means`` :func:`aiotlib.experiments.min_density.summarise`'s."""
+    fig_cfg = cfg.figure_configs[FIGURE]
+    methods = list(fig_cfg.methods)
+    sims = table[table.method.isin(methods)]
+    reached = sims.groupby("method").reached.sum()
+    lines = [f"1. targets reached (of {len(fig_cfg.targets) * len(fig_cfg.t_ev_s) * len(fig_cfg.f_max)} per method): "
+             + ", ".join(f"{m} {int(reached[m])}" for m in methods)]
+    # best or tied-best (within 2 %) where the density matters: some method reaches the target, not at the first density
+    cases = sims[sims.reached & ~sims.at_sweep_min]
+    lowest = cases.groupby(["t_ev_s", "f_max", "target"]).min_density.transform("min")
+    best = cases[cases.min_density <= 1.02 * lowest].method.value_counts().reindex(methods, fill_value=0)
+    n_cases = cases.groupby(["t_ev_s", "f_max", "target"]).ngroups
+    lines.append(f"2. lowest density or within 2 % of it, over {n_cases} (panel, target) cases: "
+                 + ", ".join(f"{m} {int(best[m])}" for m in methods))
+    gap = cases.set_index(["t_ev_s", "f_max", "target", "method"]).min_density.unstack()
+    if {"lp", "lp_rl", "grid", "rl"} <= set(gap.columns):
+        both = gap[["lp", "lp_rl"]].dropna()
+        lines.append(f"3. LP+RL / LP density ratio: median {(both.lp_rl / both.lp).median():.3f}; "
+                     f"RL / grid: median {(gap.rl / gap.grid).dropna().median():.3f}")
+    for t_ev in sorted(fig_cfg.t_ev_s, reverse=True):
+        n = {f: int(sims[(sims.t_ev_s == t_ev) & (sims.f_max == f)].groupby("method").reached.sum().max())
+             for f in sorted(fig_cfg.f_max)}
+        lines.append(f"4. t_ev = {t_ev:g} s: most targets reached by a method, per f_max: {n}")
+    t_min, f_min, rho_max, rho_min = min(fig_cfg.t_ev_s), min(fig_cfg.f_max), means.density.max(), means.density.min()
+    worst = means[(means.t_ev_s == t_min) & (means.f_max == f_min) & (means.density == rho_max)].set_index("method")["mean"]
+    lines.append(f"5. t_ev = {t_min:g} s, f_max = {f_min:g}, rho = {rho_max:g}: coverage "
+                 + ", ".join(f"{m} {worst[m]:.3f}" for m in [*methods, *(b for b in BOUND_METHODS if b in worst.index)]))
+    low = means[(means.t_ev_s == t_min) & (means.density == rho_min)]
+    for f_max, g in low.groupby("f_max"):
+        g = g.set_index("method")["mean"]
+        lines.append(f"6. t_ev = {t_min:g} s, rho = {rho_min:g}, f_max = {f_max:g}: coverage "
+                     + ", ".join(f"{m} {g[m]:.5f}" for m in methods if m in g.index))
+    return lines

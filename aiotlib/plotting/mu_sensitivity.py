@@ -73,3 +73,28 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
         legend_h = legend.get_window_extent().height / fig.bbox.height
         fig.tight_layout(rect=(0, footer + legend_h, 1, 1))
     return fig
+
+
+def findings(results: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
+    """The numbers the notebook's text cites: per learning method its coverage range over mu, the
+    trend per doubling of mu (least squares on log2 mu), its spread across trained policies and its
+    training coverage; LP+RL minus RL per mu; each method against the method it starts from.
+    ``summary`` is :func:`aiotlib.experiments.mu_sensitivity.summarise` of ``results``."""
+    refs = references(results).set_index("method")["mean"]
+    lines = []
+    for m, g in summary.groupby("method"):
+        g = g.sort_values("mu")
+        slope = np.polyfit(np.log2(g.mu), g["mean"], 1)[0] if len(g) > 1 else float("nan")
+        lines.append(f"{m}: mean coverage {g['mean'].min():.3f}-{g['mean'].max():.3f} over mu (trend {slope:+.4f} per "
+                     f"doubling), std {g['std'].min():.4f}-{g['std'].max():.4f} (largest at mu = {g.mu[g['std'].idxmax()]:g}); "
+                     f"training coverage {g.training_mean.min():.3f}-{g.training_mean.max():.3f}")
+    by_mu = summary.pivot_table(index="mu", columns="method", values="mean")
+    if {"rl", "lp_rl"} <= set(by_mu.columns):
+        gap = by_mu["lp_rl"] - by_mu["rl"]
+        lines.append(f"LP+RL - RL: {gap.min():+.3f} to {gap.max():+.3f}; LP+RL above RL at {int((gap > 0).sum())}/{len(gap)} "
+                     f"mu values")
+    for m, start in STARTS.items():
+        if m in by_mu.columns and start in refs.index:
+            d = by_mu[m] - refs[start]
+            lines.append(f"{m} vs its start {start} ({refs[start]:.3f}): {d.min():+.3f} to {d.max():+.3f}")
+    return lines

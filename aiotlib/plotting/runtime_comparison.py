@@ -69,3 +69,21 @@ def plot(df: pd.DataFrame, cfg: DictConfig):
                  ha="right", va="bottom", fontsize=5.5, color="0.4")
         fig.tight_layout(rect=(0, 0.03, 1, 1))
     return fig
+
+
+def saving_text(saving: float) -> str:
+    """A relative time saving as the paper words it: ``0.89`` -> "89 % less", ``-1.06`` -> "106 % more"."""
+    return f"{100 * abs(saving):.0f} % {'less' if saving >= 0 else 'more'}"
+
+
+def findings(summary: pd.DataFrame) -> list[str]:
+    """The paper's two runtime claims, measured (from ``summarise``): LP+RL's total time against RL's,
+    ours and the paper's, and the eq. (16) convergence episodes; empty without both learning methods."""
+    by = summary.set_index("method")
+    if not {"rl", "lp_rl"} <= set(by.index):
+        return []
+    ours = 1 - by.loc["lp_rl", "median_s"] / by.loc["rl", "median_s"]
+    paper = 1 - by.loc["lp_rl", "paper_s"] / by.loc["rl", "paper_s"]
+    return [f"LP+RL total time vs RL: {saving_text(ours)} here (paper: {saving_text(paper)})",
+            f"eq. (16) convergence episode: RL {by.loc['rl', 'convergence_episode']:.0f}, "
+            f"LP+RL {by.loc['lp_rl', 'convergence_episode']:.0f} of {by.loc['rl', 'episodes']:.0f} episodes"]
