@@ -188,6 +188,18 @@ def checked_config(overrides: list[str]):
     return cfg, names, tables
 
 
+def figure_fovs(fig, scenario) -> list[float]:
+    """The FoVs (degrees) of figure config ``fig``: its ``fov_deg`` axis or value, else its own
+    ``scenario.fov_deg``, else the base ``scenario``'s."""
+    fovs = fig.get("fov_deg", (fig.get("scenario") or {}).get("fov_deg", scenario.fov_deg))
+    return [float(f) for f in (fovs if isinstance(fovs, Sequence) else [fovs])]
+
+
+def figure_methods(fig) -> list[str]:
+    """The methods of figure config ``fig``: its ``methods`` then its ``references``, each once."""
+    return list(dict.fromkeys((*fig.get("methods", ()), *fig.get("references", ()))))
+
+
 def check_figure_method_grids(cfg, names: list[str]) -> None:
     """:func:`aiotlib.__main__.check_method_grids` for every method (and reference) of the figures
     ``names``, with the profile's overrides, at each figure's largest N (its densities, or the
@@ -203,11 +215,9 @@ def check_figure_method_grids(cfg, names: list[str]) -> None:
     largest_n = max([scenario.devices, *(round(d * scenario.region_m**2) for d in densities)])
     for name in names:
         fig = cfg.figure_configs[name]
-        fovs = fig.get("fov_deg", (fig.get("scenario") or {}).get("fov_deg", scenario.fov_deg))
-        fovs = [float(f) for f in (fovs if isinstance(fovs, Sequence) else [fovs])]
-        for method_name in dict.fromkeys((*fig.get("methods", ()), *fig.get("references", ()))):
+        for method_name in figure_methods(fig):
             method = profile_method(cfg.methods, cfg.profile, method_name, scenario.region_m)
-            for fov in fovs:
+            for fov in figure_fovs(fig, scenario):
                 worst = dataclasses.replace(scenario, fov_deg=fov, n_devices=largest_n, density=None)
                 check_method_grids(worst, method, prefix=f"methods.{method_name}.")
 
@@ -278,10 +288,8 @@ def slow_lp_note(cfg, names: list[str]) -> str | None:
     largest: dict[str, float] = {}
     for name in names:
         fig = cfg.figure_configs[name]
-        fovs = fig.get("fov_deg", (fig.get("scenario") or {}).get("fov_deg", scenario.fov_deg))
-        fovs = [float(f) for f in (fovs if isinstance(fovs, Sequence) else [fovs])]
-        for method in dict.fromkeys(m for m in (*fig.get("methods", ()), *fig.get("references", ()))
-                                    if m in ("lp", "lp_rl")):
+        fovs = figure_fovs(fig, scenario)
+        for method in (m for m in figure_methods(fig) if m in ("lp", "lp_rl")):
             lp = profile_method(cfg.methods, cfg.profile, method, scenario.region_m)
             if method == "lp_rl":
                 lp = method_from(lp.init, scenario.region_m)

@@ -71,12 +71,12 @@ def findings(table: pd.DataFrame, period: int) -> list[str]:
     """The numbers the notebook's text cites, from the per-method table (``summarise`` merged with
     ``periodicity`` at ``period`` TTIs): the methods by mean and by peak Cov(t), the spread of the
     means, the autocorrelation at the static period and the peak-to-mean ratios."""
-    from aiotlib.plotting import METHOD_STYLE
+    from aiotlib.plotting import method_style
 
     t = table.set_index("method")
 
     def label(m: str) -> str:
-        return METHOD_STYLE.get(m, {"label": m})["label"]
+        return method_style(m)["label"]
 
     ac = f"autocorr_lag{period}"
     return [

@@ -98,10 +98,10 @@ def findings(summary: pd.DataFrame) -> list[str]:
     """Per f_max, from :func:`aiotlib.experiments.layouts_time_maps.summarise`: the method with the
     highest mean effective coverage, the one with the fewest persistent blind points (monitored with
     probability below 0.05), LP+RL against LP and RL against the grid."""
-    from aiotlib.plotting import METHOD_STYLE
+    from aiotlib.plotting import method_style
 
     def label(m: str) -> str:
-        return METHOD_STYLE.get(m, {"label": m})["label"]
+        return method_style(m)["label"]
 
     lines = []
     for f_max, s in summary.groupby("f_max"):
