@@ -240,12 +240,12 @@ def lp_relaxation_size(scenario, lp, checked: bool = False) -> tuple[int, int, f
     the count ``check_model_size`` refuses by, at the config's orientation step. Raises ConfigError
     where the lattice or the grid does not divide the region, and with ``checked`` where
     ``check_model_size`` would refuse the model."""
-    from aiotlib.methods.lp import check_model_size, default_orientation_step_deg, relaxation_size
+    from aiotlib.methods.lp import candidate_set, check_model_size, relaxation_size
 
-    step = default_orientation_step_deg(scenario.fov_deg) if lp.orientation_step_deg is None else lp.orientation_step_deg
+    spacing, step = candidate_set(scenario, lp)
     if checked:
-        check_model_size(scenario, lp.candidate_spacing_m, step, lp.optimisation_resolution_m)
-    _, m, p, nonzeros = relaxation_size(scenario, lp.candidate_spacing_m, step, lp.optimisation_resolution_m)
+        check_model_size(scenario, spacing, step, lp.optimisation_resolution_m)
+    _, m, p, nonzeros = relaxation_size(scenario, spacing, step, lp.optimisation_resolution_m)
     return m, p, nonzeros
 
 

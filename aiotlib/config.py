@@ -214,8 +214,11 @@ class LPMethodConfig:
     """The LP method (paper Sec. IV-C); see ``conf/method/lp.yaml`` for the defaults and their reasons."""
 
     name: str = "lp"
-    candidate_spacing_m: float = MISSING
+    candidate_spacing_m: Optional[float] = None
     orientation_step_deg: Optional[float] = None
+    coarse_spacing_m: float = MISSING
+    fine_spacing_m: float = MISSING
+    min_candidates_per_m2: float = MISSING
     optimisation_resolution_m: float = MISSING
     cost_per_device: float = MISSING
     budget: Optional[float] = None
@@ -230,10 +233,14 @@ class LPMethodConfig:
     phase: str = MISSING
 
     def __post_init__(self) -> None:
-        _require(
-            is_finite_number(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
-            f"method.candidate_spacing_m={self.candidate_spacing_m} must be > 0",
-        )
+        if self.candidate_spacing_m is not None:
+            _require(
+                is_finite_number(self.candidate_spacing_m) and self.candidate_spacing_m > 0,
+                f"method.candidate_spacing_m={self.candidate_spacing_m} must be > 0 (or null: the candidate-set rule)",
+            )
+        for key in ("coarse_spacing_m", "fine_spacing_m", "min_candidates_per_m2"):
+            _require(is_finite_number(getattr(self, key)) and getattr(self, key) > 0,
+                     f"method.{key}={getattr(self, key)} must be > 0")
         if self.orientation_step_deg is not None:
             _require(
                 is_finite_number(self.orientation_step_deg) and 0 < self.orientation_step_deg <= 360,
@@ -265,7 +272,10 @@ class LPMethodConfig:
 
     def check_region(self, region_m: float) -> None:
         evaluation_grid(region_m, self.optimisation_resolution_m, "method.optimisation_resolution_m")
-        check_candidate_spacing(region_m, self.candidate_spacing_m)
+        if self.candidate_spacing_m is not None:
+            check_candidate_spacing(region_m, self.candidate_spacing_m)
+        else:  # the rule falls back to the fine lattice, which must fit the region (the coarse one need not)
+            check_candidate_spacing(region_m, self.fine_spacing_m, "method.fine_spacing_m")
 
 
 SCHEDULES = ("deferred", "energy_greedy", "static")

@@ -226,7 +226,7 @@ def test_nan_and_broken_json(tmp_path):
         # absurdly fine grids: a named error with a readable size, never an OverflowError or ZeroDivisionError
         ("profile.resolution_m=1e-300", "profile.resolution_m=1e-300 gives more than 1e300 evaluation points and "
                                         "needs more than 1e300 GiB"),
-        ("method=lp method.optimisation_resolution_m=1e-200", "the coverage matrix of 4800 candidates at "
+        ("method=lp method.optimisation_resolution_m=1e-200", "the coverage matrix of 600 candidates at "
                                                              "method.optimisation_resolution_m=1e-200"),
         ("method=rl method.training_resolution_m=1e-300", "method.training_resolution_m=1e-300 gives more than 1e300"),
         # numbers that are no numbers, limits, and fields the energy model names without their section
@@ -520,10 +520,10 @@ def test_a_slow_lp_is_announced_with_the_settings_that_shrink_it():
         return notice_of(compose("optimize", overrides))
 
 
-    assert lp_notice(["method=lp"]) is None  # the paper's 20 m region: about 91,000 non-zeros
+    assert lp_notice(["method=lp"]) is None  # the paper's 20 m region: about 11,000 non-zeros (the coarse set)
     assert lp_notice(["method=grid", "scenario.region_m=30", "scenario.n_devices=180"]) is None
     assert lp_notice(["method=lp", "scenario.region_m=30", "scenario.n_devices=180", "scenario.fov_deg=0"]) is None
-    note = lp_notice(["method=lp", "scenario.region_m=30", "scenario.n_devices=180"])
+    note = lp_notice(["method=lp", "scenario.region_m=30", "scenario.n_devices=180", "method.candidate_spacing_m=1"])
     # 30 x 30 positions x 12 orientations; 60 x 60 points; a 60 deg sector of 3 m: 4.71 m^2, 18.8 points;
     # 180 sectors of 4.71 m^2 on 900 m^2
     assert "M = 10,800 candidates, P = 3,600 points, about 204,000 non-zeros" in note and "L^2 = 0.94;" in note
@@ -567,7 +567,7 @@ def test_ctrl_c_ends_optimize_inside_the_lp_solver(tmp_path):
 
     out = tmp_path / "never.json"
     proc = subprocess.Popen([sys.executable, "-m", "aiotlib", "optimize", "method=lp", "scenario.region_m=40",
-                             "scenario.n_devices=320", f"output={out}"],
+                             "scenario.n_devices=320", "method.candidate_spacing_m=1", f"output={out}"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     import threading
 

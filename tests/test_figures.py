@@ -412,14 +412,17 @@ def test_the_driver_notes_large_lp_relaxations_before_it_computes(monkeypatch, c
     from aiotlib.experiments import runtime_comparison
     from aiotlib.experiments.run_figures import FIGURES, slow_lp_note
 
-    for profile in ("tiny", "quick", "paper"):  # the paper's 20 m region: about 91,000 non-zeros at most
+    for profile in ("tiny", "quick", "paper"):  # the paper's 20 m region: about 91,000 non-zeros at most (FoV 180)
         assert slow_lp_note(compose("figures", [f"profile={profile}"]), list(FIGURES)) is None
     note = slow_lp_note(compose("figures", ["scenario.region_m=40"]), ["coverage_vs_density", "runtime_comparison"])
-    # 40 x 40 positions x 12 orientations at FoV 60 deg, 18.8 optimisation points per sector: 362,000
-    assert "about 362,000 non-zeros in coverage_vs_density, runtime_comparison:" in note
+    # FoV 180 deg: 40 x 40 positions x 4 orientations, 56.5 optimisation points per sector: 362,000; the FoV 60 deg
+    # runtime figure has the coarse candidate set there (20 x 20 x 6 positions, 18.8 points: 45,000)
+    assert "about 362,000 non-zeros in coverage_vs_density:" in note
     assert slow_lp_note(compose("figures", ["profile=tiny", "scenario.region_m=40"]), list(FIGURES)) is None  # 1 m LP grid
-    # only figures with an LP: mu_sensitivity draws LP as a reference line
-    assert "mu_sensitivity" in slow_lp_note(compose("figures", ["scenario.region_m=40"]), ["mu_sensitivity"])
+    # only figures with an LP: mu_sensitivity draws LP as a reference line (the 1 m lattice at FoV 60 deg: 362,000 too)
+    fine = ["scenario.region_m=40", "methods.lp.candidate_spacing_m=1", "methods.lp_rl.init.candidate_spacing_m=1"]
+    assert "mu_sensitivity" in slow_lp_note(compose("figures", fine), ["mu_sensitivity"])
+    assert slow_lp_note(compose("figures", ["scenario.region_m=40"]), ["mu_sensitivity"]) is None
 
     class Stop(Exception):
         pass
@@ -429,7 +432,7 @@ def test_the_driver_notes_large_lp_relaxations_before_it_computes(monkeypatch, c
 
     monkeypatch.setattr(runtime_comparison, "load_or_compute", stop)
     with pytest.raises(Stop):
-        run(["figures=[runtime_comparison]", "tables=[]", "scenario.region_m=40"], execute_notebooks=False)
+        run(["figures=[runtime_comparison]", "tables=[]", *fine], execute_notebooks=False)
     assert capsys.readouterr().err.startswith("note: LP relaxations of up to about 362,000 non-zeros in runtime_comparison")
 
 

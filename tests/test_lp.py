@@ -384,3 +384,72 @@ def test_too_few_candidates_for_n_devices_is_refused_before_the_lp(tmp_path):
     enough = compose("optimize", [*overrides[:2], "scenario.n_devices=100", overrides[3]])
     cands, model = build_model(scenario_from(enough.scenario), method_from(enough.method, 20.0))
     assert cands.size == 100 and model.budget == 100
+
+
+def candidate_configs(*overrides):
+    cfg = compose("optimize", ["method=lp", *overrides])
+    scenario = scenario_from(cfg.scenario)
+    return scenario, method_from(cfg.method, scenario.region_m)
+
+
+@pytest.mark.parametrize("overrides, expected", [
+    # the paper's 20 m region: the coarse set (10 x 10 sites x 6) where it has >= 1 configuration per m^2
+    (["scenario.fov_deg=60"], (2.0, 60.0)),
+    (["scenario.fov_deg=180"], (1.0, 90.0)),  # 100 x 2 = 200 < 400: the fine set, FoV / 2
+    (["scenario.fov_deg=360"], (1.0, 360.0)),  # 100 x 1 < 400
+    (["scenario.fov_deg=90"], (2.0, 90.0)),  # 100 x 4 = 400: exactly one per m^2
+    (["scenario.fov_deg=60", "scenario.region_m=15", "scenario.n_devices=20"], (1.0, 30.0)),  # 2 m does not divide 15 m
+    (["scenario.fov_deg=60", "scenario.region_m=50", "scenario.n_devices=20"], (2.0, 60.0)),  # 625 x 6 >= 2,500
+    (["scenario.fov_deg=60", "method.min_candidates_per_m2=1.6"], (1.0, 30.0)),  # 600 < 640
+    (["scenario.fov_deg=60", "method.orientation_step_deg=30"], (2.0, 30.0)),  # a given step is kept
+    (["scenario.fov_deg=180", "method.orientation_step_deg=45"], (2.0, 45.0)),  # 100 x 8 >= 400
+    (["scenario.fov_deg=60", "method.candidate_spacing_m=1.0"], (1.0, 30.0)),  # the defaults until 2026-12-24
+    (["scenario.fov_deg=180", "method.candidate_spacing_m=2.0"], (2.0, 90.0)),  # a given lattice is used as given
+])
+def test_the_candidate_set_rule(overrides, expected):
+    from aiotlib.methods.lp import candidate_set, make_candidates
+
+    scenario, method = candidate_configs(*overrides)
+    spacing, step = candidate_set(scenario, method)
+    assert (spacing, step) == expected
+    m = make_candidates(scenario.region_m, spacing, scenario.fov_deg, step).size
+    if method.candidate_spacing_m is None:  # the rule's guarantee: M >= N at 1 device per m^2
+        assert m >= method.min_candidates_per_m2 * scenario.region_m**2
+
+
+def test_the_default_candidate_set_is_the_coarse_option_at_fov_60_and_the_fine_one_elsewhere():
+    """The rule builds exactly the model of the explicit settings it stands for, so the LP method's
+    results at the defaults are those of ``candidate_spacing_m=2 orientation_step_deg=60`` at FoV 60
+    and those of the former defaults (1 m, FoV / 2) at FoV 180 and 360."""
+    from aiotlib.methods.lp import build_model
+
+    for fov, explicit in ((60, ["method.candidate_spacing_m=2.0", "method.orientation_step_deg=60"]),
+                          (180, ["method.candidate_spacing_m=1.0"]), (360, ["method.candidate_spacing_m=1.0"])):
+        (c1, m1), (c2, m2) = (build_model(*candidate_configs(f"scenario.fov_deg={fov}", *extra))
+                              for extra in ([], explicit))
+        for name in ("x_m", "y_m", "orientation_deg", "position_id"):
+            np.testing.assert_array_equal(getattr(c1, name), getattr(c2, name))
+        assert (m1.a != m2.a).nnz == 0 and m1.budget == m2.budget
+
+
+@pytest.mark.parametrize("override, message", [
+    ("method.coarse_spacing_m=0", r"method.coarse_spacing_m=0\.0 must be > 0"),
+    ("method.min_candidates_per_m2=-1", r"method.min_candidates_per_m2=-1\.0 must be > 0"),
+    ("method.fine_spacing_m=0.3", "method.fine_spacing_m=0.3 does not divide the region"),
+    ("method.candidate_spacing_m=0", r"method.candidate_spacing_m=0\.0 must be > 0 \(or null: the candidate-set rule\)"),
+])
+def test_bad_candidate_set_settings_are_named(override, message):
+    from aiotlib.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=message):
+        candidate_configs(override)
+
+
+def test_the_rules_fine_set_names_its_setting_when_it_has_too_few_candidates():
+    from aiotlib.errors import ConfigError
+    from aiotlib.methods.lp import build_model
+
+    # FoV 360 at 1.25 devices per m^2: the fine set's 400 configurations for 500 devices
+    scenario, method = candidate_configs("scenario.fov_deg=360", "scenario.n_devices=500")
+    with pytest.raises(ConfigError, match=r"method.fine_spacing_m=1.0 gives 400 positions x 1 orientations = 400"):
+        build_model(scenario, method)

@@ -377,3 +377,19 @@ def test_torch_lazy_import_happens_before_the_timer():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parents[1])  # where `tests.test_rl` imports from
     assert out.stdout.strip() == "[True]"
+
+
+@pytest.mark.parametrize("name", ["rl", "lp_rl"])
+def test_a_training_grid_that_cannot_fit_fails_before_the_starting_method(name, monkeypatch):
+    """The library itself (not only the CLI) refuses the training grid before it runs the grid or LP start."""
+    from aiotlib.errors import ConfigError
+    from aiotlib.methods import rl
+
+    def no_start(*args, **kwargs):
+        raise AssertionError("the starting method ran")
+
+    monkeypatch.setattr(rl, "starting_deployment", no_start)
+    cfg = compose("optimize", [f"method={name}", "method.training_resolution_m=0.0005"])
+    scenario = scenario_from(cfg.scenario)
+    with pytest.raises(ConfigError, match=r"method.training_resolution_m=0.0005 gives 1,600,000,000"):
+        optimize_rl(scenario, method_from(cfg.method, scenario.region_m), np.random.default_rng(0))

@@ -286,7 +286,7 @@ def cli(*args, cwd):
         ("method=decay_greedy method.selection_resolution_m=0.0005",
          "method.selection_resolution_m=0.0005 gives 1,600,000,000"),  # was minutes of work, then out of memory
         ("method=lp_rl method.init.optimisation_resolution_m=0.005",
-         "the coverage matrix of 4800 candidates at method.init.optimisation_resolution_m=0.005"),
+         "the coverage matrix of 600 candidates at method.init.optimisation_resolution_m=0.005"),
         ("method=rl method.max_offset_steps=100000", "max_offset_steps=100000 must be <= 50"),
         ("method=rl method.batch_episodes=64 method.episodes=4", "batch_episodes=64 exceeds"),
         ("method=rl method.orientation_step_deg=0", "method.orientation_step_deg=0.0 is outside the allowed range (0, 360]"),

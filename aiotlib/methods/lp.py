@@ -72,6 +72,37 @@ def default_orientation_step_deg(fov_deg: float) -> float:
     return 360.0 if fov_deg >= 360.0 else fov_deg / 2.0
 
 
+def coarse_orientation_step_deg(fov_deg: float) -> float:
+    """FoV (sectors that tile the circle: 60 deg -> 6 orientations, 180 deg -> 2); FoV 360 -> one."""
+    return 360.0 if fov_deg >= 360.0 else float(fov_deg)
+
+
+def candidate_set(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[float, float]:
+    """``(spacing_m, orientation_step_deg)`` of the candidate configurations ``m`` (the paper leaves
+    D and Theta open, Sec. IV-C).
+
+    A set ``method.candidate_spacing_m`` is used as given (orientations every
+    ``method.orientation_step_deg``, or FoV / 2). With ``candidate_spacing_m`` null (the default), the
+    rule: the coarse set, a ``coarse_spacing_m`` lattice (2 m) with orientations every FoV (or the
+    given step), where that lattice divides the region and gives at least ``min_candidates_per_m2``
+    configurations per m^2 of region, so that the densest scenario of the paper (1 device per m^2)
+    still finds M >= N; else the fine set, a ``fine_spacing_m`` lattice (1 m) with orientations every
+    FoV / 2 (or the given step). The rule depends on the region and the FoV, never on N, so it
+    does not switch sets along a figure's density axis. On the paper's 20 m region: the coarse set
+    at FoV 60 (600 configurations), the fine set at FoV 180 and 360 (1,600 and 400).
+    """
+    fov, given = scenario.fov_deg, method.orientation_step_deg
+    if method.candidate_spacing_m is not None:
+        return float(method.candidate_spacing_m), default_orientation_step_deg(fov) if given is None else float(given)
+    step = coarse_orientation_step_deg(fov) if given is None else float(given)
+    sites = scenario.region_m / method.coarse_spacing_m
+    if method.coarse_spacing_m <= scenario.region_m and abs(sites - round(sites)) <= 1e-9 * max(1.0, sites):
+        m = round(sites) ** 2 * orientation_set(fov, step).size
+        if m >= method.min_candidates_per_m2 * scenario.region_m**2 * (1.0 - 1e-12):
+            return float(method.coarse_spacing_m), step
+    return float(method.fine_spacing_m), default_orientation_step_deg(fov) if given is None else float(given)
+
+
 def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg: float | None) -> Candidates:
     """Cell-centre lattice of spacing ``spacing_m`` (which must divide ``region_m``) times the orientation set."""
     n = check_candidate_spacing(region_m, spacing_m, "spacing_m")
@@ -455,19 +486,21 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
     if budget < method.cost_per_device:
         raise ConfigError(f"method.budget={method.budget} is below method.cost_per_device={method.cost_per_device}: "
                           f"no device fits")
-    step = default_orientation_step_deg(scenario.fov_deg) if method.orientation_step_deg is None else method.orientation_step_deg
-    check_model_size(scenario, method.candidate_spacing_m, step, method.optimisation_resolution_m)
-    cands = make_candidates(scenario.region_m, method.candidate_spacing_m, scenario.fov_deg, method.orientation_step_deg)
+    spacing, step = candidate_set(scenario, method)
+    spacing_key = ("method.candidate_spacing_m" if method.candidate_spacing_m is not None else
+                   "method.coarse_spacing_m" if spacing == method.coarse_spacing_m else "method.fine_spacing_m")
+    check_model_size(scenario, spacing, step, method.optimisation_resolution_m)
+    cands = make_candidates(scenario.region_m, spacing, scenario.fov_deg, step)
     wanted = min(scenario.devices, int(math.floor(budget / method.cost_per_device + 1e-9)))
     n_positions = int(cands.position_id.max()) + 1
     if method.one_per_position and n_positions < wanted:  # at most one configuration per position
         raise ConfigError(
-            f"method.one_per_position: method.candidate_spacing_m={method.candidate_spacing_m} gives {n_positions} "
+            f"method.one_per_position: {spacing_key}={spacing!r} gives {n_positions} "
             f"positions for N={scenario.devices} devices, so the LP method would place only {n_positions}; use a "
             f"finer lattice or one_per_position=false")
     if cands.size < wanted:  # each configuration is selected at most once (x_m binary)
         raise ConfigError(
-            f"method.candidate_spacing_m={method.candidate_spacing_m} gives {n_positions} positions x "
+            f"{spacing_key}={spacing!r} gives {n_positions} positions x "
             f"{cands.size // n_positions} orientations = {cands.size} candidate configurations for "
             f"N={scenario.devices} devices: the LP method selects each at most once, so it would place only "
             f"{cands.size}; use a finer lattice" + ("" if scenario.fov_deg >= 360 else

@@ -312,11 +312,11 @@ def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random
 
 def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator) -> RLResult:
     t0 = time.perf_counter()
+    grid = evaluation_grid(scenario.region_m, method.training_resolution_m, "method.training_resolution_m",
+                           check_memory=True)  # before the start: a grid that cannot fit fails at once
     start, init_runtime = starting_deployment(scenario, method, rng)
     space = action_space(scenario, method)
     n = start.n_devices
-    grid = evaluation_grid(scenario.region_m, method.training_resolution_m, "method.training_resolution_m",
-                           check_memory=True)
     device = torch.device("cuda" if method.device == "auto" and torch.cuda.is_available() else "cpu")
     gen = torch.Generator(device="cpu").manual_seed(int(rng.integers(2**62)))
 

@@ -1,7 +1,14 @@
 # The LP method (paper Sec. IV-C). The paper gives the model, not these numbers; each is ours:
 name: lp
-candidate_spacing_m: 1.0        # candidate positions: cell centres of a 1 m lattice (400 sites on 20 x 20 m)
-orientation_step_deg: null      # null: FoV / 2 (60 deg -> 12 orientations, 180 -> 4, 360 -> 1)
+candidate_spacing_m: null       # candidate positions: cell centres of a lattice of this spacing; null: the rule below
+orientation_step_deg: null      # null: FoV with the coarse lattice (60 deg -> 6), FoV / 2 with the fine one (180 -> 4, 360 -> 1)
+coarse_spacing_m: 2.0           # the rule (candidate_spacing_m null): this lattice (100 sites on 20 x 20 m) with orientations
+                                # every FoV where it divides the region and gives at least min_candidates_per_m2
+                                # configurations per m^2, else fine_spacing_m with orientations every FoV / 2. On the
+                                # paper's region: coarse at FoV 60 (M = 600), fine at 180 and 360 (1,600 and 400); the
+                                # coarse set is 4-16x faster at FoV 60 with mean coverage +0.006 (README "LP method")
+fine_spacing_m: 1.0             # the fine lattice (400 sites on 20 x 20 m); candidate_spacing_m=1.0 was the default until 2026-12-24
+min_candidates_per_m2: 1.0      # M >= this x region area: the paper's densest scenario (1 device per m^2) finds M >= N
 optimisation_resolution_m: 0.5  # coarse grid of the P points of a_{i,m} (1,600 points; 0.25 m makes the IPM 10-20x slower, README)
 cost_per_device: 1.0            # c_m, the same for every candidate configuration
 budget: null                    # C_budget; null: N * cost_per_device (N devices)
