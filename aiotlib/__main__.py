@@ -271,14 +271,16 @@ def lp_notice(cfg) -> str | None:
     cover = scenario.devices * area / scenario.region_m**2
     if nonzeros < LP_NOTICE_NONZEROS or not LP_NOTICE_COVER[0] <= cover <= LP_NOTICE_COVER[1]:
         return None
-    coarse = (f"{prefix}candidate_spacing_m={coarse_spacing_m(scenario.region_m):g} "
-              f"{prefix}orientation_step_deg={min(scenario.fov_deg, 360.0):g}")
+    from aiotlib.methods.lp import candidate_set
+
+    spacing, step = coarse_spacing_m(scenario.region_m), min(scenario.fov_deg, 360.0)
+    coarse = "" if candidate_set(scenario, lp) == (spacing, step) else (  # not where the rule already took it
+        f"{prefix}candidate_spacing_m={spacing:g} {prefix}orientation_step_deg={step:g} (a coarser candidate set), ")
     return (f"note: the LP relaxation may take minutes: it is large (M = {m:,} candidates, P = {p:,} points, about "
             f"{round(nonzeros, -3):,.0f} non-zeros) and its {scenario.devices} sectors about cover the region once "
             f"(N x sector area / L^2 = {cover:.2f}; HiGHS is slowest near 1: on this project's 2-core VM, at 50 m "
-            f"with FoV 60 deg, 13 s at 0.85, 12 min at 0.94, 11 min at 1.05, 38 s at 1.18). Smaller: {coarse} (a coarser "
-            f"candidate set), a coarser {prefix}optimisation_resolution_m, or method=decay_greedy (README \"Larger "
-            f"regions\")")
+            f"with FoV 60 deg, 13 s at 0.85, 12 min at 0.94, 11 min at 1.05, 38 s at 1.18). Smaller: {coarse}a coarser "
+            f"{prefix}optimisation_resolution_m, or method=decay_greedy (README \"Larger regions\")")
 
 
 #: ``optimize`` says that RL's (or LP+RL's) training may take a while from this many point-window

@@ -216,6 +216,16 @@ def test_targets_table_says_met_or_not_from_the_records():
         "not in this record", "not measured")
     both = _targets({"median_s": 0.5, "cached_median_s": 0.4}, rows, None)
     assert next(v for k, v in both.items() if k.startswith("coverage kernel"))[1] == "met"
+    # a slower row with overrides (the former defaults) is the reference of its method's row, not a target
+    fine = _row("lp, 1 m lattice (the former defaults)", 1.0, 1.845, 0.92)
+    target = "lp: at least 10× faster than the paper, at the coverage of our slower settings or better"
+    t = _targets(None, [_row("lp", 0.15, 1.845, 0.93), fine], None)
+    assert t[target] == ("0.15 s against 1.845 s: 12.3×; mean coverage 0.9300 against 0.9200 "
+                         "(1 m lattice (the former defaults), 1 s)", "met")
+    assert not any(k.startswith("lp, 1 m") for k in t)
+    assert _targets(None, [_row("lp", 0.15, 1.845, 0.91), fine], None)[target][1] == "**not met**"  # lower coverage
+    assert _targets(None, [_row("lp", 0.5, 1.845, 0.93), fine], None)[target][1] == "**not met**"  # 3.7x
+    assert _targets(None, [_row("lp", 0.15, 1.845), fine], None)[target][1] == "not measured"
 
 
 def test_committed_benchmarks_md_is_rendered_for_the_current_code():
@@ -246,12 +256,12 @@ def _cell(setting, fov, f_max, rho, seed, coverage=None, runtime_s=None, method=
 
 def test_candidate_summary_pairs_the_settings_per_scenario_against_hand_computed_numbers():
     cells = [
-        _cell("default", 60.0, 0.1, 0.25, 0, 0.80, 1.0), _cell("default", 60.0, 0.1, 0.25, 1, 0.90, 1.0),
+        _cell("fine", 60.0, 0.1, 0.25, 0, 0.80, 1.0), _cell("fine", 60.0, 0.1, 0.25, 1, 0.90, 1.0),
         _cell("coarse", 60.0, 0.1, 0.25, 0, 0.86, 0.2), _cell("coarse", 60.0, 0.1, 0.25, 1, 0.88, 0.2),  # +0.02
-        _cell("default", 180.0, 0.01, 0.1, 0, 0.50, 1.0), _cell("coarse", 180.0, 0.01, 0.1, 0, 0.49, 0.5),  # -0.01
-        _cell("default", 60.0, 0.001, 0.05, 0, 0.30, 2.0), _cell("coarse", 60.0, 0.001, 0.05, 0, 0.301, 2.0),
-        _cell("default", 360.0, 0.1, 1.0, 0, 0.99, 1.0), _cell("coarse", 360.0, 0.1, 1.0, 0),  # refused
-        _cell("default", 60.0, 0.1, 0.25, 0, 0.5, 1.0, method="lp_rl"), _cell("coarse", 60.0, 0.1, 0.25, 0, method="lp_rl"),
+        _cell("fine", 180.0, 0.01, 0.1, 0, 0.50, 1.0), _cell("coarse", 180.0, 0.01, 0.1, 0, 0.49, 0.5),  # -0.01
+        _cell("fine", 60.0, 0.001, 0.05, 0, 0.30, 2.0), _cell("coarse", 60.0, 0.001, 0.05, 0, 0.301, 2.0),
+        _cell("fine", 360.0, 0.1, 1.0, 0, 0.99, 1.0), _cell("coarse", 360.0, 0.1, 1.0, 0),  # refused
+        _cell("fine", 60.0, 0.1, 0.25, 0, 0.5, 1.0, method="lp_rl"), _cell("coarse", 60.0, 0.1, 0.25, 0, method="lp_rl"),
     ]
     s = bench.candidate_summary(cells)
     lp = s["lp"]
@@ -260,7 +270,7 @@ def test_candidate_summary_pairs_the_settings_per_scenario_against_hand_computed
     assert lp["min_change"] == pytest.approx(-0.01) and lp["max_change"] == pytest.approx(0.02)
     assert lp["median_time_ratio"] == pytest.approx(0.5)
     rep = lp["representative"]
-    assert rep["runs"] == 2 and rep["coverage"]["default"] == pytest.approx(0.85)
+    assert rep["runs"] == 2 and rep["coverage"]["fine"] == pytest.approx(0.85)
     assert rep["coverage"]["coarse"] == pytest.approx(0.87) and rep["runtime_s"]["coarse"] == pytest.approx(0.2)
     assert s["lp_rl"]["compared"] == 0 and s["lp_rl"]["representative"] is None and s["lp_rl"]["mean_change"] is None
     text = "\n".join(bench.candidates_markdown({"summary": s, "seeds": [0, 1], "scenarios": 4, "profile": "quick",
@@ -276,7 +286,7 @@ def test_candidate_study_refuses_too_few_candidates_and_resumes_from_its_partial
     partial = tmp_path / "cells.jsonl"
     first = bench.candidate_study(("lp",), (0,), 0.5, scenarios=scenarios, partial=partial, progress=False)
     assert [(c["setting"], c["refused"]) for c in first["cells"]] == [
-        ("default", False), ("coarse", False), ("default", False), ("coarse", True)]
+        ("fine", False), ("coarse", False), ("fine", False), ("coarse", True)]
     assert first["cells"][3]["candidates"] == 100 and first["cells"][3]["n_devices"] == 400
     assert all(0.0 < c["coverage"] <= 1.0 and c["runtime_s"] > 0 for c in first["cells"] if not c["refused"])
     assert first["summary"]["lp"]["compared"] == 1 and first["summary"]["lp"]["refused"] == 1
@@ -292,7 +302,7 @@ def test_candidate_study_refuses_too_few_candidates_and_resumes_from_its_partial
 
     monkeypatch.setattr(bench, "candidate_cell", counted)
     again = bench.candidate_study(("lp",), (0,), 0.5, scenarios=scenarios, partial=partial, progress=False)
-    assert calls == [("default", 360.0, 0.1, 1.0), ("coarse", 360.0, 0.1, 1.0)]
+    assert calls == [("fine", 360.0, 0.1, 1.0), ("coarse", 360.0, 0.1, 1.0)]
 
     def untimed(cells):
         return [{k: v for k, v in c.items() if k != "runtime_s"} for c in cells]

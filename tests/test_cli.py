@@ -537,6 +537,10 @@ def test_a_slow_lp_is_announced_with_the_settings_that_shrink_it():
     assert lp_notice(["method=lp", "scenario.region_m=50", "scenario.n_devices=500", "method.candidate_spacing_m=2",
                       "method.orientation_step_deg=60"]) is None
     assert 91_000 < LP_NOTICE_NONZEROS < 204_000 and LP_NOTICE_COVER[0] < 0.94 < LP_NOTICE_COVER[1]
+    # where the rule already took the coarse set (80 m, FoV 60 deg: 1,600 x 6 x 18.8 = 181,000), it is not offered
+    note = lp_notice(["method=lp", "scenario.region_m=80", "scenario.n_devices=1300"])
+    assert "M = 9,600 candidates" in note and "candidate_spacing_m" not in note
+    assert "Smaller: a coarser method.optimisation_resolution_m, or method=decay_greedy" in note
 
 
 def test_optimize_prints_the_large_lp_note_on_stderr(tmp_path, cli_in_process, monkeypatch):

@@ -246,10 +246,10 @@ def test_readme_claim_counts_are_the_committed_claims_pages(lead, page):
 SPEED_ROWS = {
     "grid": "grid",
     "LP": "lp",
-    "LP, coarser candidate set": "lp, 2 m lattice, 60° step",
+    "LP, the former candidate set": "lp, 1 m lattice, 30° step (the former defaults)",
     "RL": "rl",
     "LP+RL": "lp_rl",
-    "LP+RL from the coarser LP": "lp_rl, its LP on the 2 m lattice, 60° step",
+    "LP+RL from the former LP": "lp_rl, its LP on the 1 m lattice, 30° step (the former defaults)",
     "decay-aware greedy (ours)": "decay_greedy",
 }
 
@@ -268,7 +268,7 @@ def test_readme_speed_table_is_the_committed_benchmarks():
     records = {row["method"]: row for row in json.loads((REPO_DIR / "BENCHMARKS.json").read_text())["methods"]}
     text = readme_section("At a glance").split("**Speed**", 1)[1]
     rows = re.findall(r"^\| ([^|]+?) \| ([^|]+) \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$", text, re.M)
-    table = {re.sub(r" \(an option.*\)$", "", label): cells for label, *cells in rows
+    table = {re.sub(r" \((an option|the defaults until).*\)$", "", label): cells for label, *cells in rows
              if label not in ("method", "---")}
     assert set(table) == set(SPEED_ROWS), sorted(table)
     for label, (ours, paper, ratio, coverage) in table.items():

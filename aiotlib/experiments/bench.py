@@ -24,7 +24,7 @@ The default stride 9 takes each of the paper profile's 16 densities once (9 pane
 result goes to ``BENCHMARKS.estimate.json`` and into ``BENCHMARKS.md``.
 
 ``bench candidates`` (``make bench-candidates``) and ``bench budget`` (``make bench-budget``) are
-studies of coverage as much as of time: the LP's coarse candidate set against its defaults over the
+studies of coverage as much as of time: the LP's coarse candidate set against its fine one over the
 quick coverage grid, and RL's and LP+RL's coverage, training objective and time against their episode
 budget at N = 100. Both resume an interrupted run from their cells under ``data/bench/``.
 
@@ -236,18 +236,18 @@ def warm_up_torch() -> None:
     METHODS["rl"](scenario_from(warm.scenario), method_from(warm.method, 20.0), derive_rng(0, "warm-up"))
 
 
-#: The methods table's rows on the representative scenario: (label, method, overrides). The coarse LP
-#: is an option, not the default: a 2 m lattice with orientations every FoV (60 deg here) is faster at no
-#: loss of coverage where it has at least N candidates (README "LP method", "Cheaper candidate sets");
-#: the LP+RL row after it starts the hybrid from that LP (``method.init.*``).
+#: The methods table's rows on the representative scenario: (label, method, overrides). The LP's
+#: candidate set follows a rule (``candidate_spacing_m`` null, README "LP method"): at FoV 60 deg on the
+#: paper's region the coarse set, a 2 m lattice with orientations every 60 deg. The rows with overrides
+#: time the fine set there, the defaults until 2026-12-24 (1 m lattice, orientations every 30 deg), for
+#: the LP and for LP+RL's start (``method.init.*``): "our own slower settings" of the speed target.
 METHOD_ROWS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("grid", "grid", ()),
     ("lp", "lp", ()),
-    ("lp, 2 m lattice, 60° step", "lp", ("method.candidate_spacing_m=2.0", "method.orientation_step_deg=60")),
+    ("lp, 1 m lattice, 30° step (the former defaults)", "lp", ("method.candidate_spacing_m=1.0",)),
     ("rl", "rl", ()),
     ("lp_rl", "lp_rl", ()),
-    ("lp_rl, its LP on the 2 m lattice, 60° step", "lp_rl",
-     ("method.init.candidate_spacing_m=2.0", "method.init.orientation_step_deg=60")),
+    ("lp_rl, its LP on the 1 m lattice, 30° step (the former defaults)", "lp_rl", ("method.init.candidate_spacing_m=1.0",)),
     ("decay_greedy", "decay_greedy", ()),
 )
 #: Each row's coverage: one more optimisation per seed (not timed), evaluated once on this grid (m).
@@ -552,9 +552,10 @@ def _status(met: bool) -> str:
 def targets_markdown(data: dict[str, Any], sweep: dict[str, Any] | None) -> list[str]:
     """The section of ``BENCHMARKS.md`` that says where each target of the benchmark issue stands,
     computed from the records it renders: the kernel case ``TARGET_KERNEL_CASE`` and the methods table
-    of ``make bench`` (``data``), and the measured paper-profile sweep (``sweep``, or None). A method's
-    row with overrides (the coarse candidate set) meets the speed target only at a mean coverage at
-    least its defaults' row's ("at equal or better coverage than our own slower settings")."""
+    of ``make bench`` (``data``), and the measured paper-profile sweep (``sweep``, or None). "At equal or
+    better coverage than our own slower settings": a method's row meets the speed target only at a mean
+    coverage at least that of each slower row of the same method with overrides (the former LP candidate
+    set), and a faster row with overrides (an option) only at its defaults' row's coverage or better."""
     lines = ["", "## Where each target of the benchmark issue stands", "",
              "Computed from the records of this file (each section below says which code and machine it measured).",
              "", "| target | measured | status |", "|---|---|---|"]
@@ -574,6 +575,11 @@ def targets_markdown(data: dict[str, Any], sweep: dict[str, Any] | None) -> list
         status = _status(bool(met)) + (f" with {', '.join(met)} only" if met and len(met) < len(timed_) else "")
         lines.append(f"| {target} | {'; '.join(f'{name}: {t:.2f} s' for name, t in timed_)} | {status} |")
     rows = {r["method"]: r for r in data["methods"]}
+    variants: dict[str, list[dict[str, Any]]] = {}  # the rows with overrides of each method's row
+    for r in data["methods"]:
+        base = r["method"].split(",")[0]
+        if r["method"] != base and base in rows:
+            variants.setdefault(base, []).append(r)
     for r in data["methods"]:
         if r.get("paper_s") is None or r.get("speedup_vs_paper") is None:
             continue  # not a method of the paper
@@ -581,9 +587,23 @@ def targets_markdown(data: dict[str, Any], sweep: dict[str, Any] | None) -> list
         fast = r["speedup_vs_paper"] >= TARGET_SPEEDUP
         measured = f"{r['median_s']:.3g} s against {r['paper_s']:g} s: {r['speedup_vs_paper']:.1f}×"
         if r["method"] == base or base not in rows:
+            slower = [v for v in variants.get(base, []) if v["median_s"] > r["median_s"]]
             target = f"{base}: at least {TARGET_SPEEDUP:g}× faster than the paper"
-            lines.append(f"| {target} | {measured} | {_status(fast)} |")
+            if not slower:
+                lines.append(f"| {target} | {measured} | {_status(fast)} |")
+                continue
+            # "at equal or better coverage than our own slower settings": its slower variants' rows
+            target += ", at the coverage of our slower settings or better"
+            own, others = r.get("coverage_mean"), [v.get("coverage_mean") for v in slower]
+            if own is None or None in others:
+                lines.append(f"| {target} | {measured}; coverage not measured | not measured |")
+                continue
+            measured += "; mean coverage " + f"{own:.4f} against " + ", ".join(
+                f"{v['coverage_mean']:.4f} ({v['method'].split(', ', 1)[1]}, {v['median_s']:.3g} s)" for v in slower)
+            lines.append(f"| {target} | {measured} | {_status(fast and all(own >= c for c in others))} |")
             continue
+        if r["median_s"] > rows[base]["median_s"]:
+            continue  # a slower variant: the reference of its method's row above
         default, option = rows[base].get("coverage_mean"), r.get("coverage_mean")
         target = f"{r['method']} (an option): at least {TARGET_SPEEDUP:g}×, at the defaults' coverage or better"
         if default is None or option is None:
@@ -861,17 +881,24 @@ def estimate_markdown(est: dict[str, Any]) -> list[str]:
 
 
 # ----------------------------------------------------------------------------------------------
-# The candidate-set study (make bench-candidates): what the coarse LP candidates cost in coverage
+# The candidate-set study (make bench-candidates): the LP's coarse candidate set against its fine one
 # ----------------------------------------------------------------------------------------------
 
 #: Where ``bench candidates`` (``make bench-candidates``) keeps its study (read by :func:`write_markdown`).
 CANDIDATES_RECORD = "BENCHMARKS.candidates.json"
-#: The coarse candidate set of README "LP method" ("Cheaper candidate sets") as overrides of each
-#: method's LP: a 2 m lattice with one orientation per FoV (``{fov}``: the scenario's FoV in degrees).
+#: The two candidate sets of the LP's rule (README "LP method", "The candidate set") as overrides of
+#: each method's LP, so that the study does not depend on which one the rule picks: the coarse set, a
+#: 2 m lattice with one orientation per FoV (``{fov}``: the scenario's FoV in degrees), and the fine
+#: set, a 1 m lattice with orientations every FoV / 2 (the defaults until 2026-12-24).
 COARSE_CANDIDATES: dict[str, tuple[str, ...]] = {
     "lp": ("method.candidate_spacing_m=2.0", "method.orientation_step_deg={fov}"),
     "lp_rl": ("method.init.candidate_spacing_m=2.0", "method.init.orientation_step_deg={fov}"),
 }
+FINE_CANDIDATES: dict[str, tuple[str, ...]] = {
+    "lp": ("method.candidate_spacing_m=1.0",),
+    "lp_rl": ("method.init.candidate_spacing_m=1.0",),
+}
+CANDIDATE_SETTINGS = {"fine": FINE_CANDIDATES, "coarse": COARSE_CANDIDATES}
 #: Each method's random keys (those of the README's studies, which the study therefore reproduces).
 CANDIDATE_KEYS = {"lp": "lpset", "lp_rl": "lprlset"}
 CANDIDATE_SEEDS = (0, 1)
@@ -890,17 +917,17 @@ def candidate_scenarios(profile: str = "quick") -> list[tuple[float, float, floa
 
 def candidate_cell(method_name: str, setting: str, fov_deg: float, f_max: float, density: float, seed: int,
                    resolution_m: float = COVERAGE_RESOLUTION_M) -> dict[str, Any]:
-    """One cell of the study: ``method_name`` ("lp" or "lp_rl") with its default (``setting="default"``)
-    or its coarse candidate set (``"coarse"``, :data:`COARSE_CANDIDATES`) on one scenario, optimised with
+    """One cell of the study: ``method_name`` ("lp" or "lp_rl") with the fine (``setting="fine"``,
+    :data:`FINE_CANDIDATES`) or the coarse candidate set (``"coarse"``, :data:`COARSE_CANDIDATES`) on one scenario, optimised with
     ``seed`` and evaluated once at ``resolution_m`` from empty batteries (the operation's draws depend
     on the seed and density only, so both settings of a scenario see the same). A set with fewer
     candidates M than devices N, which the LP refuses, is not run (``refused``)."""
     from aiotlib.experiments.optimize import optimize_and_evaluate
     from aiotlib.methods.lp import candidate_set, make_candidates
 
-    if setting not in ("default", "coarse"):
-        raise ValueError(f"setting={setting!r} must be 'default' or 'coarse'")
-    extra = [o.format(fov=f"{fov_deg:g}") for o in COARSE_CANDIDATES[method_name]] if setting == "coarse" else []
+    if setting not in CANDIDATE_SETTINGS:
+        raise ValueError(f"setting={setting!r} must be 'fine' or 'coarse'")
+    extra = [o.format(fov=f"{fov_deg:g}") for o in CANDIDATE_SETTINGS[setting][method_name]]
     cfg = compose("optimize", [f"method={method_name}", f"scenario.density={density}", f"scenario.fov_deg={fov_deg}",
                                f"scenario.f_max={f_max}", *extra])
     scenario = scenario_from(cfg.scenario)
@@ -919,26 +946,26 @@ def candidate_cell(method_name: str, setting: str, fov_deg: float, f_max: float,
 def candidate_summary(cells: list[dict[str, Any]], margin: float = CANDIDATE_MARGIN,
                       representative: tuple[float, float, float] = REPRESENTATIVE_SCENARIO) -> dict[str, dict[str, Any]]:
     """Per method: the scenarios where both settings ran (each setting's mean over the seeds), those
-    refused, the coverage change (coarse minus default) per scenario as mean, min and max, how many
-    changes are below ``-margin`` and above ``margin``, the median of the time ratios coarse / default,
+    refused, the coverage change (coarse minus fine) per scenario as mean, min and max, how many
+    changes are below ``-margin`` and above ``margin``, the median of the time ratios coarse / fine,
     and both settings' coverage and time at ``representative`` (None where it was not run)."""
     out: dict[str, dict[str, Any]] = {}
     for name in sorted({c["method"] for c in cells}):
         by: dict[tuple, dict[str, list]] = {}
         for c in cells:
             if c["method"] == name:
-                by.setdefault((c["fov_deg"], c["f_max"], c["density"]), {"default": [], "coarse": []})[c["setting"]].append(c)
+                by.setdefault((c["fov_deg"], c["f_max"], c["density"]), {"fine": [], "coarse": []})[c["setting"]].append(c)
         refused = {k for k, d in by.items() if any(c["refused"] for s in d.values() for c in s)}
         changes, ratios, rep = [], [], None
         for key, d in sorted(by.items()):
-            if key in refused or not d["default"] or not d["coarse"]:
+            if key in refused or not d["fine"] or not d["coarse"]:
                 continue
             cov = {s: statistics.fmean(c["coverage"] for c in d[s]) for s in d}
             sec = {s: statistics.fmean(c["runtime_s"] for c in d[s]) for s in d}
-            changes.append(cov["coarse"] - cov["default"])
-            ratios.append(sec["coarse"] / sec["default"])
+            changes.append(cov["coarse"] - cov["fine"])
+            ratios.append(sec["coarse"] / sec["fine"])
             if key == tuple(float(v) for v in representative):
-                rep = {"coverage": cov, "runtime_s": sec, "runs": len(d["default"])}
+                rep = {"coverage": cov, "runtime_s": sec, "runs": len(d["fine"])}
         out[name] = {"compared": len(changes), "refused": len(refused),
                      "mean_change": statistics.fmean(changes) if changes else None,
                      "min_change": min(changes, default=None), "max_change": max(changes, default=None),
@@ -957,13 +984,14 @@ def candidate_study(methods: tuple[str, ...] = ("lp", "lp_rl"), seeds: tuple[int
     (:func:`resumable_cells`)."""
     scenarios = candidate_scenarios(profile) if scenarios is None else [tuple(map(float, s)) for s in scenarios]
     todo = [(name, setting, *s, int(seed)) for name in methods for s in scenarios for seed in seeds
-            for setting in ("default", "coarse")]
+            for setting in CANDIDATE_SETTINGS]
     cells = resumable_cells(todo, lambda key: candidate_cell(*key, resolution_m=resolution_m), partial,
                             ("method", "setting", "fov_deg", "f_max", "density", "seed"), "candidate study",
                             progress, warm_up=warm_up_torch if "lp_rl" in methods else None)
     return {"cells": cells, "summary": candidate_summary(cells), "methods": list(methods), "seeds": list(seeds),
             "scenarios": len(scenarios), "profile": profile, "resolution_m": resolution_m,
             "coarse": {k: list(COARSE_CANDIDATES[k]) for k in methods},
+            "fine": {k: list(FINE_CANDIDATES[k]) for k in methods},
             "code_version": code_version()}
 
 
@@ -1011,19 +1039,21 @@ def candidates_markdown(record: dict[str, Any]) -> list[str]:
         "",
         "## The coarse LP candidate set over the coverage grid (`make bench-candidates`)",
         "",
-        f"The LP method and LP+RL with their default LP candidates (1 m lattice, orientations every FoV/2) and "
-        f"with the coarse set (2 m lattice, one orientation per FoV; for LP+RL its LP start), on the "
+        f"The LP method and LP+RL with the fine LP candidate set (1 m lattice, orientations every FoV/2: the defaults "
+        f"until 2026-12-24, and the candidate-set rule's choice at FoV 180° and 360° on the paper's region) and "
+        f"with the coarse set (2 m lattice, one orientation per FoV: the rule's choice at FoV 60°; for LP+RL its LP "
+        f"start), on the "
         f"{record['scenarios']} scenarios of the `{record['profile']}` profile's coverage figure, each optimised "
         f"with seeds {seeds} and evaluated once at h = {record['resolution_m'] * 100:g} cm from empty batteries, "
         "both settings on the same operation draws, in one process. "
-        "A change is a scenario's coverage with the coarse set minus the default's (means over the seeds); "
+        "A change is a scenario's coverage with the coarse set minus the fine set's (means over the seeds); "
         "a scenario where the coarse set has fewer candidates than devices is not run (the LP refuses it).",
         "",
         *provenance_lines(record, "It was timed before and after the study.", "`make bench-candidates`"),
         "",
         "| method | scenarios compared | not run (M < N) | coverage change: mean (min … max) | "
-        "lower / higher by more than the margin | time coarse / default (median) | "
-        "N = 100, FoV 60°, f_max = 0.1: default → coarse |",
+        "lower / higher by more than the margin | time coarse / fine (median) | "
+        "N = 100, FoV 60°, f_max = 0.1: fine → coarse |",
         "|---|---|---|---|---|---|---|",
     ]
     for name, s in record["summary"].items():
@@ -1032,7 +1062,7 @@ def candidates_markdown(record: dict[str, Any]) -> list[str]:
             continue
         rep = s["representative"]
         rep_text = "—" if rep is None else (
-            f"{rep['coverage']['default']:.4f} in {rep['runtime_s']['default']:.2f} s → "
+            f"{rep['coverage']['fine']:.4f} in {rep['runtime_s']['fine']:.2f} s → "
             f"{rep['coverage']['coarse']:.4f} in {rep['runtime_s']['coarse']:.2f} s ({rep['runs']} runs each)")
         lines.append(f"| {name} | {s['compared']} | {s['refused']} | {s['mean_change']:+.4f} "
                      f"({s['min_change']:+.4f} … {s['max_change']:+.4f}) | {s['lower']} / {s['higher']} "
@@ -1042,7 +1072,7 @@ def candidates_markdown(record: dict[str, Any]) -> list[str]:
 
 def candidates_main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="python -m aiotlib.experiments.bench candidates",
-                                     description="The LP's coarse candidate set against its defaults over a profile's "
+                                     description="The LP's coarse candidate set against its fine one over a profile's "
                                                  f"coverage grid -> {CANDIDATES_RECORD} and BENCHMARKS.md (resumable).")
     parser.add_argument("--methods", nargs="+", default=["lp", "lp_rl"], choices=sorted(COARSE_CANDIDATES))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(CANDIDATE_SEEDS))
@@ -1355,7 +1385,7 @@ def main(argv: list[str] | None = None) -> int:
                "figures-time (make bench-figures: the quick profile's make figures from empty), "
                "scaling (make bench-scaling: the kernel's and the methods' scaling in N and P, Sec. IV-E), "
                "render (make bench-render: BENCHMARKS.md re-rendered from the records, timing nothing), "
-               "candidates (make bench-candidates: the LP's coarse candidate set against its defaults over the "
+               "candidates (make bench-candidates: the LP's coarse candidate set against its fine one over the "
                "coverage grid, resumable), "
                "budget (make bench-budget: RL's and LP+RL's coverage and time against their episode budget, "
                "resumable), "

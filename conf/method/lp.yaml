@@ -6,7 +6,7 @@ coarse_spacing_m: 2.0           # the rule (candidate_spacing_m null): this latt
                                 # every FoV where it divides the region and gives at least min_candidates_per_m2
                                 # configurations per m^2, else fine_spacing_m with orientations every FoV / 2. On the
                                 # paper's region: coarse at FoV 60 (M = 600), fine at 180 and 360 (1,600 and 400); the
-                                # coarse set is 4-16x faster at FoV 60 with mean coverage +0.006 (README "LP method")
+                                # coarse set is 3-14x faster at FoV 60 (median 5x), mean coverage +0.006 (README "LP method")
 fine_spacing_m: 1.0             # the fine lattice (400 sites on 20 x 20 m); candidate_spacing_m=1.0 was the default until 2026-12-24
 min_candidates_per_m2: 1.0      # M >= this x region area: the paper's densest scenario (1 device per m^2) finds M >= N
 optimisation_resolution_m: 0.5  # coarse grid of the P points of a_{i,m} (1,600 points; 0.25 m makes the IPM 10-20x slower, README)
