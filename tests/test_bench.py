@@ -139,15 +139,15 @@ def test_method_rows_carry_the_coverage_of_their_settings_and_the_markdown_shows
     """The methods table: each row timed with its overrides, the paper's time of its method beside it,
     and the coverage its settings reach over one optimisation and run per seed; a record from before
     the coverage was measured renders a dash."""
-    coarse = next(r for r in bench.METHOD_ROWS if r[2])
-    assert coarse[1] == "lp" and "method.candidate_spacing_m=2.0" in coarse[2]
+    coarse = next(r for r in bench.METHOD_ROWS if r[2])  # the former defaults' LP (1 m lattice, FoV / 2)
+    assert coarse[1] == "lp" and "method.candidate_spacing_m=1.0" in coarse[2]
     rows, paper = bench.method_cases(1, rows=(("grid", "grid", ()), coarse), coverage_seeds=(0, 1))
     assert [r["method"] for r in rows] == ["grid", coarse[0]]
     assert rows[1]["paper_s"] == paper["lp"] and rows[1]["overrides"] == list(coarse[2])
     for r in rows:
         assert 0.0 <= r["coverage_min"] <= r["coverage_mean"] <= r["coverage_max"] <= 1.0
         assert r["coverage_runs"] == 2 and r["coverage_resolution_m"] == bench.COVERAGE_RESOLUTION_M
-    assert rows[1]["coverage_min"] > rows[0]["coverage_max"] * 0.5  # the coarse LP covers (N = 100 at FoV 60)
+    assert rows[1]["coverage_min"] > rows[0]["coverage_max"] * 0.5  # that LP covers (N = 100 at FoV 60)
     data = json.loads((REPO_DIR / "BENCHMARKS.json").read_text())
     text = bench.write_markdown({**data, "methods": rows + [{k: v for k, v in rows[0].items()
                                                              if not k.startswith("coverage")}]})
