@@ -98,7 +98,7 @@ bench-figures: $(STAMP) ## time the quick profile's make figures from an empty r
 bench-scaling: $(STAMP) ## the kernel's and the methods' scaling in N and P beside Sec. IV-E (a few minutes; also in make bench) -> BENCHMARKS.scaling.json, figures/scaling.png
 	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench scaling
 
-bench-candidates: $(STAMP) ## the LP's and LP+RL's coarse candidate set against their defaults over the quick coverage grid (about 6 minutes, resumable) -> BENCHMARKS.candidates.json and BENCHMARKS.md
+bench-candidates: $(STAMP) ## the LP's and LP+RL's coarse candidate set against the fine one over the quick coverage grid (about 6 minutes, resumable) -> BENCHMARKS.candidates.json and BENCHMARKS.md
 	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench candidates
 
 bench-budget: $(STAMP) ## RL's and LP+RL's coverage, training objective and time against their episode budget, N = 100 (about 6 minutes, resumable) -> BENCHMARKS.budget.json and BENCHMARKS.md
