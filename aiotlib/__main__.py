@@ -271,9 +271,9 @@ def lp_notice(cfg) -> str | None:
     cover = scenario.devices * area / scenario.region_m**2
     if nonzeros < LP_NOTICE_NONZEROS or not LP_NOTICE_COVER[0] <= cover <= LP_NOTICE_COVER[1]:
         return None
-    from aiotlib.methods.lp import candidate_set
+    from aiotlib.methods.lp import candidate_set, coarse_orientation_step_deg
 
-    spacing, step = coarse_spacing_m(scenario.region_m), min(scenario.fov_deg, 360.0)
+    spacing, step = coarse_spacing_m(scenario.region_m), coarse_orientation_step_deg(scenario.fov_deg)
     coarse = "" if candidate_set(scenario, lp) == (spacing, step) else (  # not where the rule already took it
         f"{prefix}candidate_spacing_m={spacing:g} {prefix}orientation_step_deg={step:g} (a coarser candidate set), ")
     return (f"note: the LP relaxation may take minutes: it is large (M = {m:,} candidates, P = {p:,} points, about "
