@@ -923,7 +923,7 @@ def candidate_cell(method_name: str, setting: str, fov_deg: float, f_max: float,
     on the seed and density only, so both settings of a scenario see the same). A set with fewer
     candidates M than devices N, which the LP refuses, is not run (``refused``)."""
     from aiotlib.experiments.optimize import optimize_and_evaluate
-    from aiotlib.methods.lp import candidate_set, make_candidates
+    from aiotlib.methods.lp import candidate_set, relaxation_size
 
     if setting not in CANDIDATE_SETTINGS:
         raise ValueError(f"setting={setting!r} must be 'fine' or 'coarse'")
@@ -933,8 +933,7 @@ def candidate_cell(method_name: str, setting: str, fov_deg: float, f_max: float,
     scenario = scenario_from(cfg.scenario)
     method = method_from(cfg.method, scenario.region_m)
     lp = method_from(method.init, scenario.region_m) if hasattr(method, "init") else method  # LP+RL's LP start
-    spacing, step = candidate_set(scenario, lp)
-    m = make_candidates(scenario.region_m, spacing, scenario.fov_deg, step).size
+    _, m, _, _ = relaxation_size(scenario, *candidate_set(scenario, lp), lp.optimisation_resolution_m)  # M, not built
     cell = {"method": method_name, "setting": setting, "fov_deg": float(fov_deg), "f_max": float(f_max),
             "density": float(density), "seed": int(seed), "n_devices": scenario.devices, "candidates": m}
     if m < scenario.devices:
