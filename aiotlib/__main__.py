@@ -422,13 +422,30 @@ def main(argv: list[str] | None = None) -> int:
     except SolverError as exc:  # HiGHS failed or returned a solution that failed its check: no file is written
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as exc:
+        if not caused_by_interrupt(exc):  # a SystemError of its own
+            raise
         print("interrupted", file=sys.stderr)
         return INTERRUPTED
 
 
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports a process ended by it).
 INTERRUPTED = 130
+
+
+def caused_by_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` comes of a Ctrl-C: a numba-compiled function (the coverage kernels, our
+    method's swap rounds) in which the KeyboardInterrupt is raised returns to Python as
+    ``SystemError("CPUDispatcher(...) returned a result with an exception set")`` whose cause is
+    the KeyboardInterrupt. Follows ``__cause__`` and ``__context__``."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return True
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return False
 
 
 def exit_promptly_on_interrupt(grace_s: float = 2.0) -> None:

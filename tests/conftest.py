@@ -102,3 +102,21 @@ def cli_in_process(monkeypatch):
         return CliResult(code, out.getvalue(), err.getvalue() + shown)
 
     return run
+
+
+@pytest.fixture
+def compiled_code_interrupted():
+    """A function returning what a numba-compiled function returns to Python when Ctrl-C lands in it
+    (seen from our method's ``swap_rounds`` and the kernel's ``sparse_log_miss``): a SystemError
+    caused by the KeyboardInterrupt."""
+
+    def make() -> SystemError:
+        try:
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as cause:
+                raise SystemError("CPUDispatcher(<function swap_rounds>) returned a result with an exception set") from cause
+        except SystemError as exc:
+            return exc
+
+    return make

@@ -604,6 +604,40 @@ def test_ctrl_c_in_python_code_is_one_line_too(cli_in_process, monkeypatch):
     assert res.returncode == 130 and res.stderr == "interrupted\n" and res.stdout == ""
 
 
+def test_ctrl_c_inside_compiled_code_is_one_line_and_status_130(cli_in_process, compiled_code_interrupted,
+                                                                  monkeypatch):
+    import aiotlib.experiments.optimize as optimize
+    from aiotlib.__main__ import caused_by_interrupt
+
+    def interrupted(argv):
+        raise compiled_code_interrupted()
+
+    monkeypatch.setattr(optimize, "run_optimize", interrupted)
+    res = cli_in_process("optimize", "method=grid")
+    assert res.returncode == 130 and res.stderr == "interrupted\n" and res.stdout == ""
+    assert caused_by_interrupt(compiled_code_interrupted())
+    assert not caused_by_interrupt(SystemError("a bug of its own"))
+    try:  # a KeyboardInterrupt in the context (raised while handling it) counts too
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise SystemError("during the interrupt")
+    except SystemError as exc:
+        assert caused_by_interrupt(exc)
+
+
+def test_a_system_error_of_its_own_is_not_called_an_interrupt(monkeypatch):
+    import aiotlib.__main__ as cli
+    import aiotlib.experiments.optimize as optimize
+
+    def broken(argv):
+        raise SystemError("a bug of its own")
+
+    monkeypatch.setattr(optimize, "run_optimize", broken)
+    with pytest.raises(SystemError, match="a bug of its own"):
+        cli.main(["optimize", "method=grid"])
+
+
 @pytest.mark.parametrize("override, needle", [
     ("method=[grid,lp]", "method=[grid,lp] is a list: optimize takes one method (decay_greedy | grid | lp | lp_rl | rl)"),
     ("profile=[tiny,quick]", "optimize takes one profile (paper | quick | tiny)"),

@@ -436,7 +436,7 @@ def test_the_driver_notes_large_lp_relaxations_before_it_computes(monkeypatch, c
     assert capsys.readouterr().err.startswith("note: LP relaxations of up to about 362,000 non-zeros in runtime_comparison")
 
 
-def test_bare_figure_and_table_names_are_lists_and_ctrl_c_is_one_line(monkeypatch, capsys):
+def test_bare_figure_and_table_names_are_lists_and_ctrl_c_is_one_line(monkeypatch, capsys, compiled_code_interrupted):
     """``figures=min_density`` named the letters m, i, n, ... as figures; Ctrl-C printed a traceback."""
     from aiotlib.experiments import run_figures
 
@@ -449,6 +449,13 @@ def test_bare_figure_and_table_names_are_lists_and_ctrl_c_is_one_line(monkeypatc
         raise KeyboardInterrupt
 
     monkeypatch.setattr(run_figures, "run", interrupted)
+    assert run_figures.main(["profile=tiny"]) == 130
+    assert capsys.readouterr().err == "interrupted\n"
+
+    def interrupted_in_compiled_code(argv, execute_notebooks=True):  # numba: a SystemError caused by it
+        raise compiled_code_interrupted()
+
+    monkeypatch.setattr(run_figures, "run", interrupted_in_compiled_code)
     assert run_figures.main(["profile=tiny"]) == 130
     assert capsys.readouterr().err == "interrupted\n"
 

@@ -16,7 +16,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 from aiotlib.config import compose, is_finite_number, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.__main__ import INTERRUPTED, exit_promptly_on_interrupt
+from aiotlib.__main__ import INTERRUPTED, caused_by_interrupt, exit_promptly_on_interrupt
 from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
 from aiotlib.experiments import instantaneous_trace, layouts_time_maps, min_density, mu_sensitivity
 from aiotlib.experiments import claims, resolution_study, runtime_comparison
@@ -362,7 +362,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # Ctrl-C: one line; every result and figure is written atomically
+    except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C: one line; every result and figure is written atomically
+        if not caused_by_interrupt(exc):  # a SystemError of its own
+            raise
         print("interrupted", file=sys.stderr)
         return INTERRUPTED
     return 0
