@@ -89,8 +89,8 @@ def _evaluate(argv: list[str]) -> int:
                         help="seed of the simulated operation of a file without activity_counts (default 0); a "
                              "file with them is evaluated as recorded, and the seed is unused")
     parser.add_argument("--precision", choices=PRECISIONS, default="float64",
-                        help="arithmetic of the coverage kernel: float64 (default) or float32, about twice as fast "
-                             "at fine resolution, within about 1e-6 (README, Benchmarks)")
+                        help="arithmetic of the coverage kernel: float64 (default) or float32, within about 1e-6; "
+                             "float32 is no faster than float64 on this project's VM (README, Benchmarks)")
     args = parser.parse_args(argv)
     seed = 0 if args.seed is None else args.seed
     if seed < 0:
@@ -218,6 +218,10 @@ LP_NOTICE_NONZEROS = 150_000
 #: HiGHS is slowest (README "Larger regions": at 50 m with FoV 60 deg, 1.2 s at 0.28, 13 s at 0.85,
 #: 12 min at 0.94, 11 min at 1.05, 38 s at 1.18; FoV 360 deg, 7.1: 0.9 s).
 LP_NOTICE_COVER = (0.5, 1.5)
+#: ... or, at any cover, this many: HiGHS's interior point then takes about 4-6 us per non-zero on
+#: this project's VM far from one cover too (FoV 60 deg, N = 100: 1.1e6 non-zeros at 200 m, 4.3 s;
+#: 2.5e6 at 300 m, 10.6 s; 2.8e7 at 1,000 m, 157 s and 9.7 GiB).
+LP_NOTICE_ANY_COVER_NONZEROS = 10_000_000
 
 
 def coarse_spacing_m(region_m: float) -> float:
@@ -251,7 +255,8 @@ def lp_relaxation_size(scenario, lp, checked: bool = False) -> tuple[int, int, f
 
 def lp_notice(cfg) -> str | None:
     """One line for stderr where the LP method (or the LP start of LP+RL) of the composed ``optimize``
-    config ``cfg`` solves a relaxation that may take minutes (``LP_NOTICE_NONZEROS``, ``LP_NOTICE_COVER``),
+    config ``cfg`` solves a relaxation that may take minutes (``LP_NOTICE_NONZEROS``, ``LP_NOTICE_COVER``,
+    ``LP_NOTICE_ANY_COVER_NONZEROS``),
     with the settings that make it smaller; None otherwise, or where the input is bad (the run
     itself names the problem)."""
     from aiotlib.config import method_from, scenario_from
@@ -269,17 +274,21 @@ def lp_notice(cfg) -> str | None:
         return None
     area = scenario.sensor.sector_area_m2
     cover = scenario.devices * area / scenario.region_m**2
-    if nonzeros < LP_NOTICE_NONZEROS or not LP_NOTICE_COVER[0] <= cover <= LP_NOTICE_COVER[1]:
+    near_one_cover = LP_NOTICE_COVER[0] <= cover <= LP_NOTICE_COVER[1]
+    if nonzeros < LP_NOTICE_NONZEROS or (not near_one_cover and nonzeros < LP_NOTICE_ANY_COVER_NONZEROS):
         return None
     from aiotlib.methods.lp import candidate_set, coarse_orientation_step_deg
 
     spacing, step = coarse_spacing_m(scenario.region_m), coarse_orientation_step_deg(scenario.fov_deg)
     coarse = "" if candidate_set(scenario, lp) == (spacing, step) else (  # not where the rule already took it
         f"{prefix}candidate_spacing_m={spacing:g} {prefix}orientation_step_deg={step:g} (a coarser candidate set), ")
+    why = (f" and its {scenario.devices} sectors about cover the region once (N x sector area / L^2 = {cover:.2f}; "
+           f"HiGHS is slowest near 1: on this project's 2-core VM, at 50 m with FoV 60 deg, 13 s at 0.85, 12 min at "
+           f"0.94, 11 min at 1.05, 38 s at 1.18)" if near_one_cover else
+           f"; HiGHS takes about 4-6 us per non-zero far from one cover too (on this project's 2-core VM, 157 s "
+           f"at 2.8e7)")
     return (f"note: the LP relaxation may take minutes: it is large (M = {m:,} candidates, P = {p:,} points, about "
-            f"{round(nonzeros, -3):,.0f} non-zeros) and its {scenario.devices} sectors about cover the region once "
-            f"(N x sector area / L^2 = {cover:.2f}; HiGHS is slowest near 1: on this project's 2-core VM, at 50 m "
-            f"with FoV 60 deg, 13 s at 0.85, 12 min at 0.94, 11 min at 1.05, 38 s at 1.18). Smaller: {coarse}a coarser "
+            f"{round(nonzeros, -3):,.0f} non-zeros){why}. Smaller: {coarse}a coarser "
             f"{prefix}optimisation_resolution_m, or method=decay_greedy (README \"Larger regions\")")
 
 

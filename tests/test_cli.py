@@ -512,7 +512,7 @@ def test_warm_up_runs_only_where_a_first_run_loads_kernels(monkeypatch):
 
 
 def test_a_slow_lp_is_announced_with_the_settings_that_shrink_it():
-    from aiotlib.__main__ import LP_NOTICE_COVER, LP_NOTICE_NONZEROS
+    from aiotlib.__main__ import LP_NOTICE_ANY_COVER_NONZEROS, LP_NOTICE_COVER, LP_NOTICE_NONZEROS
     from aiotlib.__main__ import lp_notice as notice_of
     from aiotlib.config import compose
 
@@ -541,6 +541,12 @@ def test_a_slow_lp_is_announced_with_the_settings_that_shrink_it():
     note = lp_notice(["method=lp", "scenario.region_m=80", "scenario.n_devices=1300"])
     assert "M = 9,600 candidates" in note and "candidate_spacing_m" not in note
     assert "Smaller: a coarser method.optimisation_resolution_m, or method=decay_greedy" in note
+    # far from one cover, but very large: 1,000 m with 100 devices (cover 0.0013), 500 x 500 x 6 x 18.8 = 2.8e7
+    note = lp_notice(["method=lp", "scenario.region_m=1000"])
+    assert "M = 1,500,000 candidates, P = 4,000,000 points, about 28,274,000 non-zeros); HiGHS takes about 4-6 us" in note
+    assert "cover the region once" not in note and "method=decay_greedy" in note
+    assert lp_notice(["method=lp", "scenario.region_m=300"]) is None  # 2.5e6 non-zeros: 10.6 s
+    assert 2.6e6 < LP_NOTICE_ANY_COVER_NONZEROS < 2.8e7
 
 
 def test_optimize_prints_the_large_lp_note_on_stderr(tmp_path, cli_in_process, monkeypatch):
