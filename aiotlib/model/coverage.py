@@ -369,8 +369,8 @@ def _tiled_miss_sums(
 
 
 #: Arithmetic of :func:`evaluate_counts`: ``"float64"`` (the default, every result of the artefact) or
-#: ``"float32"`` (opt-in, about twice as fast at fine resolution; differences of order 1e-6, measured
-#: by ``make bench``).
+#: ``"float32"`` (opt-in, differences of order 1e-6; twice as fast at fine resolution while the float64
+#: path took numpy's ``exp`` and ``log1p``, no faster since it takes ``jit.vector_exp``: ``make bench``).
 PRECISIONS = ("float64", "float32")
 
 #: float32 represents every integer count up to this exactly.
