@@ -353,3 +353,30 @@ def test_bound_is_nearly_attained_by_one_omni_device():
     # an energy budget of exactly one activation per window (f = 1e-3, W = 1000, long horizon)
     # gives nearly the same bound: c = 1 - 1e-3 / K
     assert decay_aware_upper_bound(1, 1e-3, 1000, 10**6, s, 2.0) == pytest.approx(cont, rel=1e-5)
+
+
+# Properties a manual mutation audit (2026-12-24) found unasserted: each test below fails on a
+# plausible bug (a changed comparison, constant or formula) that the rest of the suite let through.
+
+
+def test_realised_bound_per_window_takes_min_before_the_mean():
+    """FoV 360, r = 1, eta = 0: G(1) = pi on a 1 x 1 region. counts [[1, 0]]: window 0 saturates
+    (min(1, pi) = 1), window 1 holds nothing, so the per-window bound is 0.5; the nbar form is
+    min(1, Ghat(0.5)) = min(1, pi / 2) = 1."""
+    from aiotlib.model.bounds import realised_upper_bound
+
+    s = Sensor(360.0, 1.0, 0.0)
+    counts = np.array([[1, 0]])
+    assert realised_upper_bound(counts, s, 1.0, per_window=True) == pytest.approx(0.5, abs=1e-15)
+    assert realised_upper_bound(counts, s, 1.0) == 1.0
+
+
+@pytest.mark.parametrize("fov,r_max,eta", [(360.0, 1000.0, 2.0), (60.0, 50.0, 10.0)])
+def test_g1_closed_form_at_large_eta_r(fov, r_max, eta):
+    """The composite rule must refine with eta R (the integrand lives on 1 / eta)."""
+    from aiotlib.model.bounds import sector_detection_integral
+
+    s = Sensor(fov, r_max, eta)
+    a = math.radians(fov)
+    exact = a * (1 - math.exp(-eta * r_max) * (1 + eta * r_max)) / eta**2
+    assert sector_detection_integral(1, s) == pytest.approx(exact, rel=1e-12)

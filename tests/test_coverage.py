@@ -354,3 +354,23 @@ def test_float32_precision_bad_input():
     counts = np.array([[0, 2], [0, 0]])
     np.testing.assert_allclose(evaluate_counts(far, counts, grid, precision="float32").window_effective_coverage,
                                evaluate_counts(far, counts, grid).window_effective_coverage, atol=1e-7)
+
+
+# Properties a manual mutation audit (2026-12-24) found unasserted: each test below fails on a
+# plausible bug (a changed comparison, constant or formula) that the rest of the suite let through.
+
+
+@pytest.mark.parametrize("fov", [360.0, 90.0])
+def test_device_boxes_hold_points_in_the_boundary_tolerance_band(fov):
+    """in_sector keeps a point up to r_max (1 + 1e-9) away; the device's box (and so its footprint)
+    must hold such a point too, here straight ahead on the +x axis at r_max (1 + 5e-10)."""
+    from aiotlib.model.coverage import device_box, device_footprint
+
+    grid = EvaluationGrid(10.0, 1.0)  # point centres at 0.5, 1.5, ..., 9.5
+    s = Sensor(fov, 3.0, 0.5)
+    x, y = 6.5 - 3.0 * (1 + 5e-10), 5.5  # grid point (col 6, row 5) lies just beyond r_max
+    assert bool(in_sector(np.array(6.5 - x), np.array(0.0), 0.0, s))
+    iy0, iy1, ix0, ix1 = device_box(x, y, 0.0, s, grid)
+    assert iy0 <= 5 < iy1 and ix0 <= 6 < ix1
+    fp = device_footprint(x, y, 0.0, s, grid)
+    assert fp.log_miss[5 - fp.iy0, 6 - fp.ix0] < 0.0

@@ -2,6 +2,7 @@
 
 import itertools
 import json
+import math
 
 import numpy as np
 import pytest
@@ -267,3 +268,33 @@ def test_finalists_dedupe_apply_the_margin_and_stop_at_full_coverage():
     assert [n for n, *_ in dg._finalists(opts, x, y, o, 0.001)] == ["greedy"]
     full = [("greedy", a, 0, 1.0), ("grid_unchanged", c, 0, 1.0)]
     assert [n for n, *_ in dg._finalists(full, x, y, o, 0.005)] == ["greedy"]
+
+
+# Properties a manual mutation audit (2026-12-24) found unasserted: each test below fails on a
+# plausible bug (a changed comparison, constant or formula) that the rest of the suite let through.
+
+
+def test_swaps_keep_a_device_whose_alternative_only_ties():
+    """Two candidates with the same footprint at two sites: swapping is no improvement, so no move."""
+    ptr = np.array([0, 2, 4], dtype=np.int64)
+    index = np.array([0, 1, 0, 1], dtype=np.int64)
+    log_d = np.full(4, math.log(0.5))
+    gain_weight = -np.expm1(log_d)
+    site = np.array([0, 1], dtype=np.int64)
+    chosen, moves = dg.swap_rounds(np.array([0], dtype=np.int64), 3, ptr, index, log_d, gain_weight, site, 2, 2, True,
+                                   np.zeros(2), np.zeros(2), math.inf)
+    assert chosen.tolist() == [0] and moves == 0
+
+
+def test_finalists_with_zero_margin_keep_the_best():
+    x, y, o = np.array([0.0, 1.0, 2.0, 3.0]), np.zeros(4), np.zeros(4)
+    opts = [("greedy", np.array([0, 1]), 0, 0.90), ("grid_unchanged", np.array([2, 3]), 0, 0.80)]
+    assert [n for n, *_ in dg._finalists(opts, x, y, o, 0.0)] == ["greedy"]
+    assert [n for n, *_ in dg._finalists(opts, x, y, o, 0.1)] == ["greedy", "grid_unchanged"]
+
+
+def test_expected_activations_is_f_max_times_w():
+    cfg = compose("optimize", ["method=decay_greedy", "scenario.f_max=0.1", "scenario.t_ev_s=0.1",
+                               "scenario.tti_s=0.001"])
+    scenario = scenario_from(cfg.scenario)
+    assert scenario.window_tti == 100 and dg.expected_activations(scenario) == pytest.approx(10.0)

@@ -296,3 +296,38 @@ def test_bad_energy_inputs_are_refused_naming_them(call, message):
     work: a ConfigError that names the input, not a numpy error from inside the compiled loop."""
     with pytest.raises(ConfigError, match=message):
         call(EnergyModel(0.1, 0.1, 10))
+
+
+# Properties a manual mutation audit (2026-12-24) found unasserted: each test below fails on a
+# plausible bug (a changed comparison, constant or formula) that the rest of the suite let through.
+
+
+def _small_deployment(horizon_tti):
+    from aiotlib.model.deployment import Deployment
+    from aiotlib.model.geometry import Sensor
+
+    rng = np.random.default_rng(7)
+    n = 6
+    return Deployment(region_m=10.0, sensor=Sensor(60.0, 3.0, 1.0), window_tti=20, x_m=rng.uniform(0, 10, n),
+                      y_m=rng.uniform(0, 10, n), orientation_deg=rng.uniform(0, 360, n),
+                      duty_cycle=np.full(n, 0.1), energy=EnergyModel(0.1, 0.1, 10.0), horizon_tti=horizon_tti)
+
+
+def test_default_horizon_is_ten_windows_for_trace_and_counts():
+    from aiotlib.model.operation import simulate_counts, simulate_trace
+
+    dep = _small_deployment(None)
+    trace = simulate_trace(dep, np.random.default_rng(3))
+    assert trace.sensed.shape == (10 * dep.window_tti, dep.n_devices)
+    np.testing.assert_array_equal(window_counts(trace.sensed, dep.window_tti),
+                                  simulate_counts(dep, np.random.default_rng(3)))
+
+
+def test_requested_counts_drop_the_tail_like_window_counts():
+    from aiotlib.model.operation import requested_counts
+
+    f = np.array([0.1, 0.25, 0.5, 1.0])
+    ph = np.array([0.0, 0.3, 0.6, 0.9])
+    for n_tti in (200, 205, 219):
+        np.testing.assert_array_equal(requested_counts(f, ph, n_tti, 20),
+                                      window_counts(periodic_requests(f, ph, n_tti), 20))

@@ -71,3 +71,37 @@ def test_random_orientation_is_seeded():
     assert DETERMINISTIC["grid"](configs()[1]) is True
 
 
+# Properties a manual mutation audit (2026-12-24) found unasserted: each test below fails on a
+# plausible bug (a changed comparison, constant or formula) that the rest of the suite let through.
+
+
+def test_triangular_lattice_is_centred_in_the_region():
+    from aiotlib.methods.grid import lattice_positions
+
+    x, y, _, _ = lattice_positions(16, 20.0, "triangular", "centered")
+    assert x.min() == pytest.approx(20.0 - x.max()) and x.mean() == pytest.approx(10.0)
+
+
+def test_centered_fill_centres_the_last_row_and_row_major_does_not():
+    from aiotlib.methods.grid import lattice_positions
+
+    x, y, row, _ = lattice_positions(5, 30.0, "square", "centered")  # 3 columns of 10 m, 2 rows
+    assert sorted(x[row == 1]) == pytest.approx([10.0, 20.0])
+    x, y, row, _ = lattice_positions(5, 30.0, "square", "row_major")
+    assert sorted(x[row == 1]) == pytest.approx([5.0, 15.0])
+
+
+def test_rotating_orientations_cover_the_circle_when_fov_does_not_divide_360():
+    from aiotlib.methods.grid import lattice_orientations, lattice_positions
+
+    x, y, row, col = lattice_positions(36, 20.0, "square", "centered")
+    o = lattice_orientations(x, y, row, col, 20.0, 100.0, "rotating", np.random.default_rng(0))
+    assert sorted(set(np.round(o, 9))) == [0, 90, 180, 270]  # 4 sectors of 100 deg cover 360 deg
+
+
+def test_inward_orientation_off_the_diagonal():
+    from aiotlib.methods.grid import lattice_orientations
+
+    x, y = np.array([5.0, 10.0]), np.array([10.0, 5.0])  # left of the centre, below the centre
+    o = lattice_orientations(x, y, np.zeros(2), np.zeros(2), 20.0, 60.0, "inward", np.random.default_rng(0))
+    assert o == pytest.approx([0.0, 90.0])

@@ -453,3 +453,60 @@ def test_the_rules_fine_set_names_its_setting_when_it_has_too_few_candidates():
     scenario, method = candidate_configs("scenario.fov_deg=360", "scenario.n_devices=500")
     with pytest.raises(ConfigError, match=r"method.fine_spacing_m=1.0 gives 400 positions x 1 orientations = 400"):
         build_model(scenario, method)
+
+
+# Properties a manual mutation audit (2026-12-24) found unasserted: each test below fails on a
+# plausible bug (a changed comparison, constant or formula) that the rest of the suite let through.
+
+
+def _lp_model(a, cost, budget):
+    from aiotlib.methods.lp import MaxCoverageModel
+
+    return MaxCoverageModel(sp.csc_array(np.asarray(a, dtype=np.uint8)), np.asarray(cost, dtype=float), budget,
+                            None, name="hand")
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_lazy_greedy_equals_plain_greedy_with_fractional_costs(seed):
+    """CELF's stale keys are gain / cost; with costs below 1 a stale raw gain is no upper bound."""
+    from aiotlib.methods.lp import greedy_select
+
+    g = np.random.default_rng(seed)
+    a = (g.random((20, 10)) < 0.3).astype(np.uint8)
+    model = _lp_model(a, g.uniform(0.1, 1.0, 10), 1.5)
+    rank = g.permutation(10)
+    assert greedy_select(model, rank, lazy=True).tolist() == greedy_select(model, rank, lazy=False).tolist()
+
+
+def test_greedy_budget_fit_tolerates_float_rounding():
+    """Three candidates of cost 0.1 fit a budget of 0.3 (0.3 - 0.1 - 0.1 = 0.09999999999999998)."""
+    from aiotlib.methods.lp import greedy_select
+
+    model = _lp_model(np.eye(3), [0.1, 0.1, 0.1], 0.3)
+    assert sorted(greedy_select(model, np.arange(3)).tolist()) == [0, 1, 2]
+    assert sorted(greedy_select(model, np.arange(3), lazy=False).tolist()) == [0, 1, 2]
+
+
+def test_knapsack_gives_nothing_to_devices_that_cover_nothing():
+    from aiotlib.methods.lp import knapsack_duty_cycles
+
+    np.testing.assert_array_equal(knapsack_duty_cycles(np.array([3.0, 0.0]), 0.1, 0.2), [0.1, 0.0])
+    np.testing.assert_array_equal(knapsack_duty_cycles(np.array([0.0, 0.0]), 0.1, 0.2), [0.0, 0.0])
+
+
+def test_optimize_lp_refuses_a_relaxation_below_its_selection(monkeypatch):
+    from aiotlib.methods import lp as lp_module
+
+    cfg = compose("optimize", ["method=lp", "scenario.n_devices=12", "scenario.fov_deg=60",
+                               "method.candidate_spacing_m=2.0", "method.optimisation_resolution_m=0.5",
+                               "method.tie_break=coordinates"])
+    scenario, method = scenario_from(cfg.scenario), method_from(cfg.method, 20.0)
+    real = lp_module.solve_relaxation
+
+    def too_low(model, **kwargs):
+        r = real(model, **kwargs)
+        return lp_module.RelaxationResult(r.x, r.u, 0.5 * r.objective, r.runtime_s)
+
+    monkeypatch.setattr(lp_module, "solve_relaxation", too_low)
+    with pytest.raises(SolverError, match="LP relaxation .* is below a feasible selection"):
+        lp_module.optimize_lp(scenario, method, None)

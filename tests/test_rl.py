@@ -393,3 +393,40 @@ def test_a_training_grid_that_cannot_fit_fails_before_the_starting_method(name, 
     scenario = scenario_from(cfg.scenario)
     with pytest.raises(ConfigError, match=r"method.training_resolution_m=0.0005 gives 1,600,000,000"):
         optimize_rl(scenario, method_from(cfg.method, scenario.region_m), np.random.default_rng(0))
+
+
+# Properties a manual mutation audit (2026-12-24) found unasserted: each test below fails on a
+# plausible bug (a changed comparison, constant or formula) that the rest of the suite let through.
+
+
+def test_convergence_tolerance_is_inclusive():
+    """|1.5 - 1| / 1 = 0.5 is within tol = 0.5 (eq. 16 uses <=): converged from episode 0."""
+    from aiotlib.methods.rl import convergence_episode
+
+    curve = np.r_[np.full(5, 1.5), np.ones(30)]
+    assert convergence_episode(curve, smoothing_window=1, final_window=10, tol=0.5) == 0
+    assert convergence_episode(curve, smoothing_window=1, final_window=10, tol=0.49) == 5
+
+
+def _rl_method(*extra):
+    cfg = compose("optimize", ["method=rl", "scenario.region_m=6", "scenario.n_devices=4",
+                               "method.episodes=384", "method.batch_episodes=16", *extra])
+    return method_from(cfg.method, 6.0)
+
+
+def test_plateaued_includes_the_latest_episode():
+    """Nine ones and a last 1.2: r_ref = 1.02; the ones are within 5 % of it, the last is 18 % away."""
+    from aiotlib.methods.rl import plateaued
+
+    method = _rl_method("method.smoothing_window=1", "method.final_window=10", "method.patience=5",
+                        "method.tolerance=0.05")
+    assert plateaued(np.ones(20), method)
+    assert not plateaued(np.r_[np.ones(19), 1.2], method)
+
+
+def test_batch_of_one_episode_is_refused():
+    """The batch-mean baseline of a single episode is its own return: zero advantage, no learning."""
+    from aiotlib.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="method.batch_episodes=1 must be >= 2"):
+        _rl_method("method.batch_episodes=1")
