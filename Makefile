@@ -9,7 +9,7 @@ PY          := $(VENV)/bin/python
 STAMP       := $(VENV)/.installed-from-lock
 KERNEL      := aiot-coverage
 PROFILE     ?= quick
-NAME        ?= coverage_vs_density
+NAME        ?=
 FIGURE      ?= $(NAME)
 JOBS        ?= 2
 SHARDS      ?= $(shell expr 4 \* $(JOBS))
@@ -21,6 +21,16 @@ STRIDE      ?= 9
 PROFILE_ESTIMATE ?= paper
 ESTIMATE_FLAGS ?=
 COMMIT      ?= false
+
+comma := ,
+empty :=
+space := $(empty) $(empty)
+# $(call names,NAME): the names of NAME as a Hydra list's items ("a b" and "a,b" both give a,b).
+names = $(subst $(space),$(comma),$(strip $(subst $(comma),$(space),$(1))))
+# $(call need,VALUE,TARGET,VARIABLE,KIND): refuse to run TARGET without VARIABLE (no default: a bare
+# `make figure` rebuilt coverage_vs_density and rewrote its tracked files), naming what it takes.
+need = @if [ -z "$(strip $(1))" ]; then echo "error: make $(2) needs $(3)=<$(4)>; the $(4)s: $$($(PY) -c \
+  'from aiotlib.experiments.run_figures import FIGURES, TABLES; print(", ".join({"figure": FIGURES, "table": TABLES}["$(4)"]))')" >&2; exit 2; fi
 
 .PHONY: help env test figures figure sweep paper table lab bench bench-figures bench-scaling bench-render bench-candidates bench-budget bench-paper lock clean-figures
 
@@ -56,8 +66,9 @@ test: $(STAMP) ## run the test suite on pytest-xdist workers (about 5 minutes on
 figures: $(STAMP) ## regenerate every figure and table under figures/ (PROFILE=quick|paper|tiny)
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) stale_results=$(STALE) commit_results=$(COMMIT) $(OVERRIDES)
 
-figure: $(STAMP) ## rebuild one figure: make figure NAME=coverage_vs_density
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(NAME)] tables=[] stale_results=$(STALE) commit_results=$(COMMIT) $(OVERRIDES)
+figure: $(STAMP) ## rebuild one figure (or several: NAME="a b"): make figure NAME=coverage_vs_density
+	$(call need,$(NAME),figure,NAME,figure)
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(call names,$(NAME))] tables=[] stale_results=$(STALE) commit_results=$(COMMIT) $(OVERRIDES)
 
 # $(call sweep_jobs,FIGURES,SHARDS,PROFILE): one multirun over the parts of FIGURES (comma-separated),
 # each figure's parts dealt into SHARDS shards, JOBS jobs at once under joblib (the same command for
@@ -77,6 +88,7 @@ PAPER_SWEPT := min_density,coverage_vs_density,mu_sensitivity,layouts_time_maps,
 # SHARDS defaults to 4 x JOBS: with one shard per job the last shard (the heaviest parts) ends last
 # alone; with four per job, queued heaviest first, the pool ends on light ones.
 sweep: $(STAMP) ## one figure in SHARDS shards, JOBS at once, then its notebook: make sweep FIGURE=min_density JOBS=4
+	$(call need,$(FIGURE),sweep,FIGURE,figure)
 	$(call sweep_jobs,$(FIGURE),$(SHARDS),$(PROFILE)) $(OVERRIDES) $(SWEEP_ARGS)
 	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[$(FIGURE)] tables=[] $(OVERRIDES)
 
@@ -87,7 +99,8 @@ paper: $(STAMP) ## the paper profile (hours): its figures' parts in one pool (SH
 	  commit_results=$(COMMIT)
 
 table: $(STAMP) ## rebuild one table: make table NAME=grid_ablation|runtime|paper_tables|resolution_study|claims
-	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(NAME)] $(OVERRIDES)
+	$(call need,$(NAME),table,NAME,table)
+	$(PY) -m aiotlib.experiments.run_figures profile=$(PROFILE) figures=[] tables=[$(call names,$(NAME))] $(OVERRIDES)
 
 bench: $(STAMP) ## benchmarks -> BENCHMARKS.md, BENCHMARKS.json, figures/scaling.png (never asserted)
 	OPENBLAS_NUM_THREADS=1 $(PY) -m aiotlib.experiments.bench

@@ -444,6 +444,10 @@ def test_bare_figure_and_table_names_are_lists_and_ctrl_c_is_one_line(monkeypatc
         "figures=[min_density]", "tables=[claims]", "figures=[a]", "+tables=[a,b]", "x=y"]
     assert run_figures.main(["profile=tiny", "figures=no_such", "tables=[]"]) == 2
     assert "figures=['no_such'] not known" in capsys.readouterr().err
+    assert run_figures.main(["profile=tiny", "figures=[claims]", "tables=[]"]) == 2  # a table given as a figure
+    assert "(claims: a table, built by make table NAME=claims or tables=[claims])" in capsys.readouterr().err
+    assert run_figures.main(["profile=tiny", "figures=[]", "tables=[min_density]"]) == 2
+    assert "(min_density: a figure, built by make figure NAME=min_density" in capsys.readouterr().err
 
     def interrupted(argv, execute_notebooks=True):
         raise KeyboardInterrupt

@@ -317,6 +317,25 @@ def test_make_paper_queues_the_heaviest_shards_first():
     assert every == set(range(8)) and all(j["n_shards"] == "8" for j in jobs)
 
 
+def test_make_figure_table_and_sweep_need_a_name_and_take_several():
+    """A bare ``make figure`` rebuilt coverage_vs_density (a default name) and rewrote its tracked
+    files; now it, ``make table`` and ``make sweep`` refuse, listing the names. ``NAME="a b"`` and
+    ``NAME=a,b`` are both the list [a,b] (a space was a Hydra parse error)."""
+    from aiotlib.experiments.run_figures import FIGURES, TABLES
+
+    for target, variable, names in (("figure", "NAME", FIGURES), ("table", "NAME", TABLES), ("sweep", "FIGURE", FIGURES)):
+        res = subprocess.run(["make", target, "STAMP="], cwd=REPO_DIR, capture_output=True, text=True)
+        assert res.returncode == 2 and res.stdout == "", (target, res.stdout)
+        assert f"error: make {target} needs {variable}=<" in res.stderr and ", ".join(names) in res.stderr, res.stderr
+    for name in ("instantaneous_trace coverage_vs_density", "instantaneous_trace,coverage_vs_density"):
+        out = subprocess.run(["make", "-n", "figure", f"NAME={name}", "STAMP="], cwd=REPO_DIR, capture_output=True,
+                             text=True, check=True).stdout
+        assert "figures=[instantaneous_trace,coverage_vs_density] tables=[]" in out
+    out = subprocess.run(["make", "-n", "table", "NAME=claims", "STAMP="], cwd=REPO_DIR, capture_output=True,
+                         text=True, check=True).stdout
+    assert "figures=[] tables=[claims]" in out
+
+
 def test_a_killed_job_records_only_the_parts_it_saved(tmp_path, monkeypatch):
     """A part's time goes to PART_TIMES only once the store has written the part: a job stopped
     between computing a part and writing it (here: the second write fails) records the first part

@@ -170,10 +170,10 @@ def checked_config(overrides: list[str]):
     tables = list(cfg.tables)
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
-        raise ConfigError(f"figures={unknown} not known; allowed: {sorted(FIGURES)}")
+        raise ConfigError(f"figures={unknown} not known; allowed: {sorted(FIGURES)}{other_kind(unknown, TABLES, 'table')}")
     unknown = [n for n in tables if n not in TABLES]
     if unknown:
-        raise ConfigError(f"tables={unknown} not known; allowed: {sorted(TABLES)}")
+        raise ConfigError(f"tables={unknown} not known; allowed: {sorted(TABLES)}{other_kind(unknown, FIGURES, 'figure')}")
     check_stale_option(cfg)
     if not isinstance(cfg.commit_results, bool):  # "no" or "off" would otherwise count as true
         raise ConfigError(f"commit_results={cfg.commit_results!r} must be true or false")
@@ -336,6 +336,15 @@ def curve_kernel_manager_class() -> type:
             super().__init__(**kwargs)
 
     return CurveKernelManager
+
+
+def other_kind(unknown: list[str], known: Mapping, kind: str) -> str:
+    """The end of an unknown-name error where the names are of the other kind: ``claims`` given as a
+    figure is a table (``make table NAME=claims``), ``min_density`` given as a table a figure."""
+    named = [n for n in unknown if n in known]
+    if not named:
+        return ""
+    return f" ({', '.join(named)}: a {kind}, built by make {kind} NAME={named[0]} or {kind}s=[{','.join(named)}])"
 
 
 def usage() -> str:
