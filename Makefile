@@ -38,7 +38,7 @@ help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "}{printf "  make %-17s %s\n", $$1, $$2}'
 	@echo "  variables: PROFILE=$(PROFILE) (quick|paper|tiny: conf/profile/)  NAME=<figure or table> for 'make figure' / 'make table'"
 	@echo "             STALE=$(STALE) (compute|plot: committed results of other code/config)  COMMIT=$(COMMIT) (true: copy results to data/committed)"
-	@echo "  make sweep: FIGURE=$(FIGURE) JOBS=$(JOBS) (jobs at once) SHARDS=$(SHARDS) (default 4 x JOBS) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
+	@echo "  make sweep: FIGURE=$(or $(FIGURE),<figure>) JOBS=$(JOBS) (jobs at once) SHARDS=$(SHARDS) (default 4 x JOBS) LAUNCHER=$(LAUNCHER) (basic|joblib|submitit_local|submitit_slurm)"
 	@echo "             OVERRIDES='k=v ...' (config overrides: sweep and driver; also for figure, figures, table)  SWEEP_ARGS='hydra.launcher.partition=cpu ...' (sweep only);"
 	@echo "             'make figures' (same PROFILE, no OVERRIDES) then reuses the swept results"
 
