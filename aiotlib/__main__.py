@@ -372,6 +372,20 @@ def repeated_override_notices(argv: list[str]) -> list[str]:
             for key, v in values.items() if len(v) > 1]
 
 
+def unused_profile_notices(argv: list[str]) -> list[str]:
+    """One stderr line per ``profile.<key>`` override other than ``profile.resolution_m``: ``optimize``
+    takes only the evaluation resolution from the profile (``mc_runs``, ``densities``,
+    ``method_overrides`` ... are the figure sweeps'), so such an override changes nothing."""
+    keys = []
+    for arg in argv:
+        key, sep, _ = arg.partition("=")
+        key = key.lstrip("+~")
+        if sep and key.startswith("profile.") and key != "profile.resolution_m" and key not in keys:
+            keys.append(key)
+    return [f"note: {key} is not used by optimize, which takes only profile.resolution_m from the profile "
+            f"(the rest is the figure sweeps'; a method setting goes as method.<key>=...)" for key in keys]
+
+
 def _optimize(argv: list[str]) -> int:
     from aiotlib.config import compose, method_from, scenario_from
     from aiotlib.experiments.optimize import run_optimize
@@ -400,8 +414,8 @@ def _optimize(argv: list[str]) -> int:
                 print(notice, file=sys.stderr)
         warm_up(cfg)
     outcome, path = run_optimize(argv)
-    for notice in repeated_override_notices(argv):  # after the run: bad input stays one line, the error
-        print(notice, file=sys.stderr)
+    for notice in repeated_override_notices(argv) + unused_profile_notices(argv):  # after the run: bad input
+        print(notice, file=sys.stderr)  # stays one line, the error
     if outcome.method_report.get("milp_optimal") is False:
         print(f"note: the exact MILP stopped at its time limit with a relative gap of {outcome.method_report['milp_gap']:.3g} "
               f"to its dual bound (reported.method.milp_gap); a larger method.milp_time_limit_s may close it", file=sys.stderr)

@@ -610,6 +610,19 @@ def test_ctrl_c_in_python_code_is_one_line_too(cli_in_process, monkeypatch):
     assert res.returncode == 130 and res.stderr == "interrupted\n" and res.stdout == ""
 
 
+def test_profile_settings_optimize_does_not_use_get_a_note(cli_in_process, tmp_path):
+    """optimize takes only profile.resolution_m from the profile; profile.mc_runs=100 changed nothing
+    without a word."""
+    res = cli_in_process("optimize", "profile=tiny", "profile.mc_runs=100", "profile.method_overrides.rl.episodes=3",
+                         "profile.mc_runs=5", "profile.resolution_m=1.0", f"output={tmp_path / 'g.json'}")
+    assert res.returncode == 0, res.stderr
+    notes = [line for line in res.stderr.splitlines() if "is not used by optimize" in line]
+    assert [n.split()[1] for n in notes] == ["profile.mc_runs", "profile.method_overrides.rl.episodes"]
+    assert json.loads((tmp_path / "g.json").read_text())["reported"]["resolution_m"] == 1.0
+    res = cli_in_process("optimize", "profile=tiny", "profile.resolution_m=1.0", f"output={tmp_path / 'h.json'}")
+    assert res.returncode == 0 and "not used" not in res.stderr
+
+
 def test_ctrl_c_inside_compiled_code_is_one_line_and_status_130(cli_in_process, compiled_code_interrupted,
                                                                   monkeypatch):
     import aiotlib.experiments.optimize as optimize
