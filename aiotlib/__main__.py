@@ -109,6 +109,9 @@ def _evaluate(argv: list[str]) -> int:
             raise ConfigError(f"{args.file}: reported.resolution_m={h!r} must be a number (or pass --resolution-m)")
         h = float(h)
     h_name = "reported.resolution_m" if from_file else "--resolution-m"
+    if not math.isfinite(h):  # as every other number: inf or nan is not "outside (0, L]"
+        raise ConfigError(f"{h_name}={h!r} must be a finite number" + (f" ({args.file}; or pass --resolution-m)"
+                                                                         if from_file else ""))
     try:
         grid = evaluation_grid(dep.region_m, h, h_name, check_memory=True)
     except ConfigError as exc:

@@ -356,6 +356,14 @@ def test_evaluate_argument_errors_are_one_line(tmp_path, args, needle):
         f"error: {needle} (see python -m aiotlib evaluate --help)"], res.stderr
 
 
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_evaluate_a_resolution_that_is_not_finite_says_so(tmp_path, value, cli_in_process):
+    p = tmp_path / "c.json"
+    p.write_text(json.dumps(small_file(activity_counts=[[1, 0], [0, 3]])))
+    res = cli_in_process("evaluate", str(p), f"--resolution-m={value}")  # (-inf alone would read as an option)
+    assert res.returncode == 2 and res.stderr == f"error: --resolution-m={float(value)!r} must be a finite number\n"
+
+
 def test_a_bad_resolution_from_the_file_names_the_file(tmp_path):
     p = tmp_path / "fine.json"
     p.write_text(json.dumps(small_file(activity_counts=[[1, 0], [0, 3]], reported={"resolution_m": 1e-5})))
