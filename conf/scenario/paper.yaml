@@ -1,4 +1,5 @@
-# The paper's simulation parameters (Table III and Sec. V text); MODEL.md fixes the rest.
+# The paper's simulation parameters (Table III and Sec. V text); the project's model notes (MODEL.md, not in this
+# repository: README "The model" summarises them) fix the rest.
 region_m: 20.0              # xi = 20 x 20 m
 fov_deg: 60.0               # FoV in {60, 180, 360} deg
 r_max_m: 3.0                # maximum sensing radius
