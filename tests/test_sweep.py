@@ -324,7 +324,8 @@ def test_make_figure_table_and_sweep_need_a_name_and_take_several():
     from aiotlib.experiments.run_figures import FIGURES, TABLES
 
     for target, variable, names in (("figure", "NAME", FIGURES), ("table", "NAME", TABLES), ("sweep", "FIGURE", FIGURES)):
-        res = subprocess.run(["make", target, "STAMP="], cwd=REPO_DIR, capture_output=True, text=True)
+        res = subprocess.run(["make", "--no-print-directory", target, "STAMP="], cwd=REPO_DIR, capture_output=True,
+                             text=True)  # (under make test, a nested make would say which directory it enters)
         assert res.returncode == 2 and res.stdout == "", (target, res.stdout)
         assert f"error: make {target} needs {variable}=<" in res.stderr and ", ".join(names) in res.stderr, res.stderr
     for name in ("instantaneous_trace coverage_vs_density", "instantaneous_trace,coverage_vs_density"):
