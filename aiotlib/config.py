@@ -15,7 +15,9 @@ import io
 import json
 import math
 import os
+import re
 import tokenize
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Optional
@@ -459,7 +461,15 @@ def profile_method(methods: Any, profile: Any, name: str, region_m: float) -> An
         raise ConfigError(f"method {name!r} has no config under methods (add '- method@methods.{name}: {name}' to the "
                           f"defaults of conf/figures.yaml)")
     overrides = (profile.get("method_overrides") or {}).get(name, {})
-    return method_from(OmegaConf.merge(methods[name], overrides), region_m)
+    try:
+        return method_from(OmegaConf.merge(methods[name], overrides), region_m)
+    except ConfigError as exc:  # name each setting where it is set: the figures config or the profile
+        def where(match: re.Match) -> str:
+            key = match.group(1)
+            set_by_profile = OmegaConf.select(OmegaConf.create(overrides), key, default=None) is not None
+            return f"profile.method_overrides.{name}.{key}" if set_by_profile else f"methods.{name}.{key}"
+
+        raise ConfigError(re.sub(r"\bmethod\.([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)", where, str(exc))) from None
 
 
 def check_candidate_spacing(region_m: float, spacing_m: float, name: str = "method.candidate_spacing_m") -> int:
@@ -526,6 +536,19 @@ def scenario_from(node: Any) -> ScenarioConfig:
     return _to_dataclass(ScenarioConfig, node, "scenario")
 
 
+def figure_scenario(base: Any, values: Mapping[str, Any], where: str) -> ScenarioConfig:
+    """:func:`scenario_from` of the scenario ``base`` with a figure's (or table's) own ``values``
+    merged in; an error about one of them names it where the user set it, ``<where>.<key>`` (e.g.
+    ``figure_configs.coverage_vs_density.fov_deg``), not ``scenario.<key>``."""
+    try:
+        return scenario_from(OmegaConf.merge(base, dict(values)))
+    except ConfigError as exc:
+        message = str(exc)
+        for key in values:
+            message = re.sub(rf"\bscenario\.{re.escape(str(key))}\b", f"{where}.{key}", message)
+        raise ConfigError(message) from None
+
+
 def method_from(node: Any, region_m: float | None = None) -> Any:
     """The method's dataclass (by ``name``); with ``region_m``, also its region-dependent checks."""
     name = node.get("name") if isinstance(node, (dict, DictConfig)) else None
@@ -580,10 +603,16 @@ def compose(config_name: str, overrides: list[str] | None = None) -> DictConfig:
         message = hydra_error_message(exc)
         key = getattr(exc.__cause__, "full_key", None) or getattr(exc, "full_key", None)
         if "is not in struct" in str(exc.__cause__) and key:  # a typo in a key: list the real ones
-            keys = _keys_beside(config_name, overrides, key)
-            if keys is not None:
+            node = _node_beside(config_name, overrides, key)
+            if node is not None:
+                keys = sorted(map(str, node.keys()))
                 parent = key.rsplit(".", 1)[0] if "." in key else f"the {config_name} config"
-                message = f"{key} is not a key of {parent}; its keys: {', '.join(keys)}"
+                named = f" (method={node.get('name')})" if parent == "method" and isinstance(node.get("name"), str) else ""
+                message = f"{key} is not a key of {parent}{named}; its keys: {', '.join(keys)}"
+                if OPEN_MAPS & set(key.split(".")):  # an open map (empty in this profile): entries are added
+                    given = next((o for o in overrides if o.split("=", 1)[0].startswith(key)), key + "=...")
+                    message = (f"{key} is not a key of {parent} (its keys: {', '.join(keys) or 'none'}); "
+                               f"add an entry with a leading +: +{given.lstrip('+~')}")
         elif key and not message.startswith(str(key)):
             message = f"{key}: {message}"
         raise ConfigError(message) from None
@@ -629,8 +658,8 @@ def check_additions(config_name: str, overrides: list[str]) -> None:
 _ABSENT = object()
 
 
-def _keys_beside(config_name: str, overrides: list[str], key: str) -> list[str] | None:
-    """The keys at the level of ``key`` (a dotted key that does not exist), sorted: the config
+def _node_beside(config_name: str, overrides: list[str], key: str) -> DictConfig | None:
+    """The node at the level of ``key`` (a dotted key that does not exist): that of the config
     composed without the overrides that name ``key``; None where that does not compose."""
     def names_key(override: str) -> bool:
         name = override.split("=", 1)[0].lstrip("+~")
@@ -642,7 +671,7 @@ def _keys_beside(config_name: str, overrides: list[str], key: str) -> list[str] 
         node = OmegaConf.select(cfg, parent) if parent else cfg
     except Exception:  # only a better message is at stake
         return None
-    return sorted(map(str, node.keys())) if isinstance(node, DictConfig) else None
+    return node if isinstance(node, DictConfig) else None
 
 
 def hydra_error_message(exc: BaseException) -> str:

@@ -212,6 +212,13 @@ def test_nan_and_broken_json(tmp_path):
          + ", ".join(sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "method").glob("*.yaml")))),
         ("scenario.fov=60", "scenario.fov is not a key of scenario; its keys: battery_capacity_e_act, density,"),
         ("sed=0", "sed is not a key of the optimize config; its keys: method, output, profile, scenario, seed"),
+        # a method setting of another method: the error names the method that is selected (grid by default)
+        ("method.episodes=200", "method.episodes is not a key of method (method=grid); its keys: duty_cycle_fraction,"),
+        ("method=rl method.epsodes=200", "method.epsodes is not a key of method (method=rl); its keys: batch_episodes,"),
+        # the profile's open map is empty in quick: an entry is added with +
+        ("profile.method_overrides.rl.episodes=3", "profile.method_overrides.rl is not a key of profile.method_overrides "
+                                                   "(its keys: none); add an entry with a leading +: "
+                                                   "+profile.method_overrides.rl.episodes=3"),
         ("scenario.fov_deg", "Error parsing override 'scenario.fov_deg': missing EQUAL"),
         ("scenario.fov_deg=wide", "scenario.fov_deg"),
         # top-level edits with + and ~, and what Hydra refuses with a ValueError or at resolution

@@ -189,7 +189,20 @@ def test_mu_sensitivity_tables_and_mu_reaches_the_method(tiny):
     ("min_density", "figure_configs.min_density.interpolation=cubic", "figure_configs.min_density.interpolation"),
     ("min_density", "+figure_configs.min_density.densities_for_profile.tiny=[-1]",
      "figure_configs.min_density.densities_for_profile.tiny"),
-    ("min_density", "figure_configs.min_density.t_ev_s=[0.0005]", "scenario.t_ev_s"),
+    # the figure's own scenario values are named where they are set, not as scenario.<key>
+    ("min_density", "figure_configs.min_density.t_ev_s=[0.0005]", r"^figure_configs\.min_density\.t_ev_s=0\.0005"),
+    ("min_density", "figure_configs.min_density.t_ev_s=[0]", r"^figure_configs\.min_density\.t_ev_s=0\.0 must be > 0"),
+    ("coverage_vs_density", "figure_configs.coverage_vs_density.fov_deg=[400]",
+     r"^figure_configs\.coverage_vs_density\.fov_deg=400\.0 is outside the allowed range \(0, 360\]"),
+    ("instantaneous_trace", "figure_configs.instantaneous_trace.n_devices=-3",
+     r"^figure_configs\.instantaneous_trace\.n_devices=-3 must be >= 1"),
+    ("layouts_time_maps", "figure_configs.layouts_time_maps.f_max=[2]",
+     r"^figure_configs\.layouts_time_maps\.f_max=2\.0 is outside the allowed range \(0, 1\]"),
+    # a method's setting is named under methods.<m>, or under the profile's method_overrides that set it
+    ("coverage_vs_density", "methods.lp.lp_solver=foo", r"^methods\.lp\.lp_solver='foo' must be one of"),
+    ("coverage_vs_density", "methods.lp.candidate_spacing_m=0.3", r"^methods\.lp\.candidate_spacing_m=0\.3 does not divide"),
+    ("coverage_vs_density", "profile.method_overrides.rl.episodes=3",
+     r"^methods\.rl\.batch_episodes=16 exceeds profile\.method_overrides\.rl\.episodes=3"),
     # a key added with + that the figure does not have: a typo, which would only start a recompute
     ("min_density", "+figure_configs.min_density.targetz=[0.5]",
      "figure_configs.min_density.targetz is not a key of figure_configs.min_density; its keys: densities_for_profile"),
@@ -215,6 +228,27 @@ def test_bad_config_is_refused_before_work(tmp_path, figure, override, match):
     with pytest.raises(ConfigError, match=match):
         run(["profile=tiny", *paths, f"figures=[{figure}]", "tables=[]", override])
     assert not (tmp_path / "data").exists()
+
+
+def test_a_method_override_the_profile_replaces_keeps_the_results_key():
+    """Under tiny, whose method_overrides set RL's training resolution, methods.rl.training_resolution_m
+    changes nothing the figure runs, so it keys the same results (it started a full recompute); a
+    setting the profile leaves alone keys new ones. runtime_comparison with method_settings=defaults
+    runs methods.<m> as it is, so there the same override keys new results."""
+    from aiotlib.config import compose
+    from aiotlib.experiments import coverage_vs_density, runtime_comparison
+
+    base = compose("figures", ["profile=tiny"])
+    masked = compose("figures", ["profile=tiny", "methods.rl.training_resolution_m=0.25"])
+    effective = compose("figures", ["profile=tiny", "methods.rl.learning_rate=0.1"])
+    key = coverage_vs_density.results_store(base).key
+    assert coverage_vs_density.results_store(masked).key == key
+    assert coverage_vs_density.results_store(effective).key != key
+    assert base.figure_configs.runtime_comparison.method_settings == "defaults"
+    assert runtime_comparison.results_store(masked).key != runtime_comparison.results_store(base).key
+    by_profile = ["profile=tiny", "figure_configs.runtime_comparison.method_settings=profile"]
+    assert (runtime_comparison.results_store(compose("figures", [*by_profile, "methods.rl.training_resolution_m=0.25"])).key
+            == runtime_comparison.results_store(compose("figures", by_profile)).key)
 
 
 def test_targets_do_not_change_the_results_key(tiny):

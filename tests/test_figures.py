@@ -96,7 +96,7 @@ def test_driver_executes_notebook_and_writes_figures(tmp_path, tiny_results, cap
 def test_driver_rejects_bad_config_before_work(paths, tmp_path):
     from aiotlib.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="scenario.fov_deg"):
+    with pytest.raises(ConfigError, match=r"^figure_configs\.coverage_vs_density\.fov_deg=400"):
         run(["profile=tiny", *paths, "figure_configs.coverage_vs_density.fov_deg=[60,400]"])
     with pytest.raises(ConfigError, match="profile.densities"):
         run(["profile=tiny", *paths, "profile.densities=[-1]"])

@@ -24,7 +24,7 @@ from types import ModuleType
 from typing import Any
 
 import pandas as pd
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from aiotlib.config import compose, resolve_path
 from aiotlib.errors import ConfigError
@@ -37,19 +37,26 @@ def figure_config(profile: str = "quick", overrides: Sequence[str] | None = None
 
 
 def standard_section(cfg: DictConfig, figure: str, methods: Sequence[str] | None = None,
-                     profile: Any = None, figure_node: Any = None) -> dict[str, Any]:
+                     profile: Any = None, figure_node: Any = None, profile_methods: bool = True) -> dict[str, Any]:
     """The config a figure's numbers depend on: scenario, profile, its own figure config, the
     methods it runs (``methods``, default: the figure's ``methods``) and the seed. ``profile``
-    and ``figure_node`` replace the profile / figure nodes where a figure derives them."""
+    and ``figure_node`` replace the profile / figure nodes where a figure derives them.
+
+    Each method's settings are those it runs with: with ``profile_methods`` (a figure that runs
+    :func:`~aiotlib.config.profile_method`), ``methods.<m>`` with the profile's ``method_overrides``
+    merged in, so that a ``methods.<m>`` override the profile replaces keys no new results; without
+    it (a figure that runs ``methods.<m>`` as it is), ``methods.<m>`` alone."""
     from aiotlib.config import resolved_dict
 
     fig = cfg.figure_configs[figure]
     names = list(fig.methods if methods is None else methods)
+    node = cfg.profile if profile is None else profile
+    overrides = node.get("method_overrides") or {} if profile_methods else {}
     return {
         "scenario": resolved_dict(cfg.scenario),
-        "profile": resolved_dict(cfg.profile if profile is None else profile),
+        "profile": resolved_dict(node),
         "figure": resolved_dict(fig) if figure_node is None else figure_node,
-        "methods": {m: resolved_dict(cfg.methods[m]) for m in names},  # profile overrides are in "profile"
+        "methods": {m: resolved_dict(OmegaConf.merge(cfg.methods[m], overrides.get(m) or {})) for m in names},
         "seed": int(cfg.seed),
     }
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 from typing import Any
 
 import pandas as pd
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from aiotlib.config import profile_from, profile_method, scenario_from
+from aiotlib.config import figure_scenario, profile_from, profile_method, scenario_from
 from aiotlib.experiments.common import experiment_api, figure_config, standard_section  # noqa: F401  (notebook API)
 from aiotlib.experiments.monte_carlo import scenario_rows
 
@@ -35,7 +35,7 @@ def validate(cfg: DictConfig) -> None:
         profile_method(cfg.methods, cfg.profile, m, base.region_m)
     for fov in fig.fov_deg:
         for f_max in fig.f_max:
-            scenario_from(OmegaConf.merge(cfg.scenario, {"fov_deg": fov, "f_max": f_max}))
+            figure_scenario(cfg.scenario, {"fov_deg": fov, "f_max": f_max}, f"figure_configs.{FIGURE}")
 
 
 def part_params(cfg: DictConfig) -> dict[str, tuple[float, float, float]]:
@@ -52,7 +52,8 @@ def part_params(cfg: DictConfig) -> dict[str, tuple[float, float, float]]:
 def compute_part(cfg: DictConfig, fov: float, f_max: float, density: float) -> pd.DataFrame:
     """All Monte Carlo runs of every method, and the bound, at one (FoV, f_max, density)."""
     fig = cfg.figure_configs[FIGURE]
-    scenario = scenario_from(OmegaConf.merge(cfg.scenario, {"fov_deg": fov, "f_max": f_max, "density": density}))
+    scenario = figure_scenario(cfg.scenario, {"fov_deg": fov, "f_max": f_max, "density": density},
+                               f"figure_configs.{FIGURE}")
     profile = profile_from(cfg.profile, scenario.region_m)
     common = {
         "figure": FIGURE,

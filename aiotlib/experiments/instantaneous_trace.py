@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from aiotlib.config import evaluation_grid, profile_from, profile_method, scenario_from
+from aiotlib.config import evaluation_grid, figure_scenario, profile_from, profile_method, scenario_from
 from aiotlib.errors import ConfigError
 from aiotlib.experiments import layouts_time_maps
 from aiotlib.experiments.common import experiment_api, figure_config, standard_section  # noqa: F401  (notebook API)
@@ -48,9 +48,9 @@ def section(cfg: DictConfig) -> dict[str, Any]:
 
 def scenario_for(cfg: DictConfig):
     fig = cfg.figure_configs[FIGURE]
-    return scenario_from(OmegaConf.merge(cfg.scenario, {
+    return figure_scenario(cfg.scenario, {
         "fov_deg": float(fig.fov_deg), "f_max": float(fig.f_max), "n_devices": int(fig.n_devices), "density": None,
-    }))
+    }, f"figure_configs.{FIGURE}")
 
 
 def stretch_tti(cfg: DictConfig) -> tuple[int, int]:

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from aiotlib.config import profile_from, profile_method, resolved_dict, scenario_from
+from aiotlib.config import figure_scenario, profile_from, profile_method, resolved_dict
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import experiment_api, figure_config, standard_section  # noqa: F401  (notebook API)
 from aiotlib.experiments.monte_carlo import BOUND_METHODS, scenario_rows  # noqa: F401  (BOUND_METHODS: notebook API)
@@ -123,7 +123,7 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(f"{where}.interpolation={fig.interpolation!r} must be one of {list(INTERPOLATIONS)}")
     if not list(fig.t_ev_s) or not list(fig.f_max):
         raise ConfigError(f"{where}.t_ev_s and {where}.f_max must each list at least one value")
-    base = scenario_from(OmegaConf.merge(cfg.scenario, {"fov_deg": fig.fov_deg}))
+    base = figure_scenario(cfg.scenario, {"fov_deg": fig.fov_deg}, where)
     try:
         profile_from(_profile_node(cfg), base.region_m)
     except ConfigError as exc:
@@ -135,7 +135,7 @@ def validate(cfg: DictConfig) -> None:
         profile_method(cfg.methods, cfg.profile, m, base.region_m)
     for t_ev in fig.t_ev_s:
         for f_max in fig.f_max:
-            scenario_from(OmegaConf.merge(cfg.scenario, {"fov_deg": fig.fov_deg, "t_ev_s": t_ev, "f_max": f_max}))
+            figure_scenario(cfg.scenario, {"fov_deg": fig.fov_deg, "t_ev_s": t_ev, "f_max": f_max}, where)
 
 
 def part_params(cfg: DictConfig) -> dict[str, tuple[float, float, float]]:
@@ -153,8 +153,8 @@ def compute_part(cfg: DictConfig, t_ev: float, f_max: float, density: float) -> 
     """All Monte Carlo runs of every method, and the bound, at one (t_ev, f_max, density)."""
     fig = cfg.figure_configs[FIGURE]
     fov = float(fig.fov_deg)
-    scenario = scenario_from(OmegaConf.merge(
-        cfg.scenario, {"fov_deg": fov, "t_ev_s": t_ev, "f_max": f_max, "density": density}))
+    scenario = figure_scenario(cfg.scenario, {"fov_deg": fov, "t_ev_s": t_ev, "f_max": f_max, "density": density},
+                               f"figure_configs.{FIGURE}")
     profile = profile_from(_profile_node(cfg), scenario.region_m)
     common = {
         "figure": FIGURE,

@@ -33,8 +33,9 @@ LEARNING = ("rl", "lp_rl")
 
 
 def section(cfg: DictConfig) -> dict[str, Any]:
-    """The part of the resolved config this figure's numbers depend on."""
-    return standard_section(cfg, FIGURE)
+    """The part of the resolved config this figure's numbers depend on (the methods' settings as
+    ``method_settings`` runs them)."""
+    return standard_section(cfg, FIGURE, profile_methods=cfg.figure_configs[FIGURE].method_settings == "profile")
 
 
 #: Footer wording of each ``method_settings`` value.

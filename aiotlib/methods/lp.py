@@ -91,16 +91,26 @@ def candidate_set(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[flo
     does not switch sets along a figure's density axis. On the paper's 20 m region: the coarse set
     at FoV 60 (600 configurations), the fine set at FoV 180 and 360 (1,600 and 400).
     """
+    spacing, step, _ = candidate_setting(scenario, method)
+    return spacing, step
+
+
+def candidate_setting(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[float, float, str]:
+    """:func:`candidate_set` and the setting its spacing comes from (``method.candidate_spacing_m``,
+    ``method.coarse_spacing_m`` or ``method.fine_spacing_m``), for errors that name it."""
     fov, given = scenario.fov_deg, method.orientation_step_deg
+    fine_step = default_orientation_step_deg(fov) if given is None else float(given)
     if method.candidate_spacing_m is not None:
-        return float(method.candidate_spacing_m), default_orientation_step_deg(fov) if given is None else float(given)
+        return float(method.candidate_spacing_m), fine_step, "method.candidate_spacing_m"
     step = coarse_orientation_step_deg(fov) if given is None else float(given)
-    sites = scenario.region_m / method.coarse_spacing_m
-    if method.coarse_spacing_m <= scenario.region_m and abs(sites - round(sites)) <= 1e-9 * max(1.0, sites):
-        m = round(sites) ** 2 * orientation_set(fov, step).size
-        if m >= method.min_candidates_per_m2 * scenario.region_m**2 * (1.0 - 1e-12):
-            return float(method.coarse_spacing_m), step
-    return float(method.fine_spacing_m), default_orientation_step_deg(fov) if given is None else float(given)
+    try:
+        sites = check_candidate_spacing(scenario.region_m, method.coarse_spacing_m)
+    except ConfigError:  # the coarse lattice does not divide the region (or exceeds it): the fine set
+        sites = 0
+    m = sites**2 * orientation_set(fov, step).size
+    if sites and m >= method.min_candidates_per_m2 * scenario.region_m**2 * (1.0 - 1e-12):
+        return float(method.coarse_spacing_m), step, "method.coarse_spacing_m"
+    return float(method.fine_spacing_m), fine_step, "method.fine_spacing_m"
 
 
 def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg: float | None) -> Candidates:
@@ -486,9 +496,7 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
     if budget < method.cost_per_device:
         raise ConfigError(f"method.budget={method.budget} is below method.cost_per_device={method.cost_per_device}: "
                           f"no device fits")
-    spacing, step = candidate_set(scenario, method)
-    spacing_key = ("method.candidate_spacing_m" if method.candidate_spacing_m is not None else
-                   "method.coarse_spacing_m" if spacing == method.coarse_spacing_m else "method.fine_spacing_m")
+    spacing, step, spacing_key = candidate_setting(scenario, method)
     check_model_size(scenario, spacing, step, method.optimisation_resolution_m)
     cands = make_candidates(scenario.region_m, spacing, scenario.fov_deg, step)
     wanted = min(scenario.devices, int(math.floor(budget / method.cost_per_device + 1e-9)))
