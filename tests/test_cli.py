@@ -233,6 +233,11 @@ def test_nan_and_broken_json(tmp_path):
         # absurdly fine grids: a named error with a readable size, never an OverflowError or ZeroDivisionError
         ("profile.resolution_m=1e-300", "profile.resolution_m=1e-300 gives more than 1e300 evaluation points and "
                                         "needs more than 1e300 GiB"),
+        ("method=lp scenario.region_m=1000 method.candidate_spacing_m=1 method.optimisation_resolution_m=0.05",
+         "the coverage matrix of 12,000,000 candidates at method.optimisation_resolution_m=0.05 has about 2.26e+10 "
+         "non-zeros and needs 5392.9 GiB"),  # and the settings that shrink it, named
+        ("method=lp scenario.region_m=1000 method.candidate_spacing_m=1 method.optimisation_resolution_m=0.05",
+         "use a coarser method.optimisation_resolution_m or fewer candidates (a coarser method.candidate_spacing_m"),
         ("method=lp method.optimisation_resolution_m=1e-200", "the coverage matrix of 600 candidates at "
                                                              "method.optimisation_resolution_m=1e-200"),
         ("method=rl method.training_resolution_m=1e-300", "method.training_resolution_m=1e-300 gives more than 1e300"),

@@ -485,8 +485,9 @@ def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float
         raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {positions:.3g} candidate "
                           f"positions; at most {MAX_POSITIONS:.0e}")
     check_memory(bytes_per_nonzero * nonzeros,
-                 f"the coverage matrix of {m} candidates at method.optimisation_resolution_m={resolution_m} has "
-                 f"about {nonzeros:.3g} non-zeros", "use a coarser resolution or fewer candidates")
+                 f"the coverage matrix of {m:,} candidates at method.optimisation_resolution_m={resolution_m} has "
+                 f"about {nonzeros:.3g} non-zeros", "use a coarser method.optimisation_resolution_m or fewer "
+                 "candidates (a coarser method.candidate_spacing_m or a larger method.orientation_step_deg)")
 
 
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:
