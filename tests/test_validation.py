@@ -274,7 +274,8 @@ def cli(*args, cwd):
          "so it would place only 100"),
         ("method=lp_rl scenario.fov_deg=360 scenario.n_devices=200 method.init.candidate_spacing_m=2.0",
          "so it would place only 100"),
-        ("method=lp scenario.fov_deg=0.001", "orientations per position"),
+        ("method=lp scenario.fov_deg=0.001", "method.orientation_step_deg=0.001 (scenario.fov_deg=0.001) gives 360,000 "
+                                              "orientations per position; at most 3,600"),
         ("method=lp method.candidate_spacing_m=0.001", "candidate positions"),
         ("method=lp method.candidate_spacing_m=0.3", "method.candidate_spacing_m=0.3 does not divide the region"),
         ("method=decay_greedy method.candidate_spacing_m=3", "method.candidate_spacing_m=3.0 does not divide"),

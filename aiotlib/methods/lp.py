@@ -107,7 +107,7 @@ def candidate_setting(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple
         sites = check_candidate_spacing(scenario.region_m, method.coarse_spacing_m)
     except ConfigError:  # the coarse lattice does not divide the region (or exceeds it): the fine set
         sites = 0
-    m = sites**2 * orientation_set(fov, step).size
+    m = sites**2 * orientation_set(fov, step, "method.orientation_step_deg").size
     if sites and m >= method.min_candidates_per_m2 * scenario.region_m**2 * (1.0 - 1e-12):
         return float(method.coarse_spacing_m), step, "method.coarse_spacing_m"
     return float(method.fine_spacing_m), fine_step, "method.fine_spacing_m"
@@ -117,7 +117,8 @@ def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg:
     """Cell-centre lattice of spacing ``spacing_m`` (which must divide ``region_m``) times the orientation set."""
     n = check_candidate_spacing(region_m, spacing_m, "spacing_m")
     axis = (np.arange(n) + 0.5) * (region_m / n)
-    orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg))
+    orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg),
+                              "method.orientation_step_deg")
     n_orient = orients.size
     px, py = np.meshgrid(axis, axis)  # rows y, columns x
     px, py = px.ravel(), py.ravel()
@@ -462,7 +463,7 @@ def relaxation_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float,
     points in a sector (at most P). Raises ConfigError where the lattice or the grid does not
     divide the region."""
     n_side = check_candidate_spacing(scenario.region_m, spacing_m)
-    m = n_side**2 * orientation_set(scenario.fov_deg, float(step_deg)).size
+    m = n_side**2 * orientation_set(scenario.fov_deg, float(step_deg), "method.orientation_step_deg").size
     cells = whole_cells(scenario.region_m, resolution_m, "method.optimisation_resolution_m")
     per_sector = scenario.sensor.sector_area_m2 / resolution_m / resolution_m  # inf for an absurdly fine grid
     return n_side**2, m, cells**2, float(m) * min(float(cells) * float(cells), per_sector)

@@ -116,7 +116,7 @@ def action_space(scenario: ScenarioConfig, method: RLMethodConfig) -> ActionSpac
     ox, oy = np.meshgrid(steps, steps)
     offsets = np.stack([ox.ravel(), oy.ravel()], axis=1)
     step = scenario.fov_deg / 2.0 if method.orientation_step_deg is None else method.orientation_step_deg
-    orients = orientation_set(scenario.fov_deg, step)
+    orients = orientation_set(scenario.fov_deg, step, "method.orientation_step_deg")
     levels = scenario.f_max * np.arange(method.duty_levels) / (method.duty_levels - 1)
     return ActionSpace(offsets, orients, levels)
 

@@ -134,15 +134,15 @@ class EvaluationGrid:
 MAX_ORIENTATIONS = 3600
 
 
-def orientation_set(fov_deg: float, step_deg: float) -> np.ndarray:
+def orientation_set(fov_deg: float, step_deg: float, name: str = "orientation_step_deg") -> np.ndarray:
     """``360 / step`` evenly spaced FoV centres from 0 degrees (a single one for FoV 360), degrees.
 
-    At most ``MAX_ORIENTATIONS``; a finer step (or, with the default step FoV / 2, a tiny FoV)
-    raises :class:`ConfigError` naming ``orientation_step_deg``."""
+    At most ``MAX_ORIENTATIONS``; a finer step (or, with a default step derived from the FoV, a tiny
+    FoV) raises :class:`ConfigError` naming ``name`` (the config key of the step) and the FoV."""
     n = 1 if fov_deg >= 360.0 else max(1, int(round(360.0 / step_deg)))
     if n > MAX_ORIENTATIONS:
-        raise ConfigError(f"orientation_step_deg={step_deg:g} (FoV {fov_deg:g} deg) gives {n} orientations per "
-                          f"position; at most {MAX_ORIENTATIONS} (a step of at least 0.1 deg)")
+        raise ConfigError(f"{name}={step_deg:g} (scenario.fov_deg={fov_deg:g}) gives {n:,} orientations per "
+                          f"position; at most {MAX_ORIENTATIONS:,} (a step of at least 0.1 deg)")
     return np.arange(n) * (360.0 / n)
 
 
