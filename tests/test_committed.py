@@ -277,3 +277,123 @@ def test_nothing_is_committed_before_it_is_computed_and_unknown_parts_are_named(
     with pytest.raises(ConfigError, match=r"parts \['nope'\] are not parts of coverage_vs_density"):
         common.load_or_compute(exp, cfg, progress=False, only=["nope"])
     assert not (tmp_path / "committed").exists() and not (tmp_path / "data").exists()
+
+
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+def test_a_shard_never_assembles_a_partial_table(tmp_path):
+    """``only`` with assembly: results.csv is written only with every part in it (S02: only the shard's
+    parts assembled, a partial table then taken as complete); the finished part is not recomputed."""
+    import pandas as pd
+
+    from aiotlib.experiments.store import ResultStore, compute_parts
+
+    store = ResultStore(tmp_path, "fig", {"profile": {"name": "t"}, "x": 1})
+    computed = []
+
+    def part(pid):
+        computed.append(pid)
+        return pd.DataFrame({"part": [pid], "value": [len(pid)]})
+    assert compute_parts(store, ["a", "bb"], part, progress=False, only=["a"], assemble=False) is None
+    try:
+        compute_parts(store, ["a", "bb"], part, progress=False, only=["a"], assemble=True)
+    except FileNotFoundError:
+        pass
+    assert not store.has_results() or sorted(store.load().part) == ["a", "bb"]
+    table = compute_parts(store, ["a", "bb"], part, progress=False)
+    assert table.part.tolist() == ["a", "bb"] and computed == ["a", "bb"]
+
+
+def test_stale_reasons_by_hand():
+    """A section only the committed meta has is a difference (S03); figure and key are not; nested
+    sections are named one level down."""
+    from aiotlib.experiments.store import stale_reasons
+
+    meta = {"figure": "f", "key": "k", "seed": 0, "removed": 1, "profile": {"a": 1, "b": 2}}
+    assert stale_reasons(meta, {"seed": 0, "profile": {"a": 1, "b": 3}}) == ["profile.b", "removed"]
+    assert stale_reasons({"figure": "f", "key": "k", "seed": 0}, {"seed": 0}) == []
+
+
+def test_committed_folders_of_another_profile_are_never_candidates(tmp_path):
+    """find_committed lists only the store's profile (S04: the profile filter dropped)."""
+    import gzip
+    import json
+
+    from aiotlib.experiments.store import ResultStore, find_committed
+
+    store = ResultStore(tmp_path / "data", "fig", {"profile": {"name": "tiny"}, "x": 1})
+    for name in ("tiny-aaaa", "quick-bbbb", store.folder.name):
+        folder = tmp_path / "committed" / "fig" / name
+        folder.mkdir(parents=True)
+        (folder / "results.csv.gz").write_bytes(gzip.compress(b"a\n1\n"))
+        (folder / "meta.json").write_text(json.dumps({"figure": "fig", "key": name.split("-")[1]}))
+    exact, stale = find_committed(tmp_path / "committed", store)
+    assert exact.folder.name == store.folder.name
+    assert [s.folder.name for s in stale] == ["tiny-aaaa"]
+
+
+def test_the_code_version_is_part_of_the_results_key(monkeypatch, tmp_path):
+    """Other code, other key and folder; meta.json records the version (S05: not in the key)."""
+    import json
+
+    from aiotlib.experiments import store as store_module
+
+    monkeypatch.setattr(store_module, "code_version", lambda: "v1")
+    one = store_module.store_for(tmp_path, "fig", {"profile": {"name": "tiny"}, "seed": 0})
+    monkeypatch.setattr(store_module, "code_version", lambda: "v2")
+    two = store_module.store_for(tmp_path, "fig", {"profile": {"name": "tiny"}, "seed": 0})
+    assert one.key != two.key and one.folder != two.folder
+    assert json.loads(two.meta_text())["code_version"] == "v2"
+
+
+def _fake_committed(root, store, name, meta, value):
+    import gzip
+    import json
+
+    folder = root / store.figure / name
+    folder.mkdir(parents=True)
+    (folder / "results.csv.gz").write_bytes(gzip.compress(f"value\n{value}\n".encode()))
+    (folder / "meta.json").write_text(json.dumps(meta, default=str))
+    return folder
+
+
+def test_the_closest_stale_folder_is_the_one_with_fewest_differences(tmp_path):
+    """Of two stale committed folders, the one differing in one key is chosen (CO3: max)."""
+    import copy
+
+    from aiotlib.experiments import coverage_vs_density as exp
+    from aiotlib.experiments.common import _committed, figure_config, results_store
+
+    cfg = figure_config("tiny", [f"paths.data_dir={tmp_path / 'data'}", f"paths.committed_dir={tmp_path / 'c'}"])
+    store = results_store(exp, cfg)
+    near = copy.deepcopy(store.key_material)
+    near["seed"] = 99
+    far = copy.deepcopy(near)
+    far["code_version"] = "other"
+    _fake_committed(tmp_path / "c", store, "tiny-1111111111111111", far, 1)
+    _fake_committed(tmp_path / "c", store, "tiny-2222222222222222", near, 2)
+    exact, closest = _committed(exp, cfg)
+    assert exact is None and closest.folder.name == "tiny-2222222222222222"
+
+
+def test_results_computed_here_win_over_stale_committed_ones(tmp_path):
+    """With data/ holding the figure's results, stale_results=plot does not replace them by a stale
+    committed table (CO4: committed consulted first)."""
+    import copy
+
+    import pandas as pd
+
+    from aiotlib.experiments import coverage_vs_density as exp
+    from aiotlib.experiments.common import figure_config, results_store
+
+    cfg = figure_config("tiny", [f"paths.data_dir={tmp_path / 'data'}", f"paths.committed_dir={tmp_path / 'c'}",
+                                 "stale_results=plot"])
+    store = results_store(exp, cfg)
+    store.results_path.parent.mkdir(parents=True)
+    pd.DataFrame({"value": [1]}).to_csv(store.results_path, index=False)
+    meta = copy.deepcopy(store.key_material)
+    meta["seed"] = 99
+    _fake_committed(tmp_path / "c", store, "tiny-3333333333333333", meta, 2)
+    assert exp.load_or_compute(cfg, progress=False).value.tolist() == [1]

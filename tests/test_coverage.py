@@ -374,3 +374,42 @@ def test_device_boxes_hold_points_in_the_boundary_tolerance_band(fov):
     assert iy0 <= 5 < iy1 and ix0 <= 6 < ix1
     fp = device_footprint(x, y, 0.0, s, grid)
     assert fp.log_miss[5 - fp.iy0, 6 - fp.ix0] < 0.0
+
+
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+@pytest.mark.parametrize("precision", ["float64", "float32"])
+def test_tiled_kernel_counts_the_tiles_nobody_reaches_as_misses(precision):
+    """256 x 256 points (2 x 2 tiles of 128), every device in the lower-left tile: the tiled kernel
+    against the plain formula (each point's miss probability prod_j (1 - p_j)^n_j), and coverage at
+    most the quarter of the region the devices can reach (J01 / J02: an unreached tile not added to
+    the misses)."""
+    from aiotlib.model.coverage import Layout, _tiled_miss_sums, evaluate_counts
+    from aiotlib.model.geometry import EvaluationGrid, Sensor
+
+    g = np.random.default_rng(5)
+    grid = EvaluationGrid(6.4, 0.025)
+    assert grid.n_side == 256
+    n = 6
+    layout = Layout(g.uniform(1.0, 2.2, n), g.uniform(1.0, 2.2, n), g.uniform(-180, 180, n), Sensor(360.0, 0.9, 1.0))
+    counts = g.integers(0, 4, size=(n, 5))
+    axis = grid.axis_m()
+    px, py = np.meshgrid(axis, axis)
+    log_miss = np.zeros((counts.shape[1], *px.shape))
+    for j in range(n):
+        r = np.hypot(px - layout.x_m[j], py - layout.y_m[j])
+        p = np.where(r <= 0.9, np.exp(-r), 0.0)
+        log_miss += counts[j][:, None, None] * np.log1p(-p)[None]
+    direct = 1.0 - np.exp(log_miss).mean(axis=(1, 2))
+    assert np.all(direct <= 0.25)  # nothing beyond 2.2 + 0.9 < 3.2 m is reachable
+    budget = 8 * grid.n_points * 2  # the tiled kernel (evaluate_counts' window kernel needs more)
+    got = evaluate_counts(layout, counts, grid, with_map=True, memory_budget_bytes=budget, precision=precision)
+    tol = 1e-12 if precision == "float64" else 2e-6
+    np.testing.assert_allclose(got.window_effective_coverage, direct, rtol=0, atol=tol)
+    assert np.all(got.window_effective_coverage <= 0.25 + tol)
+    assert np.all(got.time_coverage_map[128:, :] == 0) and np.all(got.time_coverage_map[:, 128:] == 0)
+    if precision == "float64":
+        miss, _ = _tiled_miss_sums(layout, counts, grid, None, False, 2**26)
+        np.testing.assert_allclose(1.0 - miss / grid.n_points, direct, rtol=0, atol=1e-12)

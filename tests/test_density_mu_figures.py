@@ -286,3 +286,55 @@ def test_the_notebooks_findings_of_mu_sensitivity(tiny):
     assert f"LP+RL above RL at {int((gap > 0).sum())}/2 mu values" in "\n".join(lines)
     starts = mu.references(df).set_index("method")["mean"]
     assert lines[-1].startswith(f"lp_rl vs its start lp ({starts['lp']:.3f}): ")
+
+
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+def test_a_target_met_exactly_at_a_sweep_point_gives_that_density_exactly():
+    """c(1.0) = 0.2 = target: the linear rule gives 1.0, not 1.0000000000000002 (D05: no min(r1, ...));
+    never above the first sweep density that reaches the target."""
+    from aiotlib.experiments.min_density import min_density
+
+    assert min_density([0.2, 1.0], [0.1, 0.2], 0.2, "linear") == 1.0
+    rho, cov = [0.01, 0.02, 0.03, 0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.7, 1.0], np.linspace(0.1, 0.7, 11)
+    for k in range(1, len(rho)):
+        assert min_density(rho, cov, cov[k], "linear") <= rho[k]
+
+
+def test_derived_follows_the_configured_interpolation():
+    """``derived`` reads the figure config's interpolation (D08: always linear)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import min_density as md
+
+    df = pd.DataFrame({"t_ev_s": 1.0, "f_max": 0.1, "density": [0.1, 0.2, 0.4], "n_devices": [40, 80, 160],
+                       "method": "grid", "mean_effective_coverage": [0.1, 0.3, 0.6]})
+    for interp, want in (("none", 0.2), ("linear", 0.15)):
+        cfg = OmegaConf.create({"figure_configs": {"min_density": {"targets": [0.2], "interpolation": interp}}})
+        (row,) = md.derived(df, cfg).itertuples()
+        assert row.min_density == pytest.approx(want)
+
+
+def test_mu_summary_and_references_by_hand():
+    """Per (method, mu): mean, sample std (ddof 1: U02), count, and the *training* coverage's mean and
+    std (U01: evaluation coverage); the references hold only the reference rows (U03)."""
+    import pandas as pd
+
+    from aiotlib.experiments import mu_sensitivity as mu
+
+    df = pd.DataFrame([
+        *({"role": "learning", "method": "rl", "mu": 0.5, "run": r, "mean_effective_coverage": v,
+           "training_coverage": t} for r, (v, t) in enumerate([(0.6, 0.5), (0.7, 0.55), (0.8, 0.6)])),
+        *({"role": "reference", "method": "grid", "mu": np.nan, "run": r, "mean_effective_coverage": v,
+           "training_coverage": np.nan} for r, v in enumerate([0.3, 0.4])),
+    ])
+    (row,) = mu.summarise(df).itertuples()
+    assert (row.method, row.mu, row.count) == ("rl", 0.5, 3)
+    assert row.mean == pytest.approx(0.7) and row.std == pytest.approx(0.1)
+    assert row.training_mean == pytest.approx(0.55) and row.training_std == pytest.approx(0.05)
+    refs = mu.references(df)
+    assert refs.method.tolist() == ["grid"]
+    assert refs["mean"].iloc[0] == pytest.approx(0.35) and refs["std"].iloc[0] == pytest.approx(math.sqrt(0.005))

@@ -525,3 +525,77 @@ def test_every_figure_names_every_method_of_its_results(figure, tmp_path, tiny_r
     unnamed = [m for m in methods
                if method_style(m)["label"] not in texts and method_style(m).get("short", "\0") not in texts]
     assert not unnamed, (figure, unnamed)
+
+
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+def test_coverage_summary_keeps_each_fov_apart():
+    """Two FoVs at the same (f_max, density, N, method) are two scenarios (V01: FoV not grouped)."""
+    import pandas as pd
+
+    from aiotlib.experiments import coverage_vs_density as exp
+
+    df = pd.DataFrame({"fov_deg": [60.0, 60.0, 360.0, 360.0], "f_max": 0.1, "density": 0.05, "n_devices": 20,
+                       "method": "grid", "mean_effective_coverage": [0.2, 0.4, 0.8, 1.0]})
+    s = exp.summarise(df).set_index("fov_deg")
+    assert len(s) == 2 and s.loc[60.0, "mean"] == pytest.approx(0.3) and s.loc[360.0, "mean"] == pytest.approx(0.9)
+    assert (s["count"] == 2).all()
+
+
+def test_monte_carlo_runs_have_their_own_operation_and_share_training_by_run_mod_training_runs(monkeypatch):
+    """The random streams of the module docstring: run r's operation keys are its own (MC02: run %
+    training_runs), runs r and r' share a training iff r = r' mod training_runs (MC01: one training per
+    run), and the rows come out by run (MC04)."""
+    from types import SimpleNamespace
+
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import monte_carlo
+
+    calls = []
+
+    def fake(scenario, method, resolution_m, seed, *keys, footprint_cache=None, result_cache=None, method_keys=None):
+        calls.append((keys, method_keys))
+        return SimpleNamespace(coverage=SimpleNamespace(mean_effective_coverage=0.5), runtime_s=0.0)
+    monkeypatch.setattr(monte_carlo, "optimize_and_evaluate", fake)
+    profile = SimpleNamespace(mc_runs=5, training_runs=2, resolution_m=0.5)
+    rows = monte_carlo.method_rows(OmegaConf.create({"seed": 7}), None, profile, "rl", SimpleNamespace(),
+                                   ("fig", 60.0), {"figure": "fig"})
+    assert [r["run"] for r in rows] == [0, 1, 2, 3, 4]
+    assert len({keys for keys, _ in calls}) == 5  # every run its own phases and harvests
+    by_run = {keys[-1]: mkeys for keys, mkeys in calls}
+    assert sorted(by_run) == [0, 1, 2, 3, 4]
+    for r in range(5):
+        for q in range(5):
+            assert (by_run[r] == by_run[q]) == (r % 2 == q % 2)
+
+
+def test_results_key_follows_the_scenario_and_every_method_a_figure_runs():
+    """Every figure's key changes with the scenario (CO1: scenario left out of the section), and the
+    mu figure's with a reference method's settings (CO2: only the figure's ``methods`` hashed)."""
+    from aiotlib.experiments.common import figure_config
+    from aiotlib.experiments.run_figures import FIGURES
+
+    base = figure_config("tiny", ["paths.data_dir=/nonexistent"])
+    eta = figure_config("tiny", ["paths.data_dir=/nonexistent", "scenario.eta_per_m=0.9"])
+    lp = figure_config("tiny", ["paths.data_dir=/nonexistent", "methods.lp.k_avg_fraction=0.9"])
+    for name, module in FIGURES.items():
+        assert module.results_store(eta).key != module.results_store(base).key, name
+    mu = FIGURES["mu_sensitivity"]
+    assert "lp" in mu._fig(base).references
+    assert mu.results_store(lp).key != mu.results_store(base).key
+
+
+def test_table_iii_shows_the_figures_fovs_and_the_monte_carlo_runs():
+    """Table III lists the FoVs the coverage figure sweeps (P02: the scenario's one FoV) and
+    profile.mc_runs (P03: training_runs)."""
+    from aiotlib.experiments.common import figure_config
+    from aiotlib.experiments.paper_tables import table_iii_rows
+
+    cfg = figure_config("tiny", ["figure_configs.coverage_vs_density.fov_deg=[60,180,360]"])
+    assert (int(cfg.profile.mc_runs), int(cfg.profile.training_runs)) == (2, 1)
+    rows = dict(table_iii_rows(cfg))
+    assert rows["FoV"] == "60\u00b0, 180\u00b0, 360\u00b0"
+    assert rows["Monte Carlo runs"] == "2"

@@ -532,3 +532,18 @@ def test_request_baselines_where_the_sensing_devices_change():
     np.testing.assert_allclose(res.time_coverage_map, ref_map / counts.shape[1], rtol=1e-12, atol=1e-12)
 
 
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+def test_vector_exp_is_zero_exactly_where_exp_is_subnormal():
+    """Below log(2.2250738585072014e-308) the result is 0, at it the smallest normal (J07)."""
+    from aiotlib.model import jit
+
+    lo = jit._EXP_NORMAL_MIN
+    x = np.array([lo - 0.5, lo - 1e-9, lo, lo + 1.0, 0.0, -1.0])
+    out = np.empty_like(x)
+    jit.vector_exp(x, out, np.empty((2, x.size)))
+    assert out[0] == 0.0 and out[1] == 0.0
+    assert out[2] == pytest.approx(2.2250738585072014e-308, rel=1e-12) and out[3] == pytest.approx(math.exp(lo + 1))
+    assert out[4] == 1.0 and out[5] == pytest.approx(math.exp(-1.0), rel=1e-15)

@@ -1,6 +1,7 @@
 """The runtime figure (paper Fig. "complexity") and the claims check: rules on made-up tables, and end to end."""
 
 import json
+import math
 
 import numpy as np
 import pandas as pd
@@ -316,3 +317,266 @@ def test_the_runtime_notebooks_findings_word_the_saving_as_the_paper_does():
     assert findings(summary) == ["LP+RL total time vs RL: 150 % more here (paper: 89 % less)",
                                  "eq. (16) convergence episode: RL 600, LP+RL 400 of 960 episodes"]
     assert findings(summary[summary.method != "lp_rl"]) == []
+
+
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+def test_scenario_means_standard_error_is_std_over_root_n_and_two_se_decide():
+    """se = sample std / sqrt(runs), by hand; "best within 2 s.e." accepts a gap of 1.5 s.e. and
+    refuses one of 3 s.e. Kills: se without / sqrt(n) (C02); one s.e. instead of two (C01)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims
+
+    def table(lp_rl_mean):
+        rows = []
+        for m, mean in (("grid", 0.5), ("lp", 0.1), ("rl", 0.3), ("lp_rl", lp_rl_mean)):
+            for r in range(4):
+                rows.append({"fov_deg": 60.0, "f_max": 0.1, "density": 0.5, "method": m, "run": r,
+                             "mean_effective_coverage": mean + 0.02 * (-1) ** r})
+        return pd.DataFrame(rows)
+
+    means = claims.scenario_means(table(0.5))
+    se = 0.02 * math.sqrt(4 / 3) / 2  # std (ddof 1) of +-0.02 over 4 runs, over sqrt(4)
+    assert means[("se", "grid")].iloc[0] == pytest.approx(se, rel=1e-9)
+    assert means[("mean", "lp_rl")].iloc[0] == pytest.approx(0.5)
+    diff_se = math.hypot(se, se)
+    t = OmegaConf.create(TABLE)
+    within = claims.coverage_claims(table(0.5 - 1.5 * diff_se), t)[0]
+    outside = claims.coverage_claims(table(0.5 - 3.0 * diff_se), t)[0]
+    assert within.claim.startswith("LP+RL achieves the highest") and within.verdict == "reproduced"
+    assert outside.verdict == "not reproduced"
+
+
+def test_rl_above_grid_needs_a_margin_and_lp_lowest_needs_strictly_lower():
+    """RL tied with the grid is not "RL outperforms the grid" (C03: the fraction taken from "grid not
+    above RL"); LP tied with the grid is not "LP lowest" (C04: <= instead of <)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims
+
+    rows = []
+    for f in (0.001, 0.01):
+        for d in (0.1, 0.5):
+            for m, v in (("grid", 0.3), ("lp", 0.3), ("rl", 0.3), ("lp_rl", 0.6)):
+                for r in range(2):
+                    rows.append({"fov_deg": 60.0, "f_max": f, "density": d, "method": m, "run": r,
+                                 "mean_effective_coverage": v})
+    out = {c.claim: c.verdict for c in claims.coverage_claims(pd.DataFrame(rows), OmegaConf.create(TABLE))}
+    assert out["RL outperforms the grid benchmark"] == "not reproduced"
+    assert out["LP yields the lowest effective coverage at f_max = 1e-3"] == "not reproduced"
+
+
+def test_runtime_claims_use_medians_and_the_convergence_time_ratio():
+    """Three repeats with one outlier each: the medians decide, not the means (C07 runtime, C09
+    convergence time), and the 10x is the ratio of convergence *times*, which here is 10 while the
+    episodes differ by 1.25x (C10)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims
+
+    spec = {"grid": ([0.001] * 3, [-1] * 3, [np.nan] * 3), "lp": ([0.5] * 3, [-1] * 3, [np.nan] * 3),
+            "rl": ([10.0] * 3, [500] * 3, [8.0] * 3), "lp_rl": ([1.0, 1.0, 30.0], [400] * 3, [0.8, 0.8, 20.0])}
+    rows = [{"kind": "runtime", "method": m, "repeat": r, "runtime_s": t[r], "convergence_episode": e[r],
+             "convergence_time_s": c[r]} for m, (t, e, c) in spec.items() for r in range(3)]
+    paper = {"grid": 0.091, "lp": 1.845, "rl": 21.508, "lp_rl": 2.373}
+    out = claims.runtime_claims(pd.DataFrame(rows), OmegaConf.create(TABLE), paper)
+    saving, converge, order = out[0], out[1], out[2]
+    assert saving.verdict == "reproduced"  # medians 1 s vs 10 s: 90 % less
+    assert converge.verdict == "reproduced" and "10.00x" in converge.ours  # 8 s / 0.8 s
+    assert order.verdict == "reproduced"
+
+
+def test_lp_weakest_claim_needs_lp_alone_with_the_most_unreached_targets(monkeypatch):
+    """LP tied with the grid on unreached targets is not "LP is the weakest" (C11: "lp in worst")."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims, min_density
+
+    def derived(density):
+        return pd.DataFrame([{"t_ev_s": 1.0, "f_max": 0.001, "method": m, "target": t, "min_density": d,
+                              "reached": not np.isnan(d), "at_sweep_min": False, "sweep_min": 0.01, "sweep_max": 1.0}
+                             for m, ds in density.items() for t, d in zip((0.1, 0.3, 0.5), ds)])
+    empty = pd.DataFrame(columns=["method", "f_max", "t_ev_s", "density", "mean_effective_coverage"])
+
+    def verdict(density):
+        monkeypatch.setattr(min_density, "derived", lambda results, cfg: derived(density))
+        (c,) = [c for c in claims.min_density_claims(empty, OmegaConf.create(TABLE), OmegaConf.create({}))
+                if c.claim.startswith("At f_max = 1e-3, LP is the weakest")]
+        return c.verdict
+    learned = [0.1, 0.2, 0.3]
+    assert verdict({"grid": [0.1, 0.3, np.nan], "lp": [0.1, np.nan, np.nan], "rl": learned, "lp_rl": learned}) == \
+        "reproduced"
+    assert verdict({"grid": [0.1, np.nan, np.nan], "lp": [0.1, np.nan, np.nan], "rl": learned, "lp_rl": learned}) == \
+        "not reproduced"
+
+
+def test_one_to_five_percent_claim_reads_the_largest_density(monkeypatch):
+    """The methods at 2 % at the smallest density but 10 % at the largest: not "1-5 %" (C12: the
+    smallest density read)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims, min_density
+
+    rows = [{"method": m, "f_max": 0.001, "t_ev_s": 0.01, "density": d, "fov_deg": 180.0, "run": 0,
+             "mean_effective_coverage": v}
+            for d, level in ((0.5, 0.02), (1.0, 0.10))
+            for m, v in (("grid", level), ("lp", level), ("rl", level), ("lp_rl", level), ("upper_bound", 0.1))]
+    monkeypatch.setattr(min_density, "derived", lambda results, cfg: pd.DataFrame(
+        [{"t_ev_s": 1.0, "f_max": 0.001, "method": m, "target": 0.5, "min_density": np.nan, "reached": False,
+          "at_sweep_min": False, "sweep_min": 0.5, "sweep_max": 1.0} for m in claims.PAPER_METHODS]))
+    out = {c.claim: c.verdict for c in claims.min_density_claims(pd.DataFrame(rows), OmegaConf.create(TABLE),
+                                                                   OmegaConf.create({}))}
+    (key,) = [k for k in out if "1-5 %" in k]
+    assert out[key] == "not reproduced"
+
+
+def test_separation_rule_counts_a_tie_as_lowest_and_compares_the_grid_itself():
+    """LP+RL tied with LP is still "lowest" (C14: strict <); the grid noticeably above while LP is
+    close to LP+RL still holds, the rule names the grid (C15: min of grid and LP compared)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims
+
+    def derived(density):
+        return pd.DataFrame([{"t_ev_s": 1.0, "f_max": 0.001, "method": m, "target": t, "min_density": d,
+                              "reached": not np.isnan(d), "at_sweep_min": False, "sweep_min": 0.01, "sweep_max": 1.0}
+                             for m, ds in density.items() for t, d in zip((0.1, 0.3, 0.5), ds)])
+    t = OmegaConf.create(TABLE)
+    tie = derived({"grid": [0.1, 0.3, 0.6], "lp": [0.1, 0.2, np.nan], "rl": [0.1, 0.25, 0.5],
+                   "lp_rl": [0.1, 0.2, 0.45]})
+    assert claims.separation_claims(tie, t)[0].verdict == "reproduced"
+    lp_close = derived({"grid": [0.1, 0.3, 0.6], "lp": [0.1, 0.4, 0.46], "rl": [0.1, 0.25, 0.5],
+                        "lp_rl": [0.1, 0.2, 0.45]})
+    assert claims.separation_claims(lp_close, t)[0].verdict == "reproduced"
+
+
+def test_mu_range_and_every_mu_rules():
+    """LP+RL's range 0.66-0.74 is outside 0.69-0.71 +- 0.02 although its mean over mu is 0.70 (C20:
+    mean instead of min and max); LP+RL below RL at 1 of 10 mu values is not "above at every mu"
+    (C21: the majority rule instead)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims
+
+    mus = [0.25 * 2**i for i in range(10)]
+    lp_rl = [0.66, 0.74] + [0.70] * 8
+    rl = [0.63] * 9 + [0.75]  # above LP+RL at the last mu only
+    rows = [{"role": "learning", "method": m, "mu": mu, "run": r, "training_coverage": 0.5,
+             "mean_effective_coverage": v} for m, vals in (("lp_rl", lp_rl), ("rl", rl))
+            for mu, v in zip(mus, vals) for r in range(2)]
+    out = {c.claim: c.verdict for c in claims.mu_claims(pd.DataFrame(rows), OmegaConf.create(TABLE))}
+    assert out["LP+RL's coverage stays within 0.69-0.71 over the range of mu"] == "not reproduced"
+    assert out["LP+RL attains higher coverage than RL for every mu"] == "not reproduced"
+
+
+def test_trace_rules_need_rl_second_and_compare_extremes():
+    """LP+RL first but the grid second: not "LP+RL > RL > {LP, grid}" (C23: only the first checked).
+    Peak-to-mean ratios rl 3.0, lp_rl 1.2 against grid 1.0, lp 1.5: the learned pair is not above
+    *both* static ones although its mean is (C24: means compared). Peaks 0.05 for RL and LP+RL against
+    grid 0.02 and LP 0.05: not 10 % above both (C25: the static minimum compared)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims
+
+    def trace(shapes):
+        return pd.DataFrame([{"method": m, "run": r, "tti": t, "coverage": v, "active_devices": 1,
+                              "mean_effective_coverage": 0.5}
+                             for m, values in shapes.items() for r in range(2) for t, v in enumerate(values)])
+
+    def peaked(ratio, a=0.01):  # three TTIs at a, one at b: peak / mean = ratio
+        return [a, a, a, 3 * a * ratio / (4 - ratio)]
+    t = OmegaConf.create(TABLE)
+    out = {c.claim: c.verdict for c in claims.trace_claims(
+        trace({"grid": [0.4] * 4, "lp": [0.2] * 4, "rl": [0.3] * 4, "lp_rl": [0.5] * 4}), t)}
+    assert out["LP+RL attains the highest instantaneous coverage, followed by RL; LP and grid much lower"] == \
+        "not reproduced"
+    out = {c.claim: c.verdict for c in claims.trace_claims(
+        trace({"grid": peaked(1.0), "lp": peaked(1.5), "rl": peaked(3.0), "lp_rl": peaked(1.2)}), t)}
+    assert out["RL and LP+RL show peaks of coverage, grid and LP flatter trajectories"] == "not reproduced"
+    peaks = {"grid": [0.02] * 4, "lp": [0.01, 0.01, 0.01, 0.05], "rl": [0.01, 0.01, 0.01, 0.05],
+             "lp_rl": [0.01, 0.01, 0.01, 0.05]}
+    out = {c.claim: c.verdict for c in claims.trace_claims(trace(peaks), t)}
+    assert out["Grid and LP reach considerably smaller peaks of coverage than RL and LP+RL"] == "not reproduced"
+
+
+def test_bound_claims_by_hand():
+    """A method above the decay-aware bound in one scenario fails "our bound holds" even though the
+    methods' mean is below it (C27: mean instead of max); equal bounds are not "tighter" (C31: <=)."""
+    import pandas as pd
+
+    from aiotlib.experiments import claims
+
+    def table(decay, upper, sims):
+        rows = [{"fov_deg": 60.0, "f_max": 0.1, "density": 0.5, "method": m, "run": 0, "mean_effective_coverage": v}
+                for m, v in (("decay_bound", decay), ("upper_bound", upper), *sims.items())]
+        return pd.DataFrame(rows)
+    holds, tighter = claims.bound_claims(table(0.5, 0.6, {"grid": 0.55, "lp": 0.3}))
+    assert holds.verdict == "not reproduced" and tighter.verdict == "reproduced"
+    holds, tighter = claims.bound_claims(table(0.6, 0.6, {"grid": 0.55, "lp": 0.3}))
+    assert holds.verdict == "reproduced" and tighter.verdict == "not reproduced"
+
+
+def test_our_method_claims_every_scenario_and_median_runtime():
+    """Ours below the best in 1 of 10 scenarios: not "in every scenario" (C28: the 90 % majority);
+    ours 0.5, 0.5, 10 s against LP+RL's 2 s: faster by the median (C29: mean)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import claims
+
+    rows = []
+    for s in range(10):
+        for m, v in (("grid", 0.4), ("lp", 0.5), ("rl", 0.45), ("lp_rl", 0.55), ("decay_greedy", 0.3 if s == 0 else 0.7)):
+            for r in range(2):
+                rows.append({"fov_deg": 60.0, "f_max": 0.1, "density": 0.1 * (s + 1), "method": m, "run": r,
+                             "mean_effective_coverage": v})
+    runtime = pd.DataFrame({"kind": ["runtime"] * 6, "method": ["decay_greedy"] * 3 + ["lp_rl"] * 3,
+                            "runtime_s": [0.5, 0.5, 10.0, 2.0, 2.0, 2.0]})
+    every, faster = claims.ours_claims(pd.DataFrame(rows), runtime, OmegaConf.create(TABLE))
+    assert every.verdict == "not reproduced" and "in 90% of 10 scenarios" in every.ours
+    assert faster.verdict == "reproduced" and faster.ours == "0.500 s vs 2.000 s"
+
+
+def test_resolution_claim_counts_a_tie_as_at_least_the_best():
+    """Ours equal to the best at the reference resolution is "at least the best" (C30: > 0)."""
+    import pandas as pd
+
+    from aiotlib.experiments import claims
+
+    rows = [{"scenario": "A", "method": m, "resolution_m": 0.01, "mean_effective_coverage": v}
+            for m, v in {"grid": 0.5, "lp": 0.6, "decay_greedy": 0.6}.items()]
+    (claim,) = claims.resolution_claims(pd.DataFrame(rows), 0.01)
+    assert claim.verdict == "reproduced" and "1 of 1" in claim.ours
+
+
+def test_runtime_summary_medians_ratio_and_converged_repeats_by_hand():
+    """Median (not mean: R01), the paper's time over ours (R02), and the convergence episode's median
+    over the repeats that converged only (R03: -1 counted)."""
+    import pandas as pd
+    from omegaconf import OmegaConf
+
+    from aiotlib.experiments import runtime_comparison
+
+    cfg = OmegaConf.create({"figure_configs": {"runtime_comparison": {
+        "methods": ["grid", "rl"], "paper_runtime_s": {"grid": 0.091, "rl": 21.508}}}})
+    rows = [{"kind": "runtime", "method": "grid", "repeat": r, "runtime_s": t} for r, t in enumerate([1.0, 2.0, 30.0])]
+    rows += [{"kind": "runtime", "method": "rl", "repeat": r, "runtime_s": t, "convergence_episode": e,
+              "convergence_time_s": c, "episodes": 960}
+             for r, (t, e, c) in enumerate([(10.0, 100, 1.0), (20.0, -1, np.nan), (30.0, 300, 3.0)])]
+    rows += [{"kind": "curve", "method": "rl", "repeat": 0, "episode": 0, "episode_return": 1.0, "elapsed_s": 99.0}]
+    s = runtime_comparison.summarise(pd.DataFrame(rows), cfg).set_index("method")
+    assert s.loc["grid", "median_s"] == 2.0 and s.loc["grid", "repeats"] == 3
+    assert s.loc["grid", "paper_over_ours"] == pytest.approx(0.091 / 2.0)
+    assert s.loc["rl", "median_s"] == 20.0 and s.loc["rl", "paper_over_ours"] == pytest.approx(21.508 / 20.0)
+    assert s.loc["rl", "convergence_episode"] == 200.0 and s.loc["rl", "convergence_time_s"] == 2.0

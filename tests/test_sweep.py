@@ -411,3 +411,40 @@ def test_ctrl_c_ends_a_basic_launcher_sweep_and_keeps_its_finished_parts(tmp_pat
     _, err = resumed.communicate(timeout=240)
     assert resumed.returncode == 0, err
     assert {p.stem for p in store.folder.glob("parts/*.csv")} == set(params)
+
+
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+def test_a_job_killed_while_computing_keeps_the_time_of_the_part_it_saved(tmp_path, monkeypatch):
+    """The part saved before a job is stopped *during* the next part's computation is recorded (SW3:
+    the previous part's time written only after the next part is computed)."""
+    import json
+
+    import pandas as pd
+
+    from aiotlib.config import compose
+    from aiotlib.experiments import coverage_vs_density as exp
+    from aiotlib.experiments.sweep import PART_TIMES, run_job
+
+    small = ["profile=tiny", "figure_configs.coverage_vs_density.fov_deg=[60]",
+             "figure_configs.coverage_vs_density.f_max=[0.1]", "figure_configs.coverage_vs_density.methods=[grid]"]
+    cfg = compose("sweep", ["figure=coverage_vs_density", "shard=0", "n_shards=1", *small,
+                            f"paths.data_dir={tmp_path / 'data'}", f"paths.committed_dir={tmp_path / 'c'}",
+                            "progress=false"])
+    done = []
+
+    def part(cfg, fov, f_max, density):
+        if done:
+            raise KeyboardInterrupt("killed while computing the second part")
+        done.append(density)
+        return pd.DataFrame({"density": [density]})
+    monkeypatch.setattr(exp, "compute_part", part)
+    job = tmp_path / "job"
+    job.mkdir()
+    with pytest.raises(KeyboardInterrupt):
+        run_job(cfg, job_dir=job)
+    saved = sorted(p.stem for p in (tmp_path / "data").rglob("parts/*.csv"))
+    records = [json.loads(line) for line in (job / PART_TIMES).read_text().splitlines()] if (job / PART_TIMES).exists() else []
+    assert len(saved) == 1 and [r["part"] for r in records] == saved

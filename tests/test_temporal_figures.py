@@ -158,3 +158,72 @@ def test_the_notebooks_findings_of_both_figures(built):
     gap = s.mean_effective_coverage["lp_rl"] - s.mean_effective_coverage["lp"]
     assert f"LP+RL - LP = {gap:+.3f}" in lines[0]
     assert "LP+RL - LP" not in map_findings(summary[summary.method != "lp_rl"])[0]
+
+
+# Properties a second manual mutation audit (2026-12-24) found unasserted: each test below fails on
+# a plausible bug in the experiments, claims, store, sweep or kernel code that the rest of the suite let through.
+
+
+def test_map_summary_blind_and_half_shares_by_hand():
+    """share_below_0.05 and share_below_0.5 from four map cells (L01: the blind threshold 0.5)."""
+    import pandas as pd
+
+    from aiotlib.experiments import layouts_time_maps as maps_exp
+
+    rows = [{"kind": "run", "f_max": 0.1, "method": "grid", "run": r, "mean_effective_coverage": v}
+            for r, v in enumerate([0.2, 0.4])]
+    rows += [{"kind": "device", "f_max": 0.1, "method": "grid", "duty_cycle": d} for d in (0.1, 0.0)]
+    rows += [{"kind": "map", "f_max": 0.1, "method": "grid", "coverage": c} for c in (0.0, 0.03, 0.2, 0.9)]
+    (s,) = maps_exp.summarise(pd.DataFrame(rows)).to_dict("records")
+    assert s["share_below_0.05"] == 0.5 and s["share_below_0.5"] == 0.75
+    assert s["map_mean"] == pytest.approx(0.2825) and s["mean_effective_coverage"] == pytest.approx(0.3)
+    assert s["mean_duty_over_f_max"] == pytest.approx(0.5) and s["idle_devices"] == 1
+
+
+def test_trace_summary_and_periodicity_by_hand():
+    """Mean of each run's peak (T01: the pooled peak), peak-to-mean averaged over runs (T02: max),
+    autocorrelation normalised by the variance sum (T03): for 1, 0, 1, 0, 1, 0 at lag 2 it is 2/3,
+    at lag 1 -5/6."""
+    import pandas as pd
+
+    from aiotlib.experiments import instantaneous_trace as trace_exp
+
+    df = pd.DataFrame([{"method": "grid", "run": r, "tti": t, "coverage": v, "active_devices": 1,
+                        "mean_effective_coverage": 0.5}
+                       for r, vals in enumerate([[0.1, 0.3], [0.2, 0.2]]) for t, v in enumerate(vals)])
+    (s,) = trace_exp.summarise(df).to_dict("records")
+    assert s["mean_run_peak"] == pytest.approx(0.25) and s["peak_cov"] == pytest.approx(0.3)
+    (p,) = trace_exp.periodicity(df, 1).to_dict("records")
+    assert p["peak_to_mean"] == pytest.approx((1.5 + 1.0) / 2)
+    square = pd.DataFrame({"method": "rl", "run": 0, "tti": range(6), "coverage": [1.0, 0, 1, 0, 1, 0]})
+    assert trace_exp.periodicity(square, 2).autocorr_lag2.iloc[0] == pytest.approx(2 / 3)
+    assert trace_exp.periodicity(square, 1).autocorr_lag1.iloc[0] == pytest.approx(-5 / 6)
+
+
+def test_the_trace_operates_the_deployments_of_the_time_maps(monkeypatch):
+    """Both figures train a method under the same keys at the trace's f_max, so Fig. temp2 shows the
+    deployments of Fig. temp1 (T05: the trace's own figure name in its training keys)."""
+    from aiotlib.experiments import instantaneous_trace as trace_exp
+    from aiotlib.experiments import layouts_time_maps as maps_exp
+    from aiotlib.experiments.common import figure_config
+
+    class Stop(Exception):
+        pass
+
+    seen = {}
+
+    def recorder(module):
+        def fake(*args, method_keys=None, **kwargs):
+            seen[module] = method_keys
+            raise Stop
+        return fake
+    monkeypatch.setattr(maps_exp, "optimize_and_evaluate", recorder("maps"))
+    monkeypatch.setattr(trace_exp, "optimize_and_evaluate", recorder("trace"))
+    cfg = figure_config("tiny", ["paths.data_dir=/nonexistent"])
+    f_max = float(cfg.figure_configs[trace_exp.FIGURE].f_max)
+    assert f_max in [float(f) for f in cfg.figure_configs[maps_exp.FIGURE].f_max]
+    with pytest.raises(Stop):
+        maps_exp.compute_part(cfg, f_max, "rl")
+    with pytest.raises(Stop):
+        trace_exp.compute_part(cfg, "rl")
+    assert seen["trace"] == seen["maps"] and seen["maps"] is not None
