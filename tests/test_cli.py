@@ -763,3 +763,81 @@ def test_two_processes_give_the_same_deployment_bit_for_bit(method, extra, tmp_p
         data["config"].pop("output")
         files.append(json.dumps(data, sort_keys=True))
     assert files[0] == files[1]
+
+
+# Properties a third manual mutation audit (2026-12-24) found unasserted: deployment files, seeds and
+# streams, optimize and evaluate, config bounds, code_tokens, eq. (5) and the phase modes.
+
+
+def test_a_failed_atomic_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path, monkeypatch):
+    import os
+
+    from aiotlib.model import deployment
+
+    target = tmp_path / "out.json"
+    target.write_text("old\n")
+
+    def broken_replace(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", broken_replace)
+    with pytest.raises(OSError):
+        deployment.atomic_write_text(target, "new\n")
+    assert target.read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.json"]  # no .out.json.*.tmp left behind
+
+
+def test_optimize_reports_its_seed(tmp_path):
+    import json
+
+    from aiotlib.experiments.optimize import run_optimize
+
+    out = tmp_path / "d.json"
+    run_optimize(["method=grid", "scenario.region_m=4", "scenario.n_devices=4", "seed=7", f"output={out}",
+                  "profile.resolution_m=0.5"])
+    rep = json.loads(out.read_text())["reported"]
+    assert rep["seed"] == 7 and isinstance(rep["config_hash"], str)
+
+
+def test_evaluate_defaults_to_the_reported_resolution_else_5_cm_and_prints_it(tmp_path, cli_in_process):
+    import json
+
+    from aiotlib.model.coverage import evaluate_counts
+    from aiotlib.model.deployment import deployment_from_dict
+    from aiotlib.model.geometry import EvaluationGrid
+
+    counts = [[1, 0, 2], [0, 3, 1]]
+    for reported, h in (({}, 0.05), ({"resolution_m": 0.5}, 0.5)):
+        data = small_file(activity_counts=counts, reported=reported)
+        p = tmp_path / "c.json"
+        p.write_text(json.dumps(data))
+        res = cli_in_process("evaluate", str(p))
+        assert res.returncode == 0, res.stderr
+        out = json.loads(res.stdout)
+        assert out["resolution_m"] == h
+        dep = deployment_from_dict(data)
+        exact = evaluate_counts(dep.layout, dep.activity_counts, EvaluationGrid(4.0, h)).window_effective_coverage
+        assert out["window_effective_coverage"] == exact.tolist()
+
+
+def test_evaluate_simulates_with_the_seed_it_is_given(tmp_path, cli_in_process):
+    """A file without activity_counts is operated with --seed (default 0): the same seed gives the
+    same numbers, another seed another operation."""
+    import json
+
+    data = small_file(energy={"harvest_probability": 0.5, "f_max": 0.5}, horizon_tti=1000, window_tti=100)
+    for dev in data["devices"]:
+        dev["duty_cycle"] = 0.5
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps(data))
+
+    def run(*seed):
+        res = cli_in_process("evaluate", str(p), "--resolution-m", "0.5", *seed)
+        assert res.returncode == 0, res.stderr
+        out = json.loads(res.stdout)
+        assert out["simulated"]
+        return out["window_effective_coverage"]
+
+    assert run("--seed", "3") == run("--seed", "3")
+    assert run("--seed", "3") != run("--seed", "4")
+    assert run() == run("--seed", "0")

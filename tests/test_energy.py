@@ -331,3 +331,58 @@ def test_requested_counts_drop_the_tail_like_window_counts():
     for n_tti in (200, 205, 219):
         np.testing.assert_array_equal(requested_counts(f, ph, n_tti, 20),
                                       window_counts(periodic_requests(f, ph, n_tti), 20))
+
+
+# Properties a third manual mutation audit (2026-12-24) found unasserted: deployment files, seeds and
+# streams, optimize and evaluate, config bounds, code_tokens, eq. (5) and the phase modes.
+
+
+def test_derive_rng_streams_follow_the_whole_key_path_in_order():
+    """Same (seed, keys): same stream; another seed, another key, or the same keys in another
+    order (a path, e.g. run 1 of training 2 vs run 2 of training 1): another stream."""
+    from aiotlib.rng import derive_rng
+
+    def draw(*args):
+        return derive_rng(*args).random(8)
+
+    np.testing.assert_array_equal(draw(0, "fig", 3), draw(0, "fig", 3))
+    np.testing.assert_array_equal(draw(0, "fig", np.int64(3)), draw(0, "fig", 3))
+    streams = [draw(0, "fig", 3), draw(1, "fig", 3), draw(0, "fig", 4), draw(0, "fag", 3), draw(0, 3, "fig"),
+               draw(0, "a", 1, 2), draw(0, "a", 2, 1), draw(0, "fig"), draw(0, "fig", 3, "operation")]
+    for i in range(len(streams)):
+        for j in range(i):
+            assert not np.array_equal(streams[i], streams[j]), (i, j)
+    assert draw(0, "run", 0).shape == (8,)  # key 0 (the first run) is a valid key
+    with pytest.raises(ValueError, match=">= 0"):
+        derive_rng(0, -1)
+
+
+def test_harvest_quantum_is_f_max_over_lambda():
+    """Eq. (5): lambda E_H = f_max E_act, so E_H = f_max / lambda in units of E_act."""
+    from aiotlib.model.energy import EnergyModel
+
+    assert EnergyModel(0.5, 0.1).harvest_e_act == pytest.approx(0.2)
+    assert EnergyModel(0.1, 0.001).harvest_e_act == pytest.approx(0.01)
+    assert EnergyModel(0.25, 0.25).harvest_e_act == 1.0
+
+
+@pytest.mark.parametrize("phase_mode", ["aligned", "staggered"])
+def test_simulate_trace_operates_the_phase_mode_it_is_given(phase_mode):
+    """lambda = f_max = 1: one E_act harvested every TTI, from an empty battery. At f = 0.25 (period
+    4 TTIs), aligned phases ask at t = 0, 4, 8, ... (t = 0 refused: empty battery); staggered phases
+    j / 4 ask at t = -j mod 4, and device j senses at its first request from t = 1 on."""
+    from aiotlib.model.deployment import Deployment
+    from aiotlib.model.energy import EnergyModel
+    from aiotlib.model.geometry import Sensor
+    from aiotlib.model.operation import simulate_trace
+
+    n, horizon = 4, 40
+    dep = Deployment(region_m=4.0, sensor=Sensor(90.0, 1.5, 1.0), window_tti=10, x_m=np.full(n, 2.0),
+                     y_m=np.full(n, 2.0), orientation_deg=np.zeros(n), duty_cycle=np.full(n, 0.25),
+                     energy=EnergyModel(1.0, 1.0, 10.0), horizon_tti=horizon)
+    sensed = simulate_trace(dep, np.random.default_rng(0), phase_mode).sensed
+    t = np.arange(horizon)
+    for j in range(n):
+        offset = 0 if phase_mode == "aligned" else (-j) % 4
+        expected = (t % 4 == offset) & (t >= 1)
+        np.testing.assert_array_equal(sensed[:, j], expected, err_msg=f"device {j}")

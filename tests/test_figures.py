@@ -3,6 +3,7 @@
 import ast
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -599,3 +600,70 @@ def test_table_iii_shows_the_figures_fovs_and_the_monte_carlo_runs():
     rows = dict(table_iii_rows(cfg))
     assert rows["FoV"] == "60\u00b0, 180\u00b0, 360\u00b0"
     assert rows["Monte Carlo runs"] == "2"
+
+
+# Properties a third manual mutation audit (2026-12-24) found unasserted: deployment files, seeds and
+# streams, optimize and evaluate, config bounds, code_tokens, eq. (5) and the phase modes.
+
+
+def small_grid_problem(*extra):
+    """The grid method on a 4 m region with 4 devices, one window of 100 TTIs per 0.1 s, 1 s horizon."""
+    from aiotlib.config import compose, method_from, scenario_from
+
+    cfg = compose("optimize", ["method=grid", "scenario.region_m=4", "scenario.n_devices=4", "scenario.fov_deg=90",
+                               "scenario.r_max_m=1.5", "scenario.harvest_probability=0.5", "scenario.f_max=0.5",
+                               "scenario.t_ev_s=0.1", "scenario.horizon_s=1", *extra])
+    scenario = scenario_from(cfg.scenario)
+    return scenario, method_from(cfg.method, scenario.region_m)
+
+
+def test_operation_randomness_follows_keys_not_method_keys():
+    """optimize_and_evaluate: the operation (phases, harvests) draws from derive_rng(seed, *keys,
+    "operation"); runs sharing a training (method_keys) still get their own operation, and the
+    method's phase mode is the one operated."""
+    import copy
+
+    from aiotlib.experiments.optimize import optimize_and_evaluate
+    from aiotlib.model.operation import simulate_counts
+    from aiotlib.rng import derive_rng
+
+    for phase in ("random", "aligned"):
+        scenario, method = small_grid_problem(f"method.phase={phase}")
+        a = optimize_and_evaluate(scenario, method, 0.5, 0, "run", 0, method_keys=("training", 0))
+        b = optimize_and_evaluate(scenario, method, 0.5, 0, "run", 1, method_keys=("training", 0))
+        np.testing.assert_array_equal(a.deployment.x_m, b.deployment.x_m)  # one training, shared
+        assert not np.array_equal(a.deployment.activity_counts, b.deployment.activity_counts)
+        dep = copy.copy(a.deployment)
+        dep.activity_counts = None
+        expected = simulate_counts(dep, derive_rng(0, "run", 0, "operation"), phase_mode=phase)
+        np.testing.assert_array_equal(a.deployment.activity_counts, expected)
+
+
+def test_a_footprint_cache_shared_across_resolutions_changes_no_number():
+    from aiotlib.experiments.optimize import optimize_and_evaluate
+
+    scenario, method = small_grid_problem()
+    cache = {}
+    coarse = optimize_and_evaluate(scenario, method, 0.5, 0, "run", 0, footprint_cache=cache)
+    fine = optimize_and_evaluate(scenario, method, 0.25, 0, "run", 0, footprint_cache=cache)
+    for h, got in ((0.5, coarse), (0.25, fine)):
+        alone = optimize_and_evaluate(scenario, method, h, 0, "run", 0)
+        np.testing.assert_array_equal(got.coverage.window_effective_coverage, alone.coverage.window_effective_coverage)
+    assert coarse.coverage.mean_effective_coverage != fine.coverage.mean_effective_coverage  # two grids really used
+
+
+def test_code_tokens_see_a_change_of_indentation():
+    """Moving a statement out of its block changes what the code computes, and the tokens."""
+    from aiotlib.config import code_tokens
+
+    inside = "def f(x):\n    if x:\n        y = 1\n        return y\n    return 0\n"
+    outside = "def f(x):\n    if x:\n        y = 1\n    return y\n    return 0\n"
+    assert code_tokens(outside) != code_tokens(inside)
+
+
+def test_code_tokens_ignore_the_docstring_of_an_async_function():
+    from aiotlib.config import code_tokens
+
+    code = 'async def f(x):\n    """Docstring."""\n    return x\n'
+    assert code_tokens(code.replace("Docstring.", "Another docstring.")) == code_tokens(code)
+    assert code_tokens(code.replace("return x", "return -x")) != code_tokens(code)

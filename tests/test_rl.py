@@ -430,3 +430,20 @@ def test_batch_of_one_episode_is_refused():
 
     with pytest.raises(ConfigError, match="method.batch_episodes=1 must be >= 2"):
         _rl_method("method.batch_episodes=1")
+
+
+# Properties a third manual mutation audit (2026-12-24) found unasserted: deployment files, seeds and
+# streams, optimize and evaluate, config bounds, code_tokens, eq. (5) and the phase modes.
+
+
+@pytest.mark.parametrize("override, needle", [
+    ("method.learning_rate=0", "method.learning_rate=0.0 must be > 0"),
+    ("method.gamma=0", r"method.gamma=0.0 is outside the allowed range \(0, 1\]"),
+])
+def test_rl_refuses_a_zero_learning_rate_or_discount(override, needle):
+    from aiotlib.config import compose, method_from
+    from aiotlib.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=needle):
+        method_from(compose("optimize", ["method=rl", override]).method)
+    assert method_from(compose("optimize", ["method=rl", "method.gamma=1"]).method).gamma == 1.0  # gamma = 1 allowed

@@ -448,3 +448,19 @@ def test_a_job_killed_while_computing_keeps_the_time_of_the_part_it_saved(tmp_pa
     saved = sorted(p.stem for p in (tmp_path / "data").rglob("parts/*.csv"))
     records = [json.loads(line) for line in (job / PART_TIMES).read_text().splitlines()] if (job / PART_TIMES).exists() else []
     assert len(saved) == 1 and [r["part"] for r in records] == saved
+
+
+# Properties a third manual mutation audit (2026-12-24) found unasserted: deployment files, seeds and
+# streams, optimize and evaluate, config bounds, code_tokens, eq. (5) and the phase modes.
+
+
+def test_a_profile_needs_at_least_one_run_and_one_training():
+    from aiotlib.config import ProfileConfig
+    from aiotlib.errors import ConfigError
+
+    ok = dict(name="mine", resolution_m=0.5, mc_runs=1, training_runs=1, densities=[0.1])
+    ProfileConfig(**ok).validate(20.0)
+    with pytest.raises(ConfigError, match="profile.mc_runs=0 must be >= 1"):
+        ProfileConfig(**{**ok, "mc_runs": 0}).validate(20.0)
+    with pytest.raises(ConfigError, match="profile.training_runs=0 must be >= 1"):
+        ProfileConfig(**{**ok, "training_runs": 0}).validate(20.0)

@@ -486,3 +486,107 @@ def test_a_method_half_registered_names_what_is_missing(monkeypatch):
         method_from({"name": "random"})
     with pytest.raises(ConfigError, match="to the defaults of conf/figures.yaml"):
         profile_method({}, {}, "random", 4.0)
+
+
+# Properties a third manual mutation audit (2026-12-24) found unasserted: deployment files, seeds and
+# streams, optimize and evaluate, config bounds, code_tokens, eq. (5) and the phase modes.
+
+
+def two_device_file(**extra):
+    """A small valid deployment file: L = 4 m, W = 10 TTIs, two devices at f = 0.1 = f_max."""
+    data = {"region_m": [4, 4], "sensor": {"fov_deg": 90, "r_max_m": 1.5, "eta_per_m": 1}, "window_tti": 10,
+            "devices": [{"x_m": 1.0, "y_m": 1.0, "orientation_deg": 45, "duty_cycle": 0.1},
+                        {"x_m": 3.0, "y_m": 2.5, "orientation_deg": -135, "duty_cycle": 0.1}],
+            "energy": {"harvest_probability": 0.1, "f_max": 0.1}}
+    data.update(extra)
+    return data
+
+
+def test_devices_on_the_region_boundary_are_inside():
+    """The region is the closed square [0, L]^2: a device on its edge or corner is accepted."""
+    from aiotlib.errors import ConfigError
+    from aiotlib.model.deployment import deployment_from_dict
+
+    data = two_device_file()
+    data["devices"][0].update(x_m=0.0, y_m=4.0)
+    data["devices"][1].update(x_m=4.0, y_m=0.0)
+    dep = deployment_from_dict(data)
+    assert dep.x_m.tolist() == [0.0, 4.0] and dep.y_m.tolist() == [4.0, 0.0]
+    data["devices"][1].update(x_m=4.000001)
+    with pytest.raises(ConfigError, match=r"devices\[1\] at .* is outside the region"):
+        deployment_from_dict(data)
+
+
+def test_every_device_duty_cycle_is_checked_against_f_max():
+    """The duty cycle above f_max is found whichever device holds it (not only the first or the lowest)."""
+    from aiotlib.errors import ConfigError
+    from aiotlib.model.deployment import deployment_from_dict
+
+    data = two_device_file()
+    data["devices"][0]["duty_cycle"] = 0.05
+    data["devices"][1]["duty_cycle"] = 0.2
+    with pytest.raises(ConfigError, match=r"devices\[1\].duty_cycle=0.2 exceeds energy.f_max=0.1"):
+        deployment_from_dict(data)
+
+
+def test_negative_activity_counts_are_refused_when_loading(tmp_path):
+    import json
+
+    from aiotlib.errors import ConfigError
+    from aiotlib.model.deployment import load_deployment
+
+    p = tmp_path / "neg.json"
+    p.write_text(json.dumps(two_device_file(activity_counts=[[1, 2], [-1, 0]])))
+    with pytest.raises(ConfigError, match=r"activity_counts\[1\]\[0\]=-1 is outside \[0, 10\]"):
+        load_deployment(p)
+
+
+def test_horizon_of_exactly_one_window_is_accepted_and_counts_must_fill_the_horizon():
+    """horizon_tti = window_tti holds K = 1 window; K must equal floor(T / W) both ways (more
+    windows than the horizon holds are refused, as are fewer)."""
+    from aiotlib.errors import ConfigError
+    from aiotlib.model.deployment import deployment_from_dict
+
+    dep = deployment_from_dict(two_device_file(horizon_tti=10, activity_counts=[[1], [0]]))
+    assert dep.horizon_tti == 10 and dep.activity_counts.shape == (2, 1)
+    with pytest.raises(ConfigError, match="activity_counts has K=3 windows, but horizon_tti=20 holds 2 windows"):
+        deployment_from_dict(two_device_file(horizon_tti=20, activity_counts=[[1, 1, 1], [0, 0, 0]]))
+    with pytest.raises(ConfigError, match="activity_counts has K=1 windows, but horizon_tti=20 holds 2 windows"):
+        deployment_from_dict(two_device_file(horizon_tti=20, activity_counts=[[1], [0]]))
+
+
+def test_window_tti_must_be_a_whole_number():
+    from aiotlib.errors import ConfigError
+    from aiotlib.model.deployment import deployment_from_dict
+
+    with pytest.raises(ConfigError, match="window_tti must be an integer, got 10.5"):
+        deployment_from_dict(two_device_file(window_tti=10.5))
+    assert deployment_from_dict(two_device_file(window_tti=10.0)).window_tti == 10  # 10.0 is a whole number
+
+
+def test_a_schedule_without_policy_is_static():
+    """The file format's default policy is ``static`` (module docstring, SCHEDULE_POLICIES)."""
+    from aiotlib.model.deployment import deployment_from_dict
+
+    dep = deployment_from_dict(two_device_file(schedule={"t_on_tti": 2}))
+    assert (dep.t_on_tti, dep.schedule_policy) == (2, "static")
+    assert deployment_from_dict(two_device_file()).schedule_policy == "static"
+
+
+def test_a_scenario_without_decay_is_valid():
+    """eta = 0 (p = 1 inside the sector) is in the allowed range eta >= 0."""
+    from aiotlib.config import ScenarioConfig
+
+    base = dict(region_m=20.0, fov_deg=60.0, r_max_m=3.0, eta_per_m=0.0, harvest_probability=0.1, f_max=0.1,
+                battery_capacity_e_act=10.0, tti_s=0.001, t_ev_s=1.0, horizon_s=10.0, n_devices=10)
+    assert ScenarioConfig(**base).sensor.eta_per_m == 0.0
+
+
+def test_a_zero_sensing_radius_is_named_as_the_scenario_parameter():
+    from aiotlib.config import ScenarioConfig
+    from aiotlib.errors import ConfigError
+
+    base = dict(region_m=20.0, fov_deg=60.0, r_max_m=0.0, eta_per_m=1.0, harvest_probability=0.1, f_max=0.1,
+                battery_capacity_e_act=10.0, tti_s=0.001, t_ev_s=1.0, horizon_s=10.0, n_devices=10)
+    with pytest.raises(ConfigError, match=r"scenario.r_max_m=0.0 must be > 0"):
+        ScenarioConfig(**base)
