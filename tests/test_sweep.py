@@ -108,7 +108,7 @@ def test_bad_values_exit_2_before_any_job(tmp_path, args, names):
     (["n_shards=0"], "n_shards=0"),
     (["shard=x"], "shard='x'"),
     (["figure.fov_deg=[60]"], "figure.fov_deg"),
-    (["figure_configs.coverage_vs_density.fov_deg=[60,400]"], "scenario.fov_deg"),
+    (["figure_configs.coverage_vs_density.fov_deg=[60,400]"], "figure_configs.coverage_vs_density.fov_deg=400"),
     (["hydra.launcher.n_jobs=2"], "n_jobs"),
     (["profile=quick", "figure=mu_sensitivity", "methods.rl.training_resolution_m=0.0005"],  # before any job computes
      "methods.rl.training_resolution_m=0.0005 gives 1,600,000,000"),
