@@ -503,6 +503,17 @@ def exit_promptly_on_interrupt(grace_s: float = 2.0) -> None:
     threading.Thread(target=watch, name="interrupt-watchdog", daemon=True).start()
 
 
+def exit_ignoring_late_interrupts(code: int) -> None:
+    """``sys.exit(code)`` once the command is done, with Ctrl-C ignored from here on: the result is
+    written (atomically), and a Ctrl-C that landed in the interpreter's teardown (its ``atexit``
+    handlers, about a second after numba and torch) printed a KeyboardInterrupt traceback after it.
+    Buffered output is flushed after this, so a reader that saw the result can no longer interrupt."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
     exit_promptly_on_interrupt()
-    sys.exit(main())
+    exit_ignoring_late_interrupts(main())

@@ -16,7 +16,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 from aiotlib.config import compose, is_finite_number, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.__main__ import INTERRUPTED, caused_by_interrupt, exit_promptly_on_interrupt
+from aiotlib.__main__ import INTERRUPTED, caused_by_interrupt, exit_ignoring_late_interrupts, exit_promptly_on_interrupt
 from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
 from aiotlib.experiments import instantaneous_trace, layouts_time_maps, min_density, mu_sensitivity
 from aiotlib.experiments import claims, resolution_study, runtime_comparison
@@ -381,4 +381,4 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     exit_promptly_on_interrupt()  # also inside compiled code, which turns KeyboardInterrupt into SystemError
-    sys.exit(main())
+    exit_ignoring_late_interrupts(main())

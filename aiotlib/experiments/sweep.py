@@ -44,7 +44,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 
-from aiotlib.__main__ import INTERRUPTED, caused_by_interrupt, exit_promptly_on_interrupt
+from aiotlib.__main__ import INTERRUPTED, caused_by_interrupt, exit_ignoring_late_interrupts, exit_promptly_on_interrupt
 from aiotlib.config import compose, conf_dir, hydra_error_message, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import _committed, results_store
@@ -217,4 +217,4 @@ if __name__ == "__main__":
     # KeyboardInterrupt into a SystemError, which Hydra's basic launcher took for one failed job and
     # went on to the next shard); the part being computed is lost, every finished one is kept.
     exit_promptly_on_interrupt()
-    sys.exit(main())
+    exit_ignoring_late_interrupts(main())
