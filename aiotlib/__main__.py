@@ -344,16 +344,20 @@ def milp_notice(cfg) -> str | None:
 CONFIG_GROUPS = ("method", "scenario", "profile")
 
 
+def key_value_overrides(argv: list[str]) -> list[tuple[str, str]]:
+    """``(key, value)`` of each ``key=value`` override, in order, the key without its ``+``/``++``/``~``."""
+    return [(key.lstrip("+~"), value) for key, sep, value in (arg.partition("=") for arg in argv) if sep]
+
+
 def check_list_overrides(argv: list[str]) -> None:
     """Refuse, naming the key, the two list values a user may plausibly try: a list of config names
     (``method=[grid,lp]``, which Hydra would merge into one config, then report a clash of settings)
     and ``scenario.region_m=[20,20]`` (the deployment file's spelling of the side)."""
     from aiotlib.config import conf_dir
 
-    for arg in argv:
-        key, sep, value = arg.partition("=")
-        key, value = key.lstrip("+~"), value.strip()
-        if not sep or not value.startswith("["):
+    for key, value in key_value_overrides(argv):
+        value = value.strip()
+        if not value.startswith("["):
             continue
         if key in CONFIG_GROUPS:
             names = " | ".join(sorted(p.stem for p in (conf_dir() / key).glob("*.yaml")))
@@ -367,10 +371,8 @@ def repeated_override_notices(argv: list[str]) -> list[str]:
     """One stderr line per key given more than once (Hydra takes the last without a word), printed
     once the run has succeeded."""
     values: dict[str, list[str]] = {}
-    for arg in argv:
-        key, sep, value = arg.partition("=")
-        if sep:
-            values.setdefault(key.lstrip("+~"), []).append(value)
+    for key, value in key_value_overrides(argv):
+        values.setdefault(key, []).append(value)
     return [f"note: {key} is given {len(v)} times ({', '.join(v)}): the last, {v[-1]}, is used"
             for key, v in values.items() if len(v) > 1]
 
@@ -379,12 +381,8 @@ def unused_profile_notices(argv: list[str]) -> list[str]:
     """One stderr line per ``profile.<key>`` override other than ``profile.resolution_m``: ``optimize``
     takes only the evaluation resolution from the profile (``mc_runs``, ``densities``,
     ``method_overrides`` ... are the figure sweeps'), so such an override changes nothing."""
-    keys = []
-    for arg in argv:
-        key, sep, _ = arg.partition("=")
-        key = key.lstrip("+~")
-        if sep and key.startswith("profile.") and key != "profile.resolution_m" and key not in keys:
-            keys.append(key)
+    keys = dict.fromkeys(key for key, _ in key_value_overrides(argv)
+                         if key.startswith("profile.") and key != "profile.resolution_m")
     return [f"note: {key} is not used by optimize, which takes only profile.resolution_m from the profile "
             f"(the rest is the figure sweeps'; a method setting goes as method.<key>=...)" for key in keys]
 
