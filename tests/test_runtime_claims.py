@@ -392,6 +392,14 @@ def test_runtime_claims_use_medians_and_the_convergence_time_ratio():
     assert order.verdict == "reproduced"
 
 
+def min_density_rows(density: dict[str, list[float]]) -> pd.DataFrame:
+    """``min_density.derived``'s table at t_ev = 1 s, f_max = 1e-3, targets 0.1, 0.3, 0.5: each method's
+    minimum density per target (NaN: not reached)."""
+    return pd.DataFrame([{"t_ev_s": 1.0, "f_max": 0.001, "method": m, "target": t, "min_density": d,
+                          "reached": not np.isnan(d), "at_sweep_min": False, "sweep_min": 0.01, "sweep_max": 1.0}
+                         for m, ds in density.items() for t, d in zip((0.1, 0.3, 0.5), ds)])
+
+
 def test_lp_weakest_claim_needs_lp_alone_with_the_most_unreached_targets(monkeypatch):
     """LP tied with the grid on unreached targets is not "LP is the weakest" (C11: "lp in worst")."""
     import pandas as pd
@@ -399,14 +407,10 @@ def test_lp_weakest_claim_needs_lp_alone_with_the_most_unreached_targets(monkeyp
 
     from aiotlib.experiments import claims, min_density
 
-    def derived(density):
-        return pd.DataFrame([{"t_ev_s": 1.0, "f_max": 0.001, "method": m, "target": t, "min_density": d,
-                              "reached": not np.isnan(d), "at_sweep_min": False, "sweep_min": 0.01, "sweep_max": 1.0}
-                             for m, ds in density.items() for t, d in zip((0.1, 0.3, 0.5), ds)])
     empty = pd.DataFrame(columns=["method", "f_max", "t_ev_s", "density", "mean_effective_coverage"])
 
     def verdict(density):
-        monkeypatch.setattr(min_density, "derived", lambda results, cfg: derived(density))
+        monkeypatch.setattr(min_density, "derived", lambda results, cfg: min_density_rows(density))
         (c,) = [c for c in claims.min_density_claims(empty, OmegaConf.create(TABLE), OmegaConf.create({}))
                 if c.claim.startswith("At f_max = 1e-3, LP is the weakest")]
         return c.verdict
@@ -446,15 +450,11 @@ def test_separation_rule_counts_a_tie_as_lowest_and_compares_the_grid_itself():
 
     from aiotlib.experiments import claims
 
-    def derived(density):
-        return pd.DataFrame([{"t_ev_s": 1.0, "f_max": 0.001, "method": m, "target": t, "min_density": d,
-                              "reached": not np.isnan(d), "at_sweep_min": False, "sweep_min": 0.01, "sweep_max": 1.0}
-                             for m, ds in density.items() for t, d in zip((0.1, 0.3, 0.5), ds)])
     t = OmegaConf.create(TABLE)
-    tie = derived({"grid": [0.1, 0.3, 0.6], "lp": [0.1, 0.2, np.nan], "rl": [0.1, 0.25, 0.5],
+    tie = min_density_rows({"grid": [0.1, 0.3, 0.6], "lp": [0.1, 0.2, np.nan], "rl": [0.1, 0.25, 0.5],
                    "lp_rl": [0.1, 0.2, 0.45]})
     assert claims.separation_claims(tie, t)[0].verdict == "reproduced"
-    lp_close = derived({"grid": [0.1, 0.3, 0.6], "lp": [0.1, 0.4, 0.46], "rl": [0.1, 0.25, 0.5],
+    lp_close = min_density_rows({"grid": [0.1, 0.3, 0.6], "lp": [0.1, 0.4, 0.46], "rl": [0.1, 0.25, 0.5],
                         "lp_rl": [0.1, 0.2, 0.45]})
     assert claims.separation_claims(lp_close, t)[0].verdict == "reproduced"
 
