@@ -505,7 +505,7 @@ def exit_ignoring_late_interrupts(code: int) -> None:
     """``sys.exit(code)`` once the command is done, with Ctrl-C ignored from here on: the result is
     written (atomically), and a Ctrl-C that landed in the interpreter's teardown (its ``atexit``
     handlers, about a second after numba and torch) printed a KeyboardInterrupt traceback after it.
-    Buffered output is flushed after this, so a reader that saw the result can no longer interrupt."""
+    (One that lands before ``main`` returns is an interrupt as any other: one line, status 130.)"""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)

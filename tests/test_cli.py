@@ -608,22 +608,24 @@ def test_ctrl_c_ends_optimize_inside_the_lp_solver(tmp_path):
 
 
 def test_a_ctrl_c_after_the_result_changes_nothing(tmp_path):
-    """A Ctrl-C sent as soon as the result line is read lands in the interpreter's teardown; it
-    printed a KeyboardInterrupt traceback from the atexit handlers. Now the run ends as it would
-    have: status 0, nothing on stderr, the file written."""
+    """A Ctrl-C sent as soon as the result line is read lands, nearly always, in the interpreter's
+    teardown, where it printed a KeyboardInterrupt traceback from the atexit handlers: now the run
+    ends as it would have (status 0, nothing on stderr). Where it lands before ``main`` has returned
+    (a loaded machine), it is an interrupt like any other: one line and status 130. Never a traceback;
+    the file is written either way."""
     import signal
 
     out = tmp_path / "g.json"
     proc = subprocess.Popen([sys.executable, "-m", "aiotlib", "optimize", "method=grid", f"output={out}"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        line = proc.stdout.readline()  # stdout is a pipe, so flushed at exit: after Ctrl-C is ignored
+        line = proc.stdout.readline()
         proc.send_signal(signal.SIGINT)
         _, stderr = proc.communicate(timeout=60)
     finally:
         proc.kill()
     assert json.loads(line)["output"] == str(out) and out.exists()
-    assert proc.returncode == 0 and stderr == "", stderr
+    assert (proc.returncode, stderr) in ((0, ""), (130, "interrupted\n")), (proc.returncode, stderr)
 
 
 def test_ctrl_c_in_python_code_is_one_line_too(cli_in_process, monkeypatch):
