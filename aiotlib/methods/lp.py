@@ -91,23 +91,34 @@ def candidate_set(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[flo
     does not switch sets along a figure's density axis. On the paper's 20 m region: the coarse set
     at FoV 60 (600 configurations), the fine set at FoV 180 and 360 (1,600 and 400).
     """
+    spacing, step, _ = candidate_setting(scenario, method)
+    return spacing, step
+
+
+def candidate_setting(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[float, float, str]:
+    """:func:`candidate_set` and the setting its spacing comes from (``method.candidate_spacing_m``,
+    ``method.coarse_spacing_m`` or ``method.fine_spacing_m``), for errors that name it."""
     fov, given = scenario.fov_deg, method.orientation_step_deg
+    fine_step = default_orientation_step_deg(fov) if given is None else float(given)
     if method.candidate_spacing_m is not None:
-        return float(method.candidate_spacing_m), default_orientation_step_deg(fov) if given is None else float(given)
+        return float(method.candidate_spacing_m), fine_step, "method.candidate_spacing_m"
     step = coarse_orientation_step_deg(fov) if given is None else float(given)
-    sites = scenario.region_m / method.coarse_spacing_m
-    if method.coarse_spacing_m <= scenario.region_m and abs(sites - round(sites)) <= 1e-9 * max(1.0, sites):
-        m = round(sites) ** 2 * orientation_set(fov, step).size
-        if m >= method.min_candidates_per_m2 * scenario.region_m**2 * (1.0 - 1e-12):
-            return float(method.coarse_spacing_m), step
-    return float(method.fine_spacing_m), default_orientation_step_deg(fov) if given is None else float(given)
+    try:
+        sites = check_candidate_spacing(scenario.region_m, method.coarse_spacing_m)
+    except ConfigError:  # the coarse lattice does not divide the region (or exceeds it): the fine set
+        sites = 0
+    m = sites**2 * orientation_set(fov, step, "method.orientation_step_deg").size
+    if sites and m >= method.min_candidates_per_m2 * scenario.region_m**2 * (1.0 - 1e-12):
+        return float(method.coarse_spacing_m), step, "method.coarse_spacing_m"
+    return float(method.fine_spacing_m), fine_step, "method.fine_spacing_m"
 
 
 def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg: float | None) -> Candidates:
     """Cell-centre lattice of spacing ``spacing_m`` (which must divide ``region_m``) times the orientation set."""
     n = check_candidate_spacing(region_m, spacing_m, "spacing_m")
     axis = (np.arange(n) + 0.5) * (region_m / n)
-    orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg))
+    orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg),
+                              "method.orientation_step_deg")
     n_orient = orients.size
     px, py = np.meshgrid(axis, axis)  # rows y, columns x
     px, py = px.ravel(), py.ravel()
@@ -452,7 +463,7 @@ def relaxation_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float,
     points in a sector (at most P). Raises ConfigError where the lattice or the grid does not
     divide the region."""
     n_side = check_candidate_spacing(scenario.region_m, spacing_m)
-    m = n_side**2 * orientation_set(scenario.fov_deg, float(step_deg)).size
+    m = n_side**2 * orientation_set(scenario.fov_deg, float(step_deg), "method.orientation_step_deg").size
     cells = whole_cells(scenario.region_m, resolution_m, "method.optimisation_resolution_m")
     per_sector = scenario.sensor.sector_area_m2 / resolution_m / resolution_m  # inf for an absurdly fine grid
     return n_side**2, m, cells**2, float(m) * min(float(cells) * float(cells), per_sector)
@@ -475,8 +486,9 @@ def check_model_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float
         raise ConfigError(f"method.candidate_spacing_m={spacing_m} gives {positions:.3g} candidate "
                           f"positions; at most {MAX_POSITIONS:.0e}")
     check_memory(bytes_per_nonzero * nonzeros,
-                 f"the coverage matrix of {m} candidates at method.optimisation_resolution_m={resolution_m} has "
-                 f"about {nonzeros:.3g} non-zeros", "use a coarser resolution or fewer candidates")
+                 f"the coverage matrix of {m:,} candidates at method.optimisation_resolution_m={resolution_m} has "
+                 f"about {nonzeros:.3g} non-zeros", "use a coarser method.optimisation_resolution_m or fewer "
+                 "candidates (a coarser method.candidate_spacing_m or a larger method.orientation_step_deg)")
 
 
 def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candidates, MaxCoverageModel]:
@@ -486,9 +498,7 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
     if budget < method.cost_per_device:
         raise ConfigError(f"method.budget={method.budget} is below method.cost_per_device={method.cost_per_device}: "
                           f"no device fits")
-    spacing, step = candidate_set(scenario, method)
-    spacing_key = ("method.candidate_spacing_m" if method.candidate_spacing_m is not None else
-                   "method.coarse_spacing_m" if spacing == method.coarse_spacing_m else "method.fine_spacing_m")
+    spacing, step, spacing_key = candidate_setting(scenario, method)
     check_model_size(scenario, spacing, step, method.optimisation_resolution_m)
     cands = make_candidates(scenario.region_m, spacing, scenario.fov_deg, step)
     wanted = min(scenario.devices, int(math.floor(budget / method.cost_per_device + 1e-9)))
