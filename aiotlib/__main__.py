@@ -447,10 +447,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     except (KeyboardInterrupt, SystemError) as exc:
-        if not caused_by_interrupt(exc):  # a SystemError of its own
-            raise
-        print("interrupted", file=sys.stderr)
-        return INTERRUPTED
+        return interrupted(exc)
 
 
 #: Exit status after Ctrl-C (128 + SIGINT, as a shell reports a process ended by it).
@@ -470,6 +467,16 @@ def caused_by_interrupt(exc: BaseException) -> bool:
         seen.add(id(current))
         current = current.__cause__ or current.__context__
     return False
+
+
+def interrupted(exc: KeyboardInterrupt | SystemError) -> int:
+    """What an entry point's ``except (KeyboardInterrupt, SystemError)`` returns: after a Ctrl-C
+    (:func:`caused_by_interrupt`), the one line ``interrupted`` on stderr and :data:`INTERRUPTED`;
+    any other SystemError is raised again."""
+    if not caused_by_interrupt(exc):  # a SystemError of its own
+        raise exc
+    print("interrupted", file=sys.stderr)
+    return INTERRUPTED
 
 
 def exit_promptly_on_interrupt(grace_s: float = 2.0) -> None:

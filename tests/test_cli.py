@@ -698,6 +698,28 @@ def test_a_system_error_of_its_own_is_not_called_an_interrupt(monkeypatch):
         cli.main(["optimize", "method=grid"])
 
 
+def test_interrupted_is_one_line_for_a_ctrl_c_and_raises_any_other_system_error(capsys, compiled_code_interrupted,
+                                                                               monkeypatch):
+    """``interrupted``, which optimize/evaluate, the figure driver and the sweep return from their
+    ``except (KeyboardInterrupt, SystemError)``: one line and 130 for a KeyboardInterrupt or a
+    compiled function's SystemError; any other SystemError raised, in the driver too."""
+    from aiotlib.__main__ import INTERRUPTED, interrupted
+    from aiotlib.experiments import run_figures
+
+    assert interrupted(KeyboardInterrupt()) == interrupted(compiled_code_interrupted()) == INTERRUPTED == 130
+    assert capsys.readouterr().err == "interrupted\n" * 2
+    with pytest.raises(SystemError, match="of its own"):
+        interrupted(SystemError("a bug of its own"))
+
+    def broken(argv, execute_notebooks=True):
+        raise SystemError("a bug of its own")
+
+    monkeypatch.setattr(run_figures, "run", broken)
+    with pytest.raises(SystemError, match="of its own"):
+        run_figures.main(["profile=tiny"])
+    assert capsys.readouterr().err == ""
+
+
 @pytest.mark.parametrize("override, needle", [
     ("method=[grid,lp]", "method=[grid,lp] is a list: optimize takes one method (decay_greedy | grid | lp | lp_rl | rl)"),
     ("profile=[tiny,quick]", "optimize takes one profile (paper | quick | tiny)"),

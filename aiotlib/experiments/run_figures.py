@@ -16,7 +16,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 from aiotlib.config import compose, is_finite_number, resolve_path
 from aiotlib.errors import ConfigError
-from aiotlib.__main__ import INTERRUPTED, caused_by_interrupt, exit_ignoring_late_interrupts, exit_promptly_on_interrupt
+from aiotlib.__main__ import exit_ignoring_late_interrupts, exit_promptly_on_interrupt, interrupted
 from aiotlib.experiments import coverage_vs_density, grid_ablation, paper_tables, runtime_table
 from aiotlib.experiments import instantaneous_trace, layouts_time_maps, min_density, mu_sensitivity
 from aiotlib.experiments import claims, resolution_study, runtime_comparison
@@ -372,10 +372,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C: one line; every result and figure is written atomically
-        if not caused_by_interrupt(exc):  # a SystemError of its own
-            raise
-        print("interrupted", file=sys.stderr)
-        return INTERRUPTED
+        return interrupted(exc)
     return 0
 
 

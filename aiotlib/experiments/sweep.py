@@ -44,7 +44,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import HydraException
 from omegaconf import DictConfig, OmegaConf
 
-from aiotlib.__main__ import INTERRUPTED, caused_by_interrupt, exit_ignoring_late_interrupts, exit_promptly_on_interrupt
+from aiotlib.__main__ import exit_ignoring_late_interrupts, exit_promptly_on_interrupt, interrupted
 from aiotlib.config import compose, conf_dir, hydra_error_message, resolve_path
 from aiotlib.errors import ConfigError
 from aiotlib.experiments.common import _committed, results_store
@@ -205,10 +205,7 @@ def main() -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C: one line; the finished parts are on disk, a rerun resumes
-        if not caused_by_interrupt(exc):  # a SystemError of its own
-            raise
-        print("interrupted", file=sys.stderr)
-        return INTERRUPTED
+        return interrupted(exc)
     return 0
 
 
