@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from aiotlib.config import compose, method_from, scenario_from
-from aiotlib.errors import SolverError
+from aiotlib.errors import ConfigError, SolverError
 from aiotlib.experiments.optimize import run_optimize
 from aiotlib.methods.lp import (
     MaxCoverageModel,
@@ -510,3 +510,31 @@ def test_optimize_lp_refuses_a_relaxation_below_its_selection(monkeypatch):
     monkeypatch.setattr(lp_module, "solve_relaxation", too_low)
     with pytest.raises(SolverError, match="LP relaxation .* is below a feasible selection"):
         lp_module.optimize_lp(scenario, method, None)
+
+
+@pytest.mark.parametrize("f_max", [0.1, 0.01, 0.001, 0.3])
+def test_knapsack_gives_every_funded_device_exactly_f_max_and_no_rounding_crumbs(f_max):
+    """Review finding: ``left -= f_max`` drifted, so at ``K_avg = N f_max`` the last device got a
+    rounding error less than f_max (1,785 of N = 1..1000 x three f_max), and at ``K_avg = 3 f_max``
+    with more devices a fourth got about 1e-17: "active", yet asking once in 1e16 TTIs."""
+    for n in range(1, 400):
+        assert np.all(knapsack_duty_cycles(np.ones(n), f_max, n * f_max) == f_max), n
+        funded = knapsack_duty_cycles(np.ones(n + 3), f_max, n * f_max)  # three devices more than K_avg funds
+        assert np.count_nonzero(funded) == n and np.all(funded[:n] == f_max), n
+    f = knapsack_duty_cycles(np.ones(6), f_max, 0.5 * 6 * f_max)  # 3 devices' worth, 3 * f_max up to rounding
+    assert np.count_nonzero(f) == 3 and np.all(f[:3] == f_max)
+    f = knapsack_duty_cycles(np.ones(6), f_max, 2.5 * f_max)  # a real remainder is kept
+    assert f.tolist()[:3] == [f_max, f_max, pytest.approx(0.5 * f_max)] and np.count_nonzero(f) == 3
+
+
+def test_lp_refuses_a_budget_for_more_devices_than_the_scenario_has():
+    """Review finding: ``method.budget`` above ``N cost_per_device`` made Algorithm 1 place more than
+    N devices (N = 3, budget 6: six devices in the deployment file)."""
+    cfg = compose("optimize", ["method=lp", "scenario.region_m=8", "scenario.n_devices=3", "method.budget=6",
+                               "method.tie_break=coordinates"])
+    scenario = scenario_from(cfg.scenario)
+    with pytest.raises(ConfigError, match=r"method.budget=6.0 pays for 6 devices .* N=3"):
+        optimize_lp(scenario, method_from(cfg.method, 8.0), None)
+    ok = compose("optimize", ["method=lp", "scenario.region_m=8", "scenario.n_devices=3", "method.budget=3",
+                              "method.tie_break=coordinates"])
+    assert optimize_lp(scenario, method_from(ok.method, 8.0), None).deployment.n_devices == 3

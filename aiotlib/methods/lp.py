@@ -72,6 +72,11 @@ def default_orientation_step_deg(fov_deg: float) -> float:
     return 360.0 if fov_deg >= 360.0 else fov_deg / 2.0
 
 
+def fine_orientation_step_deg(fov_deg: float, step_deg: float | None) -> float:
+    """``method.orientation_step_deg`` where given, else :func:`default_orientation_step_deg`."""
+    return default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg)
+
+
 def coarse_orientation_step_deg(fov_deg: float) -> float:
     """FoV (sectors that tile the circle: 60 deg -> 6 orientations, 180 deg -> 2); FoV 360 -> one."""
     return 360.0 if fov_deg >= 360.0 else float(fov_deg)
@@ -99,7 +104,7 @@ def candidate_setting(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple
     """:func:`candidate_set` and the setting its spacing comes from (``method.candidate_spacing_m``,
     ``method.coarse_spacing_m`` or ``method.fine_spacing_m``), for errors that name it."""
     fov, given = scenario.fov_deg, method.orientation_step_deg
-    fine_step = default_orientation_step_deg(fov) if given is None else float(given)
+    fine_step = fine_orientation_step_deg(fov, given)
     if method.candidate_spacing_m is not None:
         return float(method.candidate_spacing_m), fine_step, "method.candidate_spacing_m"
     step = coarse_orientation_step_deg(fov) if given is None else float(given)
@@ -107,7 +112,7 @@ def candidate_setting(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple
         sites = check_candidate_spacing(scenario.region_m, method.coarse_spacing_m)
     except ConfigError:  # the coarse lattice does not divide the region (or exceeds it): the fine set
         sites = 0
-    m = sites**2 * orientation_set(fov, step, "method.orientation_step_deg").size
+    m = sites**2 * orientation_set(fov, step).size
     if sites and m >= method.min_candidates_per_m2 * scenario.region_m**2 * (1.0 - 1e-12):
         return float(method.coarse_spacing_m), step, "method.coarse_spacing_m"
     return float(method.fine_spacing_m), fine_step, "method.fine_spacing_m"
@@ -117,8 +122,7 @@ def make_candidates(region_m: float, spacing_m: float, fov_deg: float, step_deg:
     """Cell-centre lattice of spacing ``spacing_m`` (which must divide ``region_m``) times the orientation set."""
     n = check_candidate_spacing(region_m, spacing_m, "spacing_m")
     axis = (np.arange(n) + 0.5) * (region_m / n)
-    orients = orientation_set(fov_deg, default_orientation_step_deg(fov_deg) if step_deg is None else float(step_deg),
-                              "method.orientation_step_deg")
+    orients = orientation_set(fov_deg, fine_orientation_step_deg(fov_deg, step_deg))
     n_orient = orients.size
     px, py = np.meshgrid(axis, axis)  # rows y, columns x
     px, py = px.ravel(), py.ravel()
@@ -416,15 +420,24 @@ def knapsack_duty_cycles(alpha: np.ndarray, f_max: float, k_avg: float) -> np.nd
     Devices in order of decreasing ``alpha`` (ties by index) get ``f_max`` until ``K_avg`` is
     spent; the next gets the remainder (the classic greedy optimum of the continuous knapsack).
     Devices with ``alpha = 0`` get 0 (they cover nothing).
+
+    The number of devices at ``f_max`` is ``floor(K_avg / f_max)`` counted to within ``1e-9``
+    relative, and a remainder below ``1e-9 f_max`` is none: so ``K_avg = N f_max`` gives each
+    device exactly ``f_max``, not a last one a rounding error below it, and ``K_avg = 3 f_max``
+    gives no fourth device a duty cycle of 1e-17 (active, yet never asking within any horizon).
     """
     alpha = np.asarray(alpha, dtype=np.float64)
     f = np.zeros(alpha.shape[0])
-    left = float(k_avg)
-    for j in np.argsort(-alpha, kind="stable"):
-        if left <= 0 or alpha[j] <= 0:
-            break
-        f[j] = min(f_max, left)
-        left -= f[j]
+    order = np.argsort(-alpha, kind="stable")
+    order = order[alpha[order] > 0]
+    if f_max <= 0 or k_avg <= 0:
+        return f
+    ratio = float(k_avg) / f_max
+    full = min(order.size, int(math.floor(ratio + 1e-9 * max(1.0, ratio))))
+    f[order[:full]] = f_max
+    rest = float(k_avg) - full * f_max
+    if full < order.size and rest > 1e-9 * f_max:
+        f[order[full]] = min(f_max, rest)
     return f
 
 
@@ -463,7 +476,7 @@ def relaxation_size(scenario: ScenarioConfig, spacing_m: float, step_deg: float,
     points in a sector (at most P). Raises ConfigError where the lattice or the grid does not
     divide the region."""
     n_side = check_candidate_spacing(scenario.region_m, spacing_m)
-    m = n_side**2 * orientation_set(scenario.fov_deg, float(step_deg), "method.orientation_step_deg").size
+    m = n_side**2 * orientation_set(scenario.fov_deg, float(step_deg)).size
     cells = whole_cells(scenario.region_m, resolution_m, "method.optimisation_resolution_m")
     per_sector = scenario.sensor.sector_area_m2 / resolution_m / resolution_m  # inf for an absurdly fine grid
     return n_side**2, m, cells**2, float(m) * min(float(cells) * float(cells), per_sector)
@@ -498,6 +511,11 @@ def build_model(scenario: ScenarioConfig, method: LPMethodConfig) -> tuple[Candi
     if budget < method.cost_per_device:
         raise ConfigError(f"method.budget={method.budget} is below method.cost_per_device={method.cost_per_device}: "
                           f"no device fits")
+    if budget > scenario.devices * method.cost_per_device * (1 + 1e-9):
+        raise ConfigError(f"method.budget={method.budget} pays for {budget / method.cost_per_device:g} devices at "
+                          f"method.cost_per_device={method.cost_per_device}, more than the scenario's N="
+                          f"{scenario.devices}: the LP method places at most N devices; use a budget of at most "
+                          f"N * cost_per_device = {scenario.devices * method.cost_per_device:g}, or a larger N")
     spacing, step, spacing_key = candidate_setting(scenario, method)
     check_model_size(scenario, spacing, step, method.optimisation_resolution_m)
     cands = make_candidates(scenario.region_m, spacing, scenario.fov_deg, step)
