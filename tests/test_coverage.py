@@ -413,3 +413,17 @@ def test_tiled_kernel_counts_the_tiles_nobody_reaches_as_misses(precision):
     if precision == "float64":
         miss, _ = _tiled_miss_sums(layout, counts, grid, None, False, 2**26)
         np.testing.assert_allclose(1.0 - miss / grid.n_points, direct, rtol=0, atol=1e-12)
+
+
+def test_no_sensing_is_coverage_zero_in_every_kernel_not_minus_a_rounding_error():
+    """Review finding: the window kernel's modal base plus a change gave Cov = -4.4e-16 in a window
+    in which the one device was idle (a battery from empty), outside eq. (8)-(9)'s [0, 1]."""
+    from aiotlib.model.coverage import Layout, evaluate_counts
+
+    grid, sensor = EvaluationGrid(4.0, 0.25), Sensor(60.0, 3.0, 1.0)
+    layout = Layout(np.array([0.0]), np.array([0.0]), np.array([45.0]), sensor)
+    counts = np.array([[0, 1, 1, 1, 1]])
+    for budget in (None, 1):  # the window kernel, the tiled one
+        kw = {} if budget is None else {"memory_budget_bytes": budget}
+        eff = evaluate_counts(layout, counts, grid, **kw).window_effective_coverage
+        assert eff[0] == 0.0 and np.all((eff >= 0) & (eff <= 1)) and eff[1] > 0

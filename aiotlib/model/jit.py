@@ -234,7 +234,9 @@ def batched_sparse_coverage(
         for w in range(n_win):
             reach = 0.0
             n_deviating = 0
+            sensing = False
             for j in range(n_dev):
+                sensing |= window_counts[w, j] > 0
                 d = window_counts[w, j] - base[j]
                 if d != 0:
                     reach += deepest[slots[e, j]] if (d == 1 or d == -1) else np.inf
@@ -275,7 +277,10 @@ def batched_sparse_coverage(
                     change += math.exp(s[i]) - miss_base[i]
                     s[i] = s_base[i]
                     touched[i] = False
-            out[e, w] = 1.0 - (base_total + change) / n_points
+            # a sum of n_points probabilities, clamped to [0, n_points] against rounding; a window without
+            # sensing is exactly 0 (base + change gave -4e-16 and 2e-16 there)
+            miss_total = min(float(n_points), max(0.0, base_total + change)) if sensing else float(n_points)
+            out[e, w] = 1.0 - miss_total / n_points
     return out
 
 
@@ -1037,7 +1042,9 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
             reach = 0.0
             work = 0
             nd = 0
+            sensing = False
             for j in range(n_dev):
+                sensing |= counts[j, k] > 0
                 d = counts[j, k] - base[g, j]
                 if d == 0:
                     continue
@@ -1077,6 +1084,8 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
                             map_sum[i] += miss_base[i] - e
                         s[i] = s_base[i]
                         touched[i] = False
-            miss_sum[k] = base_total + change
+            # a sum of n_pts probabilities, clamped to [0, n_pts] against rounding; a window without sensing
+            # misses everywhere, exactly (base + change gave coverage -4e-16 there)
+            miss_sum[k] = min(float(n_pts), max(0.0, base_total + change)) if sensing else float(n_pts)
         start = stop
     return miss_sum, map_sum
