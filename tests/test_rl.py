@@ -447,3 +447,39 @@ def test_rl_refuses_a_zero_learning_rate_or_discount(override, needle):
     with pytest.raises(ConfigError, match=needle):
         method_from(compose("optimize", ["method=rl", override]).method)
     assert method_from(compose("optimize", ["method=rl", "method.gamma=1"]).method).gamma == 1.0  # gamma = 1 allowed
+
+
+@pytest.mark.parametrize("mode", ["staggered", "aligned"])
+def test_each_training_episode_gets_the_phases_its_deployment_is_evaluated_with(monkeypatch, mode):
+    """Review finding: with ``phase=staggered`` the batch's B N devices were staggered as one fleet
+    ((e N + j) / (B N)), so a policy trained on bunched schedules was evaluated on ``j / N``."""
+    from aiotlib.methods import rl
+    from aiotlib.model.operation import draw_phases
+
+    scenario, method = tiny("rl", f"method.phase={mode}")
+    b = 4
+    start, space, grid, bank, moves, orients, levels = random_episodes(scenario, method, b, seed=5, lowest_level=1)
+    seen = []
+    real = rl.simulate_periodic_counts
+    monkeypatch.setattr(rl, "simulate_periodic_counts", lambda f, ph, *a: (seen.append(ph.copy()), real(f, ph, *a))[1])
+    rl.run_episodes(bank, moves, orients, levels, scenario, method, np.random.default_rng(0))
+    n = start.n_devices
+    evaluated = draw_phases(n, mode, np.random.default_rng(0))
+    assert n > 1 and len(seen) == 1
+    np.testing.assert_array_equal(seen[0].reshape(b, n), np.tile(evaluated, (b, 1)))
+
+
+def test_the_environments_coverage_of_a_window_without_sensing_is_zero_not_below():
+    """The batched kernel's modal base plus a change (review finding, as in the window kernel): a
+    window in which no device senses, between windows in which all sense once, is EffCov 0."""
+    from aiotlib.model.jit import batched_sparse_coverage
+
+    scenario, method = tiny("rl")
+    start, space, grid, bank, moves, orients, levels = random_episodes(scenario, method, 8, seed=5, lowest_level=1)
+    slots = bank.slots(moves, orients)
+    n = start.n_devices
+    counts = np.ones((8, n, 5), dtype=np.int64)
+    counts[:, :, 2] = 0
+    cov = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, bank.miss, bank.inverse,
+                                  bank.deepest, counts, grid.n_points)
+    assert np.all(cov[:, 2] == 0.0) and np.all((cov >= 0) & (cov <= 1)) and np.all(cov[:, [0, 1, 3, 4]] > 0)

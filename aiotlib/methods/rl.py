@@ -116,7 +116,7 @@ def action_space(scenario: ScenarioConfig, method: RLMethodConfig) -> ActionSpac
     ox, oy = np.meshgrid(steps, steps)
     offsets = np.stack([ox.ravel(), oy.ravel()], axis=1)
     step = scenario.fov_deg / 2.0 if method.orientation_step_deg is None else method.orientation_step_deg
-    orients = orientation_set(scenario.fov_deg, step, "method.orientation_step_deg")
+    orients = orientation_set(scenario.fov_deg, step)
     levels = scenario.f_max * np.arange(method.duty_levels) / (method.duty_levels - 1)
     return ActionSpace(offsets, orients, levels)
 
@@ -205,7 +205,12 @@ def run_episodes(
     horizon = int(round(method.training_horizon_s / scenario.tti_s))
     w = scenario.window_tti
     f = bank.space.duty_levels[levels]
-    phases = draw_phases(b * n, method.phase, rng)
+    # each episode's phases as one deployment's: "staggered" is j / N within every episode (one call of
+    # b N draws for "random", the same stream as b calls of N)
+    if method.phase == "random":
+        phases = draw_phases(b * n, "random", rng)
+    else:
+        phases = np.tile(draw_phases(n, method.phase, rng), b)
     step = 1 if method.reward_step == "tti" else w  # the TTIs one reward step spans
     counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, scenario.energy, rng, method.t_on_tti)
     counts = counts.reshape(b, n, -1)  # (B, N, K) windows, or (B, N, T) delta_j(t) per TTI
