@@ -298,3 +298,15 @@ def test_expected_activations_is_f_max_times_w():
                                "scenario.tti_s=0.001"])
     scenario = scenario_from(cfg.scenario)
     assert scenario.window_tti == 100 and dg.expected_activations(scenario) == pytest.approx(10.0)
+
+
+def test_fewer_candidate_configurations_than_devices_is_refused_naming_the_spacing():
+    """Review finding: with ``one_per_site=false`` and 4 candidates for N = 5 the greedy returned 4
+    picks and the Deployment refused a duty-cycle vector of 5, naming no setting."""
+    cfg = compose("optimize", ["scenario.region_m=2", "scenario.n_devices=5", "scenario.fov_deg=360",
+                               "method=decay_greedy", "method.candidate_spacing_m=1.0",
+                               "method.optimisation_resolution_m=0.5", "method.grid_start=false",
+                               "method.selection_resolution_m=null", "method.one_per_site=false"])
+    scenario = scenario_from(cfg.scenario)
+    with pytest.raises(ConfigError, match=r"method.candidate_spacing_m=1.0 gives 4 candidate configurations for N=5"):
+        dg.optimize_decay_greedy(scenario, method_from(cfg.method, 2.0), None)

@@ -148,3 +148,17 @@ def test_sensor_rejects_bad_range_and_decay():
     with pytest.raises(ConfigError, match="eta_per_m"):
         Sensor(60.0, 3.0, -1.0)
     assert Sensor(60.0, 3.0, 1.0).sector_area_m2 == pytest.approx(0.5 * math.pi / 3 * 9.0)
+
+
+@pytest.mark.parametrize("fov", [0.001, 0.01, 1.0, 60.0, 180.0, 359.9])
+def test_the_fov_boundary_tolerance_is_an_angle_of_1e_9_rad_at_every_fov(fov):
+    """Review finding: ``cos(FoV/2) - 1e-9`` is about sqrt(2e-9) = 4.5e-5 rad of slack whatever the
+    FoV, so a FoV of 0.001 deg took points at 5 half-widths. The slack is now 1e-9 rad: a point
+    1e-10 rad outside the edge is in, one 1e-7 rad outside (or at twice the half-width, or halfway to the back) is out."""
+    s = Sensor(fov, 3.0, 1.0)
+    half = math.radians(fov) / 2
+    for beyond, inside in ((-1e-7, True), (1e-10, True), (1e-7, False), (min(half, (math.pi - half) / 2), False)):
+        a = half + beyond
+        for sign in (1.0, -1.0):
+            got = bool(in_sector(np.array(2.0 * math.cos(sign * a)), np.array(2.0 * math.sin(sign * a)), 0.0, s))
+            assert got == inside, (fov, beyond, sign)

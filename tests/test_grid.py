@@ -105,3 +105,10 @@ def test_inward_orientation_off_the_diagonal():
     x, y = np.array([5.0, 10.0]), np.array([10.0, 5.0])  # left of the centre, below the centre
     o = lattice_orientations(x, y, np.zeros(2), np.zeros(2), 20.0, 60.0, "inward", np.random.default_rng(0))
     assert o == pytest.approx([0.0, 90.0])
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_a_triangular_lattice_of_one_row_is_centred(n):
+    """Review finding: the lone row took the even rows' -dx/4 shift (N = 1 sat at x = 5 m on 20 m)."""
+    x, _, row, _ = lattice_positions(n, 20.0, "triangular", "centered")
+    assert row.max() == 0 and x.mean() == pytest.approx(10.0) and x.min() == pytest.approx(20.0 - x.max())

@@ -51,7 +51,7 @@ def standard_section(cfg: DictConfig, figure: str, methods: Sequence[str] | None
     fig = cfg.figure_configs[figure]
     names = list(fig.methods if methods is None else methods)
     node = cfg.profile if profile is None else profile
-    overrides = node.get("method_overrides") or {} if profile_methods else {}
+    overrides = (node.get("method_overrides") or {}) if profile_methods else {}
     return {
         "scenario": resolved_dict(cfg.scenario),
         "profile": resolved_dict(node),

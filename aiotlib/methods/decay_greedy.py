@@ -303,6 +303,13 @@ def optimize_decay_greedy(scenario: ScenarioConfig, method: DecayGreedyMethodCon
     grid_chosen = None
     if method.grid_start:
         x, y, o, site, grid_chosen = _with_grid_start(scenario, x, y, o, site)
+    if n > x.size:  # each (site, orientation) is chosen at most once
+        from aiotlib.errors import ConfigError
+
+        raise ConfigError(f"method.candidate_spacing_m={method.candidate_spacing_m!r} gives {x.size} candidate "
+                          f"configurations for N={n} devices, and each is chosen at most once; use a smaller "
+                          "method.candidate_spacing_m" + ("" if scenario.fov_deg >= 360 else
+                                                          " or a smaller method.orientation_step_deg"))
     n_sites = int(site.max()) + 1
     bank = sparse_footprints(x, y, o, scenario.sensor, grid)
     m = expected_activations(scenario)

@@ -43,7 +43,8 @@ def lattice_positions(n_devices: int, region_m: float, lattice: str, fill: str) 
     for r in range(n_rows):
         in_row = min(n_cols, n_devices - r * n_cols)
         offset = (n_cols - in_row) / 2.0 if fill == "centered" else 0.0
-        shift = (0.25 if r % 2 else -0.25) if lattice == "triangular" else 0.0
+        # rows alternate -dx/4, +dx/4 (a lone row stays centred: N = 1, 2)
+        shift = (0.25 if r % 2 else -0.25) if lattice == "triangular" and n_rows > 1 else 0.0
         for c in range(in_row):
             xs.append((c + 0.5 + offset + shift) * dx)
             ys.append((r + 0.5) * dy)

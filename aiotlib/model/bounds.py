@@ -114,8 +114,8 @@ the annulus piece; the ``2 Per delta + pi delta^2`` of
 non-decreasing in ``n`` on ``n >= 1`` (``q_n(r)``, ``I0``, ``I1`` are; a minimum of concave
 functions is concave), and ``G_h(2) - G_h(1) <= G_h(1) - G_h(0)`` term by term, so ``G_h`` is
 increasing with decreasing increments from ``G_h(0) = 0`` and steps 3-4 go through unchanged.
-``delta`` is enlarged by the ``1e-9`` relative tolerance with which
-:func:`~aiotlib.model.geometry.in_sector` makes the sector boundary inclusive.
+``delta`` is enlarged by the tolerances with which :func:`~aiotlib.model.geometry.in_sector`
+makes the sector boundary inclusive (``1e-9`` relative on the range, ``1e-9`` rad on the half-FoV).
 
 Comparison with the paper's bound
 ---------------------------------
@@ -147,7 +147,7 @@ from functools import lru_cache
 import numpy as np
 
 from aiotlib.errors import ConfigError
-from aiotlib.model.geometry import BOUNDARY_TOL, EvaluationGrid, Sensor
+from aiotlib.model.geometry import BOUNDARY_TOL, EvaluationGrid, Sensor, angular_cos_limit
 
 #: Gauss-Legendre nodes per panel of the composite rule.
 _GL_NODES = 20
@@ -264,7 +264,7 @@ def _grid_delta(sensor: Sensor, region_m: float, resolution_m: float | None) -> 
     slack = sensor.r_max_m * BOUNDARY_TOL
     if sensor.fov_deg < 360.0:
         half = math.radians(sensor.fov_deg) / 2.0
-        eps = math.acos(max(-1.0, math.cos(half) - BOUNDARY_TOL)) - half  # angular slack of in_sector
+        eps = math.acos(max(-1.0, angular_cos_limit(sensor.fov_deg))) - half  # angular slack of in_sector
         slack += r * max(0.0, eps)
     return (resolution_m / math.sqrt(2.0) + slack) * (1.0 + 1e-12)
 

@@ -7,7 +7,8 @@ Conventions (``shared/MODEL.md``):
   ``h``; ``L / h`` must be an integer.
 * A point at distance ``r`` and bearing ``beta`` from device ``j`` lies in its sector iff
   ``r <= r_max`` and (``fov = 360`` or the wrapped angle ``|beta - phi_j| <= fov / 2``).
-  Boundaries are inclusive (up to a relative tolerance of ``1e-9`` to absorb rounding).
+  Boundaries are inclusive, up to a tolerance that absorbs rounding: ``r_max (1 + 1e-9)`` and
+  ``fov / 2 + 1e-9`` rad (:func:`angular_cos_limit`).
 * Detection probability in one TTI of an active device, eq. (3):
   ``p(r, theta) = psi(r) I(theta)`` with ``psi(r) = exp(-eta r)`` (eq. 2) and the indicator
   ``I`` of the FoV (eq. 1).
@@ -25,8 +26,19 @@ import numpy as np
 
 from aiotlib.errors import ConfigError, require_real
 
-#: Relative tolerance that makes the sector boundaries inclusive despite floating-point rounding.
+#: Tolerance that makes the sector boundaries inclusive despite floating-point rounding: relative on
+#: the range (``r_max (1 + BOUNDARY_TOL)``), in radians on the half-FoV (:func:`angular_cos_limit`).
 BOUNDARY_TOL = 1e-9
+
+
+def angular_cos_limit(fov_deg: float) -> float:
+    """``cos(min(pi, fov / 2 + BOUNDARY_TOL))``: a point at bearing ``beta`` is in the FoV (eq. 1)
+    iff ``cos(beta - phi) >= `` this, i.e. ``|wrap(beta - phi)| <= fov / 2`` up to ``1e-9`` rad.
+
+    The tolerance is an angle, so it is the same for every FoV (a tolerance on the cosine would
+    widen a FoV of 0.001 deg several times over).
+    """
+    return math.cos(min(math.pi, math.radians(fov_deg) / 2.0 + BOUNDARY_TOL))
 
 
 #: Longest sensing range (its square, the sector's area, must stay a float; 1e300 overflowed).
@@ -134,7 +146,7 @@ class EvaluationGrid:
 MAX_ORIENTATIONS = 3600
 
 
-def orientation_set(fov_deg: float, step_deg: float, name: str = "orientation_step_deg") -> np.ndarray:
+def orientation_set(fov_deg: float, step_deg: float, name: str = "method.orientation_step_deg") -> np.ndarray:
     """``360 / step`` evenly spaced FoV centres from 0 degrees (a single one for FoV 360), degrees.
 
     At most ``MAX_ORIENTATIONS``; a finer step (or, with a default step derived from the FoV, a tiny
@@ -166,7 +178,7 @@ def in_sector(
 
     The angular test uses ``cos(angle(v, u)) >= cos(fov / 2)``, i.e. ``v . u >= r cos(fov / 2)``,
     which equals ``|wrap(beta - phi)| <= fov / 2`` for every fov in (0, 360] and needs no
-    arctan2; a relative tolerance keeps the boundary inclusive.
+    arctan2; a tolerance of ``1e-9`` rad keeps the boundary inclusive (:func:`angular_cos_limit`).
     """
     dx, dy = _float_offsets(dx_m, dy_m)
     if sensor.fov_deg >= 360.0:
@@ -199,12 +211,11 @@ def sector_test(orientation_deg: float, sensor: Sensor) -> tuple[float, bool, fl
     ``(range_sq, angular, ux, uy, cos_limit)``. A point at offset ``(dx, dy)`` (metres) with
     ``r = sqrt(dx^2 + dy^2)`` is inside iff ``dx^2 + dy^2 <= range_sq`` and, where ``angular``
     (FoV < 360), ``dx ux + dy uy >= r cos_limit``: ``u = (cos phi, sin phi)`` the FoV's centre,
-    ``cos_limit = cos(FoV / 2) - BOUNDARY_TOL``. The compiled footprint builders
+    ``cos_limit = cos(FoV / 2 + BOUNDARY_TOL)`` (:func:`angular_cos_limit`). The compiled footprint builders
     (:mod:`aiotlib.model.jit`) take these numbers, so their test is this one to the bit."""
     phi = math.radians(orientation_deg)
-    half = math.radians(sensor.fov_deg) / 2.0
     return (_range_limit_sq(sensor), sensor.fov_deg < 360.0, math.cos(phi), math.sin(phi),
-            math.cos(half) - BOUNDARY_TOL)
+            angular_cos_limit(sensor.fov_deg))
 
 
 def _float_offsets(dx_m: np.ndarray, dy_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
