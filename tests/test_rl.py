@@ -483,3 +483,19 @@ def test_the_environments_coverage_of_a_window_without_sensing_is_zero_not_below
     cov = batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, bank.miss, bank.inverse,
                                   bank.deepest, counts, grid.n_points)
     assert np.all(cov[:, 2] == 0.0) and np.all((cov >= 0) & (cov <= 1)) and np.all(cov[:, [0, 1, 3, 4]] > 0)
+
+
+@pytest.mark.parametrize("devices", [1, 4])
+def test_the_environment_calls_its_kernel_with_one_array_layout_whatever_n(monkeypatch, devices):
+    """New-user finding: at N = 1 the sampled slots were C-ordered, at N > 1 F-ordered (transposed
+    samples), so a 4-device warm-up compiled one signature and the first N = 1 run compiled another
+    inside its timed region (runtime_s 2.3 s, then 0.13 s)."""
+    from aiotlib.methods import rl
+
+    layouts = []
+    real = rl.batched_sparse_coverage
+    monkeypatch.setattr(rl, "batched_sparse_coverage",
+                        lambda slots, *a: (layouts.append(slots.flags.c_contiguous), real(slots, *a))[1])
+    scenario, method = tiny("rl", f"scenario.n_devices={devices}", "method.episodes=32")
+    optimize_rl(scenario, method, derive_rng(0, "layout"))
+    assert layouts and all(layouts)

@@ -214,7 +214,9 @@ def run_episodes(
     step = 1 if method.reward_step == "tti" else w  # the TTIs one reward step spans
     counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, scenario.energy, rng, method.t_on_tti)
     counts = counts.reshape(b, n, -1)  # (B, N, K) windows, or (B, N, T) delta_j(t) per TTI
-    slots = bank.slots(moves, orients)
+    # C order whatever B and N (the transposed samples give F order, or C where N = 1): one compiled
+    # signature, so the warm-up's compilation is the one every run uses
+    slots = np.ascontiguousarray(bank.slots(moves, orients))
 
     def coverage(c: np.ndarray) -> np.ndarray:  # EffCov of each column of counts; Cov(t) for one-TTI columns
         return batched_sparse_coverage(slots, bank.ptr, bank.index, bank.log_miss, bank.miss, bank.inverse,
