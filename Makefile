@@ -44,6 +44,9 @@ help: ## list the targets
 
 $(STAMP): environment.lock pyproject.toml
 	@echo ">> creating $(VENV) from environment.lock (pip, quietly: about 1-3 minutes the first time)"
+	@test -x $(PY) || $(PYTHON_BOOT) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' 2>/dev/null \
+	  || { echo "error: PYTHON_BOOT=$(PYTHON_BOOT) is not a Python 3.11 on PATH, and environment.lock is for 3.11:" >&2; \
+	       echo "  install Python 3.11, or name it: make env PYTHON_BOOT=/path/to/python3.11" >&2; exit 1; }
 	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --require-hashes --no-deps -r environment.lock 2>&1 | { grep -v "is ignored: it is neither a file nor a directory" || true; } \
 	  || { echo "error: pip could not install environment.lock. If it found no torch==2.13.0+cpu (not on PyPI):" >&2; \
@@ -133,5 +136,7 @@ lock: ## re-resolve environment.lock from pyproject.toml (uv pip compile)
 	uv pip compile pyproject.toml --extra dev --generate-hashes --python-version 3.11.7 --no-header $(TORCH_SOURCE) -o environment.lock
 	@! grep -q 'file:' environment.lock || { echo "error: a local path leaked into environment.lock" >&2; exit 1; }
 
-clean-figures: ## remove generated figures and executed notebooks
-	rm -rf figures/*.pdf figures/*.png figures/*.json figures/executed
+clean-figures: ## remove the generated outputs git ignores: executed notebooks, figures/<profile>/ but the paper's (committed figures stay)
+	rm -rf figures/executed figures/*/executed
+	find figures -mindepth 1 -maxdepth 1 -type d ! -name paper -exec rm -rf {} +
+	@echo "kept the committed figures (figures/*.pdf|png|json, figures/paper/); git checkout -- figures restores any you regenerated"
