@@ -387,6 +387,16 @@ def unused_profile_notices(argv: list[str]) -> list[str]:
             f"(the rest is the figure sweeps'; a method setting goes as method.<key>=...)" for key in keys]
 
 
+def all_off_notice(deployment) -> str | None:
+    """One stderr line where every device of the optimised deployment has duty cycle 0 (so the
+    coverage is 0 and the run still succeeded), with the reason for the learning methods."""
+    if (deployment.duty_cycle > 0).any():
+        return None
+    why = (": eq. (11)'s energy term pays for sleep, and where a few devices cover little the training can switch "
+           "them all off (README 'At a glance', 'RL and LP+RL')" if deployment.method in ("rl", "lp_rl") else "")
+    return f"note: every one of the {deployment.n_devices} devices has duty cycle 0, so nothing is sensed{why}"
+
+
 def _optimize(argv: list[str]) -> int:
     from aiotlib.config import compose, method_from, scenario_from
     from aiotlib.experiments.optimize import run_optimize
@@ -420,6 +430,9 @@ def _optimize(argv: list[str]) -> int:
     if outcome.method_report.get("milp_optimal") is False:
         print(f"note: the exact MILP stopped at its time limit with a relative gap of {outcome.method_report['milp_gap']:.3g} "
               f"to its dual bound (reported.method.milp_gap); a larger method.milp_time_limit_s may close it", file=sys.stderr)
+    note = all_off_notice(outcome.deployment)
+    if note:
+        print(note, file=sys.stderr)
     print(json.dumps({
         "output": path,
         "mean_effective_coverage": outcome.coverage.mean_effective_coverage,

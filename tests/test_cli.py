@@ -896,3 +896,20 @@ def test_evaluate_simulates_with_the_seed_it_is_given(tmp_path, cli_in_process):
     assert run("--seed", "3") == run("--seed", "3")
     assert run("--seed", "3") != run("--seed", "4")
     assert run() == run("--seed", "0")
+
+
+def test_optimize_says_so_when_every_device_ends_switched_off(cli_in_process, tmp_path):
+    """New-user finding: ``optimize method=rl scenario.n_devices=1`` returned coverage 0, every duty
+    cycle 0, status 0 and not a word; now one note names the reason. A grid run has no such note."""
+    res = cli_in_process("optimize", "method=rl", "scenario.n_devices=1", "profile=tiny", f"output={tmp_path / 'r.json'}")
+    assert res.returncode == 0, res.stderr
+    saved = json.loads((tmp_path / "r.json").read_text())
+    off = all(d["duty_cycle"] == 0 for d in saved["devices"])
+    notes = [line for line in res.stderr.splitlines() if "duty cycle 0" in line]
+    assert notes == (["note: every one of the 1 devices has duty cycle 0, so nothing is sensed: "
+                                          "eq. (11)'s energy term pays for sleep, and where a few devices cover little "
+                                          "the training can switch them all off (README 'At a glance', 'RL and LP+RL')"]
+                                         if off else [])
+    assert off  # the case the note is for (one device of 3 m range on 20 x 20 m: the energy term wins)
+    res = cli_in_process("optimize", "method=grid", "scenario.n_devices=1", "profile=tiny", f"output={tmp_path / 'g.json'}")
+    assert res.returncode == 0 and "duty cycle 0" not in res.stderr
