@@ -334,6 +334,9 @@ DEVICES = ("cpu", "auto")
 #: window with EffCov(w) and gamma per window; ``tti``, eq. (11) as the paper writes it, per TTI with
 #: Cov(t) of eq. (9) and gamma per TTI (README "RL and LP+RL").
 REWARD_STEPS = ("window", "tti")
+#: How the RL environment draws the window counts: one uniform per request (binomial harvests between
+#: requests) or, for devices whose period divides the window, one per window from the window's exact law.
+ENERGY_SAMPLERS = ("requests", "window_chain")
 
 
 @dataclass
@@ -364,6 +367,8 @@ class RLMethodConfig:
     phase: str = MISSING
     device: str = MISSING
     torch_threads: int = MISSING
+    energy_sampler: str = MISSING
+    chain_min_requests: int = MISSING
 
     def __post_init__(self) -> None:
         _require(self.name in ("rl", "lp_rl"), f"method.name={self.name!r} must be rl or lp_rl for this schema")
@@ -402,6 +407,9 @@ class RLMethodConfig:
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
         _require(self.device in DEVICES, f"method.device={self.device!r} must be one of {list(DEVICES)}")
         _require(self.torch_threads >= 0, f"method.torch_threads={self.torch_threads} must be >= 0 (0: torch's default)")
+        _require(self.energy_sampler in ENERGY_SAMPLERS,
+                 f"method.energy_sampler={self.energy_sampler!r} must be one of {list(ENERGY_SAMPLERS)}")
+        _require(self.chain_min_requests >= 2, f"method.chain_min_requests={self.chain_min_requests} must be >= 2")
         init = self.init.get("name") if isinstance(self.init, dict) else None
         _require(init == ("grid" if self.name == "rl" else "lp"),
                  f"method.init.name={init!r}: rl starts from grid, lp_rl from lp (choose the method with "

@@ -386,3 +386,113 @@ def test_simulate_trace_operates_the_phase_mode_it_is_given(phase_mode):
         offset = 0 if phase_mode == "aligned" else (-j) % 4
         expected = (t % 4 == offset) & (t >= 1)
         np.testing.assert_array_equal(sensed[:, j], expected, err_msg=f"device {j}")
+
+
+# ----------------------------------------------------------------------------------------------
+# window_chain: one draw per window from the window's exact law
+# ----------------------------------------------------------------------------------------------
+
+
+def brute_force_window_law(period, n_requests, lam, q_act, q_h, cap):
+    """(activations, battery after) of n requests P TTIs apart from each battery before, by summing
+    over every Bernoulli harvest sequence of the n P TTIs (independent of the recursion)."""
+    from itertools import product
+
+    law = np.zeros((cap + 1, n_requests + 1, cap + 1))
+    for b0 in range(cap + 1):
+        for seq in product((0, 1), repeat=period * n_requests):
+            prob = float(np.prod([lam if s else 1 - lam for s in seq]))
+            battery, count = b0, 0
+            for r in range(n_requests):
+                for s in seq[r * period:(r + 1) * period]:  # TTI by TTI, capped each time (eq. 4)
+                    battery = min(cap, battery + s * q_h)
+                if battery >= q_act:
+                    battery -= q_act
+                    count += 1
+            law[b0, count, battery] += prob
+    return law
+
+
+@pytest.mark.parametrize("period,n,lam,f_max,cap", [(2, 3, 0.3, 0.3, 2), (3, 3, 0.5, 0.25, 2), (1, 6, 0.1, 0.1, 3),
+                                                    (2, 4, 1.0, 0.5, 3)])
+def test_window_chain_law_is_the_brute_force_law(period, n, lam, f_max, cap):
+    from aiotlib.model.energy import window_chain_law
+
+    e = EnergyModel(lam, f_max, cap)
+    q_act, q_h = e.quanta
+    before, last = window_chain_law(period, n, e)
+    np.testing.assert_allclose(last, brute_force_window_law(period, n, lam, q_act, q_h, e.capacity_quanta), atol=1e-14)
+    np.testing.assert_allclose(before[:, :n], brute_force_window_law(period, n - 1, lam, q_act, q_h, e.capacity_quanta),
+                               atol=1e-14)
+    assert not before[:, n].any()  # n - 1 requests: at most n - 1 activations
+    np.testing.assert_allclose(last.sum(axis=(1, 2)), 1.0, atol=1e-13)  # a law from every battery level
+
+
+def test_chain_devices_are_integer_periods_dividing_the_window():
+    from aiotlib.model.energy import chain_devices
+
+    e = EnergyModel(0.1, 0.1, 10)
+    f = np.array([0.0, 0.1, 0.05, 0.025, 0.075, 0.3, 0.001, 1 / 64])
+    # P = inf, 10, 20, 40, 13.3 (not whole), 3.33, 1000 (one request per window), 64 (whole, does not divide 1000)
+    assert chain_devices(f, 3000, 1000, 1, 20, e).tolist() == [False, True, True, True, False, False, False, False]
+    assert chain_devices(f, 3000, 1000, 1, 30, e).tolist() == [False, True, True, False, False, False, False, False]
+    assert not chain_devices(f, 3000, 1000, 2, 20, e).any()  # bursts of two TTIs
+    assert not chain_devices(f, 999, 1000, 1, 20, e).any()  # no full window
+    big = EnergyModel(0.1, 0.1, 10_000)  # 10,001 battery levels: the law would take too long to build
+    assert not chain_devices(f, 3000, 1000, 1, 20, big).any()
+
+
+def test_window_chain_is_the_request_sampler_where_harvests_are_certain():
+    """lambda = 1: both samplers are deterministic and must agree exactly (mixed eligible and not)."""
+    from aiotlib.model.energy import chain_devices, simulate_periodic_counts
+
+    e = EnergyModel(1.0, 0.5, 3)
+    g = np.random.default_rng(5)
+    f = g.choice([0.0, 0.1, 0.05, 0.075, 0.5], 60)
+    ph = g.random(60)
+    assert chain_devices(f, 600, 100, 1, 2, e).sum() > 20
+    a = simulate_periodic_counts(f, ph, 650, 100, e, np.random.default_rng(1), chain_laws={}, chain_min_requests=2)
+    b = simulate_periodic_counts(f, ph, 650, 100, e, np.random.default_rng(2))
+    np.testing.assert_array_equal(a, b)
+
+
+def test_window_chain_without_eligible_devices_is_the_request_sampler_bit_for_bit():
+    from aiotlib.model.energy import simulate_periodic_counts
+
+    e = EnergyModel(0.1, 0.1, 10)
+    f = np.full(30, 0.075)  # P = 13.3: no device of the chain
+    ph = np.random.default_rng(0).random(30)
+    a = simulate_periodic_counts(f, ph, 3000, 1000, e, np.random.default_rng(4), chain_laws={})
+    b = simulate_periodic_counts(f, ph, 3000, 1000, e, np.random.default_rng(4))
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("lam,f_max,cap,duty,w", [(0.1, 0.1, 10, 0.1, 1000), (0.1, 0.025, 10, 0.025, 1000),
+                                                  (0.5, 0.5, 2, 0.5, 40), (0.1, 0.01, 3, 0.05, 500)])
+def test_window_chain_has_the_tti_simulators_distribution(lam, f_max, cap, duty, w):
+    """Against the TTI-level simulator (independent of both samplers): per window the same mean,
+    variance and histogram, and the same covariance of consecutive windows (the battery between them)."""
+    from aiotlib.model.energy import chain_devices, simulate_periodic_counts
+
+    e = EnergyModel(lam, f_max, cap)
+    n_dev, n_tti = 3000, 3 * w + 17
+    g = np.random.default_rng(21)
+    ph = g.random(n_dev)
+    f = np.full(n_dev, duty)
+    assert chain_devices(f, n_tti, w, 1, 20, e).all()
+    laws = {}
+    fast = simulate_periodic_counts(f, ph, n_tti, w, e, g, chain_laws=laws)
+    assert len(laws) == 2  # one period: its law and the table of the first harvests, kept for the next call
+    slow = window_counts(simulate_energy(periodic_requests(f, ph, n_tti, 1), e, rng=g).sensed, w)
+    assert fast.shape == slow.shape == (n_dev, 3)
+    assert np.all(fast <= window_counts(periodic_requests(f, ph, n_tti, 1), w))
+    for k in range(3):
+        a, b = fast[:, k], slow[:, k]
+        se = np.sqrt((a.var() + b.var()) / n_dev) + 1e-9
+        assert abs(a.mean() - b.mean()) < 4.5 * se, (k, a.mean(), b.mean())
+        se_var = np.sqrt(2 * (a.var() ** 2 + b.var() ** 2) / (n_dev - 1)) + 1e-9
+        assert abs(a.var() - b.var()) < 4.5 * se_var, (k, a.var(), b.var())
+        assert two_sample_chi2_p(a, b) > 1e-4, (k, np.bincount(a), np.bincount(b))
+    for k in range(2):
+        ca, cb = np.corrcoef(fast[:, k], fast[:, k + 1])[0, 1], np.corrcoef(slow[:, k], slow[:, k + 1])[0, 1]
+        assert abs(ca - cb) < 4.5 * np.sqrt(2.0 / n_dev), (k, ca, cb)

@@ -244,10 +244,13 @@ def test_run_episodes_scores_eq_10_on_the_moved_devices():
     sum_w gamma^w [(1 - mean_j n_j(w) / W) + mu EffCov(w)] (eqs. 10-11)."""
     from aiotlib.methods.rl import run_episodes
     from aiotlib.model.coverage import evaluate_counts
-    from aiotlib.model.energy import simulate_periodic_counts
+    from aiotlib.model.energy import chain_devices, simulate_periodic_counts
     from aiotlib.model.operation import draw_phases
 
-    scenario, method = tiny("rl", "method.gamma=0.9", "method.max_offset_steps=4")  # moves of 2 m reach the edge
+    # moves of 2 m reach the edge; window_chain for the devices of 10 or more requests a window (P = 10, 20 of the
+    # 100-TTI windows: levels 2 and 4 of 0.1)
+    scenario, method = tiny("rl", "method.gamma=0.9", "method.max_offset_steps=4", "method.chain_min_requests=5")
+    assert method.energy_sampler == "window_chain"
     b = 6
     start, space, grid, bank, moves, orients, levels = random_episodes(scenario, method, b, seed=5, lowest_level=0)
     n = start.n_devices
@@ -256,8 +259,10 @@ def test_run_episodes_scores_eq_10_on_the_moved_devices():
     replay = np.random.default_rng(9)
     phases = draw_phases(b * n, method.phase, replay)
     horizon, w = int(round(method.training_horizon_s / scenario.tti_s)), scenario.window_tti
-    counts = simulate_periodic_counts(space.duty_levels[levels].ravel(), phases, horizon, w, scenario.energy, replay,
-                                      method.t_on_tti).reshape(b, n, -1)
+    duty = space.duty_levels[levels].ravel()
+    assert 5 <= chain_devices(duty, horizon, w, 1, 5, scenario.energy).sum() < duty.size - 5  # both samplers
+    counts = simulate_periodic_counts(duty, phases, horizon, w, scenario.energy, replay, method.t_on_tti,
+                                      chain_laws={}, chain_min_requests=5).reshape(b, n, -1)
     k = counts.shape[2]
     assert k == 5  # 0.5 s of 100 ms windows
     clipped = 0
@@ -322,6 +327,33 @@ def test_reward_step_is_checked():
     with pytest.raises(ConfigError, match="method.reward_step='tti' keeps delta_j.t. of 16 episodes x 4 devices"):
         check_training_horizon(scenario, method)
     check_training_horizon(*tiny("rl", "method.training_horizon_s=100000"))  # the window reading keeps no such array
+
+
+def test_energy_sampler_keys_are_checked():
+    from aiotlib.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="method.energy_sampler='chain' must be one of"):
+        tiny("rl", "method.energy_sampler=chain")
+    with pytest.raises(ConfigError, match="method.chain_min_requests=1 must be >= 2"):
+        tiny("lp_rl", "method.chain_min_requests=1")
+
+
+def test_both_energy_samplers_train_to_the_same_returns_in_law():
+    """The environment's returns of one fixed batch of configurations under either sampler: the
+    same mean and spread over repeated draws (window_chain changes the draws, not the model)."""
+    from aiotlib.methods.rl import run_episodes
+
+    out = {}
+    for sampler in ("requests", "window_chain"):
+        scenario, method = tiny("rl", f"method.energy_sampler={sampler}", "method.chain_min_requests=5")
+        start, space, grid, bank, moves, orients, levels = random_episodes(scenario, method, 8, seed=5, lowest_level=0)
+        rng = np.random.default_rng(17 if sampler == "requests" else 18)
+        out[sampler] = np.array([run_episodes(bank, moves, orients, levels, scenario, method, rng, {})[0]
+                                 for _ in range(150)])  # (repeats, episodes)
+    a, b = out["requests"], out["window_chain"]
+    se = np.sqrt((a.var(axis=0) + b.var(axis=0)) / a.shape[0]) + 1e-12
+    assert np.all(np.abs(a.mean(axis=0) - b.mean(axis=0)) < 4.5 * se), (a.mean(axis=0), b.mean(axis=0), se)
+    assert not np.array_equal(a, b)
 
 
 def test_plateaued_is_eq_16_on_the_latest_window():
@@ -461,7 +493,8 @@ def test_each_training_episode_gets_the_phases_its_deployment_is_evaluated_with(
     start, space, grid, bank, moves, orients, levels = random_episodes(scenario, method, b, seed=5, lowest_level=1)
     seen = []
     real = rl.simulate_periodic_counts
-    monkeypatch.setattr(rl, "simulate_periodic_counts", lambda f, ph, *a: (seen.append(ph.copy()), real(f, ph, *a))[1])
+    monkeypatch.setattr(rl, "simulate_periodic_counts",
+                        lambda f, ph, *a, **kw: (seen.append(ph.copy()), real(f, ph, *a, **kw))[1])
     rl.run_episodes(bank, moves, orients, levels, scenario, method, np.random.default_rng(0))
     n = start.n_devices
     evaluated = draw_phases(n, mode, np.random.default_rng(0))

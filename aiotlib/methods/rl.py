@@ -12,7 +12,9 @@ One readable file, top to bottom (cleanrl style):
   bonus ``init_logit``, so it is the policy's most likely action at episode 0.
 * **Environment.** An episode samples one configuration, operates it for ``training_horizon_s``
   with the paper's model (static pattern at the sampled duty cycles, random phases, Bernoulli
-  harvests, batteries from empty, no sensing without energy) and scores each event window ``w``
+  harvests, batteries from empty, no sensing without energy; ``energy_sampler: window_chain``, the
+  default, draws a window's activations of a device whose period divides the window at once from
+  their exact law given its battery, the same distribution as request by request) and scores each event window ``w``
   with our reading of eq. (11) on the coarse training grid (``reward_step: window``, the default):
   ``r_w = (1 - mean_j n_j(w) / W) + mu EffCov(w)``, the energy term being the mean fraction of TTIs
   devices spent asleep, and the return ``G = sum_w gamma^w r_w`` (eq. 12). ``reward_step: tti``
@@ -39,6 +41,7 @@ import torch
 
 from aiotlib.config import RLMethodConfig, ScenarioConfig, evaluation_grid, method_from
 from aiotlib.errors import ConfigError, check_memory
+from aiotlib.methods.lp import fine_orientation_step_deg
 from aiotlib.model.coverage import product_factors, sparse_footprints
 from aiotlib.model.deployment import Deployment
 from aiotlib.model.energy import simulate_periodic_counts
@@ -115,8 +118,7 @@ def action_space(scenario: ScenarioConfig, method: RLMethodConfig) -> ActionSpac
     steps = np.arange(-k, k + 1, dtype=np.float64) * method.move_step_m
     ox, oy = np.meshgrid(steps, steps)
     offsets = np.stack([ox.ravel(), oy.ravel()], axis=1)
-    step = scenario.fov_deg / 2.0 if method.orientation_step_deg is None else method.orientation_step_deg
-    orients = orientation_set(scenario.fov_deg, step)
+    orients = orientation_set(scenario.fov_deg, fine_orientation_step_deg(scenario.fov_deg, method.orientation_step_deg))
     levels = scenario.f_max * np.arange(method.duty_levels) / (method.duty_levels - 1)
     return ActionSpace(offsets, orients, levels)
 
@@ -191,12 +193,13 @@ def discounted_return(energy_term: np.ndarray, coverage: np.ndarray, mu: float, 
 
 def run_episodes(
     bank: FootprintBank, moves: np.ndarray, orients: np.ndarray, levels: np.ndarray,
-    scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator,
+    scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator, energy_laws: dict | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Operate B sampled configurations (action indices of shape ``(B, N)``) and score them.
 
-    The energy model runs for all ``B N`` devices at once (binomial harvests between requests,
-    :func:`~aiotlib.model.energy.simulate_periodic_counts`); effective coverage of all B
+    The energy model runs for all ``B N`` devices at once (binomial harvests between requests, or
+    one draw per window of the window's law with ``energy_sampler: window_chain``, its laws kept in
+    ``energy_laws`` between calls: :func:`~aiotlib.model.energy.simulate_periodic_counts`); effective coverage of all B
     configurations comes from one compiled pass over the bank's sparse footprints
     (:func:`~aiotlib.model.jit.batched_sparse_coverage`). Returns ``(returns (B,), mean effective
     coverage (B,))``.
@@ -205,14 +208,12 @@ def run_episodes(
     horizon = int(round(method.training_horizon_s / scenario.tti_s))
     w = scenario.window_tti
     f = bank.space.duty_levels[levels]
-    # each episode's phases as one deployment's: "staggered" is j / N within every episode (one call of
-    # b N draws for "random", the same stream as b calls of N)
-    if method.phase == "random":
-        phases = draw_phases(b * n, "random", rng)
-    else:
-        phases = np.tile(draw_phases(n, method.phase, rng), b)
+    # each episode's phases as one deployment's ("staggered" is j / N within every episode)
+    phases = np.concatenate([draw_phases(n, method.phase, rng) for _ in range(b)])
     step = 1 if method.reward_step == "tti" else w  # the TTIs one reward step spans
-    counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, scenario.energy, rng, method.t_on_tti)
+    laws = (energy_laws if energy_laws is not None else {}) if method.energy_sampler == "window_chain" else None
+    counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, scenario.energy, rng, method.t_on_tti,
+                                      chain_laws=laws, chain_min_requests=method.chain_min_requests)
     counts = counts.reshape(b, n, -1)  # (B, N, K) windows, or (B, N, T) delta_j(t) per TTI
     # C order whatever B and N (the transposed samples give F order, or C where N = 1): one compiled
     # signature, so the warm-up's compilation is the one every run uses
@@ -341,6 +342,7 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
 
     returns_log, coverage_log, times_log = [], [], []
     bank = FootprintBank(start, space, scenario, grid)
+    energy_laws: dict = {}  # window_chain's laws, built once per run
     n_steps = max(1, math.ceil(method.episodes / method.batch_episodes))
     env_time = 0.0
     for _ in range(n_steps):
@@ -349,7 +351,7 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
         actions = [torch.multinomial(d.probs.cpu(), method.batch_episodes, replacement=True, generator=gen).T
                    for d in dists]  # each (B, N)
         t_env = time.perf_counter()
-        g, cov = run_episodes(bank, *(a.numpy() for a in actions), scenario, method, rng)
+        g, cov = run_episodes(bank, *(a.numpy() for a in actions), scenario, method, rng, energy_laws)
         env_time += time.perf_counter() - t_env
         logp = sum(d.log_prob(a.to(device)).sum(dim=1) for d, a in zip(dists, actions))  # (B,)
         adv = torch.as_tensor(g - g.mean(), dtype=torch.float64, device=device)

@@ -20,11 +20,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 
 import numpy as np
 
 from aiotlib.errors import ConfigError, check_memory, require_instance, require_int, require_real
-from aiotlib.model.jit import battery_trace, binomial_cdf_table, event_window_counts, periodic_window_counts
+from aiotlib.model.jit import (battery_trace, binomial_cdf_table, chain_law_recursion, chain_window_counts,
+                               event_window_counts, periodic_window_counts)
 
 #: Largest denominator used to read a float such as 0.001 as the rational 1/1000.
 _MAX_DENOMINATOR = 10**6
@@ -71,13 +73,14 @@ class EnergyModel:
                 f"harvest_probability one quantum is 1/{q_act} E_act"
             )
 
-    @property
+    @cached_property
     def quanta(self) -> tuple[int, int]:
-        """``(Q, q)``: ``E_act`` and ``E_H`` in integer quanta, ``q / Q = f_max / lambda`` exactly."""
+        """``(Q, q)``: ``E_act`` and ``E_H`` in integer quanta, ``q / Q = f_max / lambda`` exactly
+        (computed once per model: the simulators ask for it at every call)."""
         ratio = _as_fraction(self.f_max, "f_max") / _as_fraction(self.harvest_probability, "harvest_probability")
         return ratio.denominator, ratio.numerator
 
-    @property
+    @cached_property
     def capacity_quanta(self) -> int:
         """``E_max`` in quanta."""
         q_act, _ = self.quanta
@@ -314,7 +317,7 @@ def periodic_request_times(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int
 
 def simulate_periodic_counts(
     duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
-    rng: np.random.Generator, t_on_tti: int = 1,
+    rng: np.random.Generator, t_on_tti: int = 1, chain_laws: dict | None = None, chain_min_requests: int = 8,
 ) -> np.ndarray:
     """``n_j(w)`` of a static periodic schedule through eq. (4), without a T x N matrix.
 
@@ -326,6 +329,11 @@ def simulate_periodic_counts(
     requests is compiled (:func:`aiotlib.model.jit.periodic_window_counts`); the randomness is one
     ``Uniform[0, 1)`` per request, drawn here from ``rng``.
 
+    With ``chain_laws`` (a dict, kept by the caller between calls as a cache of
+    :func:`window_chain_law`), the devices of :func:`chain_devices` instead draw one uniform per
+    window from the law of a whole window (:func:`aiotlib.model.jit.chain_window_counts`), the
+    same distribution again with ``W / P`` times fewer draws; they draw first, the others after.
+
     Returns:
         int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
     """
@@ -334,6 +342,14 @@ def simulate_periodic_counts(
     require_int(window_tti, "window_tti", 1)
     _check_energy(energy)
     _check_rng(rng)
+    if chain_laws is not None:
+        chain = chain_devices(f, n_tti, window_tti, t_on_tti, chain_min_requests, energy)
+        if chain.any():
+            out = np.empty((f.shape[0], n_tti // window_tti), dtype=np.int64)
+            out[chain] = _chain_counts(f[chain], ph[chain], n_tti, window_tti, energy, rng, chain_laws)
+            rest = ~chain
+            out[rest] = simulate_periodic_counts(f[rest], ph[rest], n_tti, window_tti, energy, rng, t_on_tti)
+            return out
     n_dev = f.shape[0]
     active = f > 0
     period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
@@ -349,6 +365,90 @@ def simulate_periodic_counts(
     table = binomial_cdf_table(longest_gap, lam)
     return periodic_window_counts(period, ph, int(n_tti), int(t_on_tti), int(window_tti), int(n_win), int(q_act),
                                   int(q_h), int(energy.capacity_quanta), lam, uniforms, table)
+
+
+#: :func:`chain_devices` leaves to the request sampler a period whose law would take more than this
+#: many steps of :func:`aiotlib.model.jit.chain_law_recursion` (``(C + 1)^2 n^2 / 2 (P + 1)``, about 1 ns each).
+_CHAIN_MAX_WORK = 5e7
+
+
+def chain_devices(duty_cycle: np.ndarray, n_tti: int, window_tti: int, t_on_tti: int, min_requests: int,
+                  energy: EnergyModel) -> np.ndarray:
+    """The devices whose window counts :func:`window_chain_law` can draw: one-TTI bursts, a period
+    ``P = 1 / f`` that is an integer (exactly, in floating point) dividing ``W``, at least
+    ``min_requests`` (>= 2) requests per window, at least one full window in the horizon, and a law
+    of at most ``_CHAIN_MAX_WORK`` steps to build. Shape (N,) bool."""
+    f = np.asarray(duty_cycle, dtype=np.float64)
+    if t_on_tti != 1 or n_tti < window_tti:
+        return np.zeros(f.shape, dtype=bool)
+    period = np.divide(1.0, f, out=np.full(f.shape, np.inf), where=f > 0)
+    whole = np.isfinite(period) & (period == np.round(period)) & (period <= window_tti)
+    p = np.where(whole, period, 1.0).astype(np.int64)
+    n = window_tti // p
+    work = float(energy.capacity_quanta + 1) ** 2 * n.astype(np.float64) ** 2 / 2 * (p + 1)
+    return whole & (window_tti % p == 0) & (n >= max(2, min_requests)) & (work <= _CHAIN_MAX_WORK)
+
+
+def window_chain_law(period_tti: int, n_requests: int, energy: EnergyModel) -> tuple[np.ndarray, np.ndarray]:
+    """Joint law of (activations, battery after) of ``n`` requests ``P`` TTIs apart, given the battery before.
+
+    Each request follows ``Binomial(P, lambda)`` harvests of ``q`` quanta, capped at ``E_max``
+    (eq. 4), and is served (``-Q`` quanta, one activation) when the battery holds ``Q``: the
+    window of a device of integer period ``P`` dividing ``W`` (``n = W / P``) from its second
+    request on. Forward recursion over the requests on the exact distribution, from each
+    battery level before (:func:`aiotlib.model.jit.chain_law_recursion`); float64 probabilities.
+
+    Returns:
+        ``(law_{n-1}, law_n)``, each of shape ``(C + 1, n + 1, C + 1)``: ``[b, c, b']`` is the
+        probability of ``c`` activations and battery ``b'`` after ``n - 1`` (or ``n``) requests from ``b``.
+    """
+    q_act, q_h = energy.quanta
+    lam = float(energy.harvest_probability)
+    if lam >= 1.0:
+        pmf = np.zeros(period_tti + 1)
+        pmf[period_tti] = 1.0
+    else:
+        pmf = np.diff(binomial_cdf_table(period_tti, lam, k_max=period_tti + 1)[period_tti], prepend=0.0)
+    return chain_law_recursion(pmf, int(n_requests), int(q_act), int(q_h), int(energy.capacity_quanta))
+
+
+def _law_cdf(law: np.ndarray) -> np.ndarray:
+    """Rows of CDFs over ``count * (C + 1) + battery``, each ending at exactly 1."""
+    cdf = np.cumsum(law.reshape(law.shape[0], -1), axis=1)
+    cdf /= cdf[:, -1:]
+    cdf[:, -1] = 1.0
+    return cdf
+
+
+def _chain_counts(f: np.ndarray, ph: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
+                  rng: np.random.Generator, laws: dict) -> np.ndarray:
+    """Window counts of :func:`chain_devices` (all of ``f``) from :func:`window_chain_law`."""
+    period = np.round(1.0 / f).astype(np.int64)
+    periods, law_index = np.unique(period, return_inverse=True)
+    q_act, q_h = energy.quanta
+    cap = energy.capacity_quanta
+    size = max(window_tti // int(p) + 1 for p in periods) * (cap + 1)
+    first = np.ones((periods.size, cap + 1, size))
+    full = np.ones((periods.size, cap + 1, size))
+    for i, p in enumerate(periods):
+        key = (int(p), window_tti, energy)
+        if key not in laws:
+            law_first, law_full = window_chain_law(int(p), window_tti // int(p), energy)
+            laws[key] = (_law_cdf(law_first), _law_cdf(law_full))
+        a, b = laws[key]
+        first[i, :, :a.shape[1]] = a
+        full[i, :, :b.shape[1]] = b
+    # the first request of each device: the float expression of periodic_request_times
+    offset = ph * period
+    start = np.ceil(-offset)
+    first_tti = np.where(start >= 0, start, np.ceil(period - offset)).astype(np.int64)
+    n_win = n_tti // window_tti
+    uniforms = rng.random((f.shape[0], 1 + n_win))
+    key = ("first harvests", int(periods.max()), float(energy.harvest_probability))
+    if key not in laws:
+        laws[key] = binomial_cdf_table(key[1], key[2])
+    return chain_window_counts(first_tti, law_index.astype(np.int64), first, full, n_win, int(q_act), int(q_h),
+                               int(cap), float(energy.harvest_probability), uniforms, laws[key])
 
 
 def static_window_counts(

@@ -1089,3 +1089,88 @@ def window_miss_sums(boxes: np.ndarray, offsets: np.ndarray, flat: np.ndarray, m
             miss_sum[k] = min(float(n_pts), max(0.0, base_total + change)) if sensing else float(n_pts)
         start = stop
     return miss_sum, map_sum
+
+
+@njit(cache=True)
+def chain_window_counts(
+    first_tti: np.ndarray, law_index: np.ndarray, first_cdf: np.ndarray, window_cdf: np.ndarray, n_windows: int,
+    q_act: int, q_harvest: int, capacity: int, harvest_probability: float, uniforms: np.ndarray,
+    cdf_table: np.ndarray,
+) -> np.ndarray:
+    """``n_j(w)`` of devices with an integer period ``P`` dividing ``W``, one draw per window.
+
+    Sampling form of :func:`periodic_window_counts` for such devices (``t_on = 1``): device ``j``
+    asks at ``t0_j + k P``. Its first request follows ``Binomial(t0_j, lambda)`` harvests from an
+    empty battery (``uniforms[j, 0]``); the rest of window 0, ``W / P - 1`` requests each after
+    ``Binomial(P, lambda)`` harvests, is one draw (``uniforms[j, 1]``) of the joint law of
+    (activations, battery after) given the battery before, :func:`aiotlib.model.energy.window_chain_law`;
+    every later window, ``W / P`` such requests, is one draw (``uniforms[j, 1 + w]``) of that law.
+    Exact in law: the battery at a window's start is all the past the window depends on (eq. 4).
+
+    Args:
+        first_tti: ``t0_j`` in ``[0, P)``, shape (N,).
+        law_index: the law of each device (its period), shape (N,).
+        first_cdf, window_cdf: the laws' CDFs over ``count * (C + 1) + battery`` per battery before,
+            shape (n_laws, C + 1, L), each row ending at exactly 1.
+        uniforms: Uniform[0, 1) draws, shape (N, 1 + n_windows).
+
+    Returns:
+        int64 array (N, n_windows).
+    """
+    n_dev = first_tti.shape[0]
+    out = np.zeros((n_dev, n_windows), dtype=np.int64)
+    states = capacity + 1
+    for j in range(n_dev):
+        harvests = binomial_sample(uniforms[j, 0], first_tti[j], harvest_probability, cdf_table)
+        battery = min(capacity, harvests * q_harvest)
+        sensed = battery >= q_act
+        battery -= sensed * q_act
+        a = law_index[j]
+        for w in range(n_windows):
+            row = first_cdf[a, battery] if w == 0 else window_cdf[a, battery]
+            u = uniforms[j, 1 + w]
+            lo, hi = 0, row.shape[0] - 1  # the smallest i with u < row[i]; row[-1] = 1 > u
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if u < row[mid]:
+                    hi = mid
+                else:
+                    lo = mid + 1
+            out[j, w] = lo // states + (sensed if w == 0 else 0)
+            battery = lo % states
+    return out
+
+
+@njit(cache=True)
+def chain_law_recursion(pmf: np.ndarray, n_requests: int, q_act: int, q_harvest: int, capacity: int):
+    """Loop form of :func:`aiotlib.model.energy.window_chain_law`: ``(law_{n-1}, law_n)``, each
+    ``[b, c, b']`` of shape ``(C + 1, n + 1, C + 1)``, ``pmf[h]`` the probability of ``h`` harvests
+    before a request. After ``s`` requests at most ``s`` activations, so count ``c`` runs to ``s``."""
+    states = capacity + 1
+    n_h = pmf.shape[0]
+    before = np.zeros((states, n_requests + 1, states))
+    last = np.zeros((states, n_requests + 1, states))
+    for b0 in range(states):
+        law = np.zeros((n_requests + 1, states))
+        law[0, b0] = 1.0
+        for step in range(n_requests):
+            new = np.zeros((n_requests + 1, states))
+            for c in range(step + 1):
+                for b in range(states):
+                    mass = law[c, b]
+                    if mass == 0.0:
+                        continue
+                    for h in range(n_h):
+                        p = mass * pmf[h]
+                        if p == 0.0:
+                            continue
+                        level = min(capacity, b + h * q_harvest)
+                        if level >= q_act:
+                            new[c + 1, level - q_act] += p
+                        else:
+                            new[c, level] += p
+            law = new
+            if step == n_requests - 2:
+                before[b0] = law
+        last[b0] = law
+    return before, last

@@ -23,6 +23,10 @@ patience: 10                 # eq. (16): consecutive episodes within tolerance
 tolerance: 0.01              # eq. (16): 1 %
 t_on_tti: 1                  # static pattern of the deployed devices, as for grid and LP
 phase: random
+energy_sampler: window_chain # requests: one uniform per request (Binomial harvests between requests); window_chain: devices
+                             # of an integer period P dividing W draw each window's (activations, battery after) at once
+                             # from its exact law given the battery before (the same distribution; README "RL and LP+RL")
+chain_min_requests: 20       # window_chain only for devices with at least this many requests per window (W / P)
 device: cpu                  # cpu | auto (CUDA for the policy when present; the environment is numpy)
 torch_threads: 1             # torch intra-op threads while training (0: torch's default). The tensors are N x 25; with
                              # torch's 2 threads next to a 2-job sweep the learning step took 15x longer (README)
