@@ -330,6 +330,8 @@ class DecayGreedyMethodConfig:
 
 
 DEVICES = ("cpu", "auto")
+#: The RL policy's implementation (aiotlib.methods.rl: NumpyPolicy, TorchPolicy).
+LEARNERS = ("numpy", "torch")
 #: What an RL step scores (``method.reward_step``): ``window``, our reading of eq. (11) per event
 #: window with EffCov(w) and gamma per window; ``tti``, eq. (11) as the paper writes it, per TTI with
 #: Cov(t) of eq. (9) and gamma per TTI (README "RL and LP+RL").
@@ -365,6 +367,7 @@ class RLMethodConfig:
     tolerance: float = MISSING
     t_on_tti: int = MISSING
     phase: str = MISSING
+    learner: str = MISSING
     device: str = MISSING
     torch_threads: int = MISSING
     energy_sampler: str = MISSING
@@ -406,6 +409,9 @@ class RLMethodConfig:
         _check_t_on(self.t_on_tti)
         _require(self.phase in PHASES, f"method.phase={self.phase!r} must be one of {list(PHASES)}")
         _require(self.device in DEVICES, f"method.device={self.device!r} must be one of {list(DEVICES)}")
+        _require(self.learner in LEARNERS, f"method.learner={self.learner!r} must be one of {list(LEARNERS)}")
+        _require(self.device == "cpu" or self.learner == "torch",
+                 f"method.device={self.device!r} needs method.learner='torch' (the numpy learner runs on the CPU)")
         _require(self.torch_threads >= 0, f"method.torch_threads={self.torch_threads} must be >= 0 (0: torch's default)")
         _require(self.energy_sampler in ENERGY_SAMPLERS,
                  f"method.energy_sampler={self.energy_sampler!r} must be one of {list(ENERGY_SAMPLERS)}")

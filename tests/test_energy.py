@@ -482,7 +482,10 @@ def test_window_chain_has_the_tti_simulators_distribution(lam, f_max, cap, duty,
     assert chain_devices(f, n_tti, w, 1, 20, e).all()
     laws = {}
     fast = simulate_periodic_counts(f, ph, n_tti, w, e, g, chain_laws=laws)
-    assert len(laws) == 2  # one period: its law and the table of the first harvests, kept for the next call
+    assert len(laws) == 3  # one period: its law, their stack and the table of the first harvests, kept for the next call
+    stack = laws[("stack", (round(1 / duty),), w, e)]
+    again = simulate_periodic_counts(f, ph, n_tti, w, e, np.random.default_rng(5), chain_laws=laws)
+    assert len(laws) == 3 and laws[("stack", (round(1 / duty),), w, e)] is stack and again.shape == (n_dev, 3)
     slow = window_counts(simulate_energy(periodic_requests(f, ph, n_tti, 1), e, rng=g).sensed, w)
     assert fast.shape == slow.shape == (n_dev, 3)
     assert np.all(fast <= window_counts(periodic_requests(f, ph, n_tti, 1), w))

@@ -230,7 +230,7 @@ def test_torch_threads_apply_during_training_only(monkeypatch):
     real = rl.run_episodes
     monkeypatch.setattr(rl, "run_episodes", lambda *a, **k: (seen.append(torch.get_num_threads()), real(*a, **k))[1])
     before = torch.get_num_threads()
-    scenario, method = tiny("rl", "method.episodes=32", "method.torch_threads=1")
+    scenario, method = tiny("rl", "method.episodes=32", "method.torch_threads=1", "method.learner=torch")
     optimize_rl(scenario, method, derive_rng(0, "threads"))
     assert seen and set(seen) == {1} and torch.get_num_threads() == before
     with pytest.raises(ConfigError, match="torch_threads"):
@@ -400,15 +400,103 @@ def test_torch_lazy_import_happens_before_the_timer():
         "real = rl._train\n"
         "rl._train = lambda *a: (seen.append('torch._dynamo' in sys.modules), real(*a))[1]\n"
         "assert 'torch._dynamo' not in sys.modules\n"
+        "scenario, method = t.tiny('rl', 'method.episodes=16', 'method.learner=torch')\n"
+        "rl.optimize_rl(scenario, method, derive_rng(0, 'lazy'))\n"
         "scenario, method = t.tiny('rl', 'method.episodes=16')\n"
         "rl.optimize_rl(scenario, method, derive_rng(0, 'lazy'))\n"
-        "print(seen)\n"
+        "print(seen, 'torch' in sys.modules)\n"
     )
     from pathlib import Path
 
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          cwd=Path(__file__).resolve().parents[1])  # where `tests.test_rl` imports from
-    assert out.stdout.strip() == "[True]"
+    assert out.stdout.strip() == "[True, True] True"
+
+
+def test_the_numpy_learner_trains_without_importing_torch():
+    """learner: numpy (the default) needs no torch: an RL run in a fresh process leaves it unimported."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys\nimport tests.test_rl as t\nfrom aiotlib.methods import rl\nfrom aiotlib.rng import derive_rng\n"
+            "scenario, method = t.tiny('lp_rl', 'method.episodes=16')\n"
+            "rl.optimize_rl(scenario, method, derive_rng(0, 'np'))\nprint('torch' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert out.stdout.strip() == "False"
+
+
+def policy_case(seed=0, n=7, sizes=(25, 6, 5), b=16):
+    rng = np.random.default_rng(seed)
+    logits = [rng.normal(scale=2.0, size=(n, k)) for k in sizes]
+    steps = [([rng.integers(0, k, size=(b, n)) for k in sizes], rng.normal(size=b)) for _ in range(6)]
+    return logits, [(a, g - g.mean()) for a, g in steps]
+
+
+def test_numpy_policy_gradient_is_the_losss_by_finite_differences():
+    """d/dz of -(1/B) sum_b A_b sum_j log softmax(z_j)[a_bj], central differences, every logit of a small case."""
+    from aiotlib.methods.rl import NumpyPolicy
+
+    logits, steps = policy_case(n=3, sizes=(4, 3))
+    actions, adv = steps[0]
+    policy = NumpyPolicy(logits, 0.1, 0)
+
+    def loss(zs):
+        logp = sum((z - np.log(np.exp(z).sum(axis=1, keepdims=True)))[np.arange(z.shape[0]), a]
+                   for z, a in zip(zs, actions))  # (B, N)
+        return -(adv * logp.sum(axis=1)).mean()
+
+    for h, grad in enumerate(policy.gradients(actions, adv)):
+        for idx in np.ndindex(*grad.shape):
+            up, down = [z.copy() for z in logits], [z.copy() for z in logits]
+            up[h][idx] += 1e-6
+            down[h][idx] -= 1e-6
+            assert grad[idx] == pytest.approx((loss(up) - loss(down)) / 2e-6, abs=1e-8)
+
+
+def test_numpy_and_torch_policies_take_the_same_adam_steps():
+    """Six REINFORCE steps on the same actions and advantages: the written-out gradient and Adam
+    (NumpyPolicy) against autograd and torch.optim.Adam (TorchPolicy), to rounding; the modes agree."""
+    from aiotlib.methods.rl import NumpyPolicy, TorchPolicy
+
+    logits, steps = policy_case()
+    mine, theirs = NumpyPolicy(logits, 0.3, 0), TorchPolicy(logits, 0.3, 0)
+    for actions, adv in steps:
+        theirs.sample(2)  # the distributions update() differentiates: the current logits'
+        mine.update(actions, adv)
+        theirs.update(actions, adv)
+    for z, h in zip(mine.logits, theirs.heads):
+        np.testing.assert_allclose(z, h.detach().numpy(), rtol=0, atol=1e-9)
+        assert np.abs(z - logits[0].mean()).max() > 0.5  # it moved (not vacuous)
+    for a, b in zip(mine.mode(), theirs.mode()):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_numpy_policy_samples_its_probabilities_and_is_seeded():
+    from aiotlib.methods.rl import NumpyPolicy
+
+    logits, _ = policy_case(n=2, sizes=(5,))
+    logits[0][0] = [0.0, 0.0, 5.0, -30.0, 0.0]  # one category nearly impossible
+    policy = NumpyPolicy(logits, 0.3, 4)
+    draws = policy.sample(200_000)[0]  # (B, N)
+    assert draws.shape == (200_000, 2) and draws.dtype == np.int64 and draws.min() >= 0 and draws.max() <= 4
+    p = policy.probabilities()[0]
+    for j in range(2):
+        freq = np.bincount(draws[:, j], minlength=5) / draws.shape[0]
+        assert np.all(np.abs(freq - p[j]) <= 5 * np.sqrt(p[j] * (1 - p[j]) / draws.shape[0]) + 1e-12), (freq, p[j])
+    assert (draws[:, 0] == 3).sum() == 0
+    np.testing.assert_array_equal(NumpyPolicy(logits, 0.3, 4).sample(50)[0], NumpyPolicy(logits, 0.3, 4).sample(50)[0])
+
+
+def test_learner_and_device_are_checked():
+    from aiotlib.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="method.learner='jax' must be one of"):
+        tiny("rl", "method.learner=jax")
+    with pytest.raises(ConfigError, match="method.device='auto' needs method.learner='torch'"):
+        tiny("rl", "method.device=auto")
+    tiny("rl", "method.device=auto", "method.learner=torch")
 
 
 @pytest.mark.parametrize("name", ["rl", "lp_rl"])

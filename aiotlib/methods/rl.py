@@ -7,7 +7,7 @@ One readable file, top to bottom (cleanrl style):
   ``move_step_m`` from the device's starting position, ``|dx|, |dy| <= max_offset_steps``;
   (ii) the FoV orientation, one of ``360 / orientation_step_deg`` directions (one for FoV 360);
   (iii) the duty-cycle level ``f_max * l / (duty_levels - 1)``, ``l = 0 .. duty_levels - 1``, so it
-  never exceeds ``f_max``. The logits are the parameters (``torch`` tensors); the starting
+  never exceeds ``f_max``. The logits are the parameters (float64 arrays); the starting
   configuration (grid for RL, the LP method's deployment and duty cycles for LP+RL) gets a logit
   bonus ``init_logit``, so it is the policy's most likely action at episode 0.
 * **Environment.** An episode samples one configuration, operates it for ``training_horizon_s``
@@ -23,7 +23,11 @@ One readable file, top to bottom (cleanrl style):
   but a coverage term about 50 times smaller than EffCov at the paper's scenarios (README).
 * **Learning.** ``batch_episodes`` episodes per step are simulated at once (one vectorised
   energy simulation of all their devices); REINFORCE with the batch-mean return as baseline:
-  loss ``= -mean_b (G_b - mean G) sum log pi(a_b)``, gradients by autograd, ``torch.optim.Adam``.
+  loss ``= -mean_b (G_b - mean G) sum log pi(a_b)``, Adam on the logits. ``learner: numpy`` (the
+  default) writes the loss's gradient out, ``-(1/B) sum_b A_b (onehot(a_b) - pi)``, and Adam as
+  ``torch.optim.Adam`` does it (:class:`NumpyPolicy`); ``learner: torch`` takes them from autograd and
+  ``torch.optim.Adam`` (:class:`TorchPolicy`, with ``device`` and ``torch_threads``). The two agree
+  to rounding on the same actions (tested); their samplers differ (numpy's generator, ``torch.multinomial``).
 * **Result.** After training the deployment is fixed to the policy's most likely action and the
   learned duty cycles are applied in operation (Sec. IV-D); the per-episode returns give the
   reward curve, and eq. (16) gives the convergence episode.
@@ -37,7 +41,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
-import torch
 
 from aiotlib.config import RLMethodConfig, ScenarioConfig, evaluation_grid, method_from
 from aiotlib.errors import ConfigError, check_memory
@@ -211,7 +214,9 @@ def run_episodes(
     # each episode's phases as one deployment's ("staggered" is j / N within every episode)
     phases = np.concatenate([draw_phases(n, method.phase, rng) for _ in range(b)])
     step = 1 if method.reward_step == "tti" else w  # the TTIs one reward step spans
-    laws = (energy_laws if energy_laws is not None else {}) if method.energy_sampler == "window_chain" else None
+    laws = None  # the requests sampler
+    if method.energy_sampler == "window_chain":
+        laws = {} if energy_laws is None else energy_laws
     counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, scenario.energy, rng, method.t_on_tti,
                                       chain_laws=laws, chain_min_requests=method.chain_min_requests)
     counts = counts.reshape(b, n, -1)  # (B, N, K) windows, or (B, N, T) delta_j(t) per TTI
@@ -270,9 +275,115 @@ def starting_deployment(scenario: ScenarioConfig, method: RLMethodConfig, rng: n
     return result.deployment, result.runtime_s
 
 
+# ----------------------------------------------------------------------------------------------
+# Policy: independent softmax heads per device, REINFORCE, Adam
+# ----------------------------------------------------------------------------------------------
+
+
+class NumpyPolicy:
+    """Independent categorical softmax heads, one row of logits per device and head (``learner: numpy``).
+
+    ``logits[h]`` is float64 of shape ``(N, K_h)``. :meth:`sample` draws ``B`` actions per device by
+    inverse CDF from its own generator (seeded by ``seed``); :meth:`update` takes one REINFORCE step on
+    ``loss = -(1/B) sum_b A_b sum_h sum_j log pi_h(a_bjh)``, whose gradient in the logits of head ``h``
+    is ``-(1/B) sum_b A_b (onehot(a_bh) - pi_h)`` (the softmax's), with Adam exactly as
+    ``torch.optim.Adam``'s defaults write it (betas 0.9 and 0.999, eps 1e-8, no weight decay).
+    """
+
+    def __init__(self, logits: list[np.ndarray], learning_rate: float, seed: int,
+                 betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8):
+        self.logits = [np.array(z, dtype=np.float64) for z in logits]
+        self.rng = np.random.default_rng(seed)
+        self.learning_rate, self.betas, self.eps = learning_rate, betas, eps
+        self.first_moment = [np.zeros_like(z) for z in self.logits]
+        self.second_moment = [np.zeros_like(z) for z in self.logits]
+        self.steps = 0
+
+    def probabilities(self) -> list[np.ndarray]:
+        """``pi_h`` of each head, shape ``(N, K_h)``, rows summing to 1."""
+        out = []
+        for z in self.logits:
+            e = np.exp(z - z.max(axis=1, keepdims=True))
+            out.append(e / e.sum(axis=1, keepdims=True))
+        return out
+
+    def sample(self, n_episodes: int) -> list[np.ndarray]:
+        """``B`` independent actions of every device and head: int64 arrays of shape ``(B, N)``."""
+        actions = []
+        for p in self.probabilities():
+            cdf = np.cumsum(p, axis=1)[:, :-1]  # (N, K - 1): the last category takes the rest
+            u = self.rng.random((n_episodes, p.shape[0]))
+            actions.append((u[:, :, None] >= cdf[None, :, :]).sum(axis=2, dtype=np.int64))
+        return actions
+
+    def gradients(self, actions: list[np.ndarray], advantages: np.ndarray) -> list[np.ndarray]:
+        """The loss's gradient in each head's logits, ``(N, K_h)``, for actions ``(B, N)`` and ``A`` ``(B,)``."""
+        b = advantages.size
+        out = []
+        for z, a, p in zip(self.logits, actions, self.probabilities()):
+            n, k = z.shape
+            flat = (a + k * np.arange(n)).ravel()  # sum_b A_b onehot(a_bj): one weighted count per (j, action)
+            hits = np.bincount(flat, weights=np.broadcast_to(advantages[:, None], a.shape).ravel(), minlength=n * k)
+            out.append(-(hits.reshape(n, k) - advantages.sum() * p) / b)
+        return out
+
+    def update(self, actions: list[np.ndarray], advantages: np.ndarray) -> None:
+        """One Adam step on :meth:`gradients` (in place)."""
+        beta1, beta2 = self.betas
+        self.steps += 1
+        step_size = self.learning_rate / (1 - beta1 ** self.steps)
+        correction2 = (1 - beta2 ** self.steps) ** 0.5
+        for z, m, v, g in zip(self.logits, self.first_moment, self.second_moment, self.gradients(actions, advantages)):
+            m += (1 - beta1) * (g - m)  # torch's lerp
+            v *= beta2
+            v += (1 - beta2) * g * g
+            z -= step_size * m / (np.sqrt(v) / correction2 + self.eps)
+
+    def mode(self) -> list[np.ndarray]:
+        """The most likely action of each device and head, int64 ``(N,)``."""
+        return [z.argmax(axis=1) for z in self.logits]
+
+
+class TorchPolicy:
+    """The same policy on torch tensors (``learner: torch``): ``torch.multinomial`` draws, autograd,
+    ``torch.optim.Adam``; the logits on CUDA with ``device: auto`` where there is one."""
+
+    def __init__(self, logits: list[np.ndarray], learning_rate: float, seed: int, device: str = "cpu"):
+        import torch
+
+        self.torch = torch
+        self.device = torch.device("cuda" if device == "auto" and torch.cuda.is_available() else "cpu")
+        self.generator = torch.Generator(device="cpu").manual_seed(seed)
+        self.heads = [torch.as_tensor(z, dtype=torch.float64).to(self.device).requires_grad_(True) for z in logits]
+        self.optimiser = torch.optim.Adam(self.heads, lr=learning_rate)
+
+    def sample(self, n_episodes: int) -> list[np.ndarray]:
+        torch = self.torch
+        # (validate_args=False: the logits are ours and finite; the checks cost a tenth of the learning step)
+        self.dists = [torch.distributions.Categorical(logits=h, validate_args=False) for h in self.heads]
+        return [torch.multinomial(d.probs.cpu(), n_episodes, replacement=True, generator=self.generator).T.numpy()
+                for d in self.dists]
+
+    def update(self, actions: list[np.ndarray], advantages: np.ndarray) -> None:
+        """One Adam step at the policy :meth:`sample` drew ``actions`` from."""
+        torch = self.torch
+        logp = sum(d.log_prob(torch.as_tensor(a).to(self.device)).sum(dim=1) for d, a in zip(self.dists, actions))
+        adv = torch.as_tensor(advantages, dtype=torch.float64, device=self.device)
+        loss = -(adv * logp).mean()
+        self.optimiser.zero_grad()
+        loss.backward()
+        self.optimiser.step()
+
+    def mode(self) -> list[np.ndarray]:
+        with self.torch.no_grad():
+            return [h.argmax(dim=1).cpu().numpy().astype(np.int64) for h in self.heads]
+
+
 @contextmanager
 def torch_threads(n: int):
     """Run the block with ``n`` torch intra-op threads (0: leave torch's setting), then restore it."""
+    import torch
+
     before = torch.get_num_threads()
     if n > 0:
         torch.set_num_threads(n)
@@ -309,10 +420,12 @@ def import_torch_lazy_modules() -> None:
 
 
 def optimize_rl(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator) -> RLResult:
-    """Train the policy from its starting deployment and return the fixed final deployment
-    (with ``method.torch_threads`` torch threads). The timed region starts after the one-off
-    imports of :func:`import_torch_lazy_modules`."""
+    """Train the policy from its starting deployment and return the fixed final deployment. With
+    ``learner: torch`` it trains with ``method.torch_threads`` torch threads, and the timed region
+    starts after the one-off imports of :func:`import_torch_lazy_modules`."""
     check_training_horizon(scenario, method)
+    if method.learner == "numpy":
+        return _train(scenario, method, rng)
     import_torch_lazy_modules()
     with torch_threads(method.torch_threads):
         return _train(scenario, method, rng)
@@ -325,20 +438,20 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
     start, init_runtime = starting_deployment(scenario, method, rng)
     space = action_space(scenario, method)
     n = start.n_devices
-    device = torch.device("cuda" if method.device == "auto" and torch.cuda.is_available() else "cpu")
-    gen = torch.Generator(device="cpu").manual_seed(int(rng.integers(2**62)))
+    seed = int(rng.integers(2**62))  # the policy's sampler
 
     # Parameters: logits per device and head, biased towards the starting configuration.
     stay = int(np.flatnonzero(np.all(space.offsets_m == 0.0, axis=1))[0])
     o0 = nearest_index(space.orientations_deg, start.orientation_deg, period=360.0)
     l0 = nearest_index(space.duty_levels, start.duty_cycle)
-    heads = []
+    logits = []
     for size, first in ((len(space.offsets_m), np.full(n, stay)), (len(space.orientations_deg), o0),
                         (len(space.duty_levels), l0)):
-        logits = torch.zeros((n, size), dtype=torch.float64)
-        logits[torch.arange(n), torch.as_tensor(first)] = method.init_logit
-        heads.append(logits.to(device).requires_grad_(True))
-    optimiser = torch.optim.Adam(heads, lr=method.learning_rate)
+        z = np.zeros((n, size))
+        z[np.arange(n), first] = method.init_logit
+        logits.append(z)
+    policy = (NumpyPolicy(logits, method.learning_rate, seed) if method.learner == "numpy"
+              else TorchPolicy(logits, method.learning_rate, seed, method.device))
 
     returns_log, coverage_log, times_log = [], [], []
     bank = FootprintBank(start, space, scenario, grid)
@@ -346,19 +459,11 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
     n_steps = max(1, math.ceil(method.episodes / method.batch_episodes))
     env_time = 0.0
     for _ in range(n_steps):
-        # (validate_args=False: the logits are ours and finite; the checks cost a tenth of the learning step)
-        dists = [torch.distributions.Categorical(logits=h, validate_args=False) for h in heads]
-        actions = [torch.multinomial(d.probs.cpu(), method.batch_episodes, replacement=True, generator=gen).T
-                   for d in dists]  # each (B, N)
+        actions = policy.sample(method.batch_episodes)  # each (B, N)
         t_env = time.perf_counter()
-        g, cov = run_episodes(bank, *(a.numpy() for a in actions), scenario, method, rng, energy_laws)
+        g, cov = run_episodes(bank, *actions, scenario, method, rng, energy_laws)
         env_time += time.perf_counter() - t_env
-        logp = sum(d.log_prob(a.to(device)).sum(dim=1) for d, a in zip(dists, actions))  # (B,)
-        adv = torch.as_tensor(g - g.mean(), dtype=torch.float64, device=device)
-        loss = -(adv * logp).mean()
-        optimiser.zero_grad()
-        loss.backward()
-        optimiser.step()
+        policy.update(actions, g - g.mean())
         returns_log.extend(g.tolist())
         coverage_log.extend(cov.tolist())
         times_log.extend([time.perf_counter() - t0] * len(g))
@@ -366,8 +471,7 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
             break
 
     # Final deployment: the most likely action of each head; learned duty cycles in operation.
-    with torch.no_grad():
-        best = [int_array(h.argmax(dim=1)) for h in heads]
+    best = policy.mode()
     x, y = bank.positions(np.arange(n), best[0])
     dep = Deployment(
         region_m=scenario.region_m, sensor=scenario.sensor, window_tti=scenario.window_tti,
@@ -387,7 +491,3 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
         convergence_episode=conv,
         convergence_time_s=conv_time, start=start,
     )
-
-
-def int_array(t: torch.Tensor) -> np.ndarray:
-    return t.detach().cpu().numpy().astype(np.int64)

@@ -287,6 +287,13 @@ def periodic_requests(
     return req
 
 
+def burst_start_tti(period_tti: np.ndarray, phase: np.ndarray, k) -> np.ndarray:
+    """``ceil(k P - phase P)``: the first TTI of burst ``k`` of :func:`periodic_requests` (float64,
+    broadcast), the one expression :func:`periodic_request_times` and the window-chain sampler share."""
+    with np.errstate(invalid="ignore"):  # inf periods of silent devices
+        return np.ceil(k * period_tti - phase * period_tti)
+
+
 def periodic_request_times(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int, t_on_tti: int = 1) -> np.ndarray:
     """The TTIs of :func:`periodic_requests`, per device, ascending, padded with the sentinel ``T``.
 
@@ -304,8 +311,7 @@ def periodic_request_times(duty_cycle: np.ndarray, phase: np.ndarray, n_tti: int
     _check_memory(float(n_dev) * n_periods * t_on_tti, f"the request times of {_devices(n_dev)} over {n_tti} TTIs "
                   f"(t_on_tti={t_on_tti})", "horizon_tti / t_on_tti")
     k = np.arange(n_periods, dtype=np.float64)[None, :]
-    with np.errstate(invalid="ignore"):
-        first = np.ceil(k * period[:, None] - ph[:, None] * period[:, None])  # (N, K) first TTI of each burst
+    first = burst_start_tti(period[:, None], ph[:, None], k)  # (N, K) first TTI of each burst
     t = first[:, :, None] + np.arange(t_on_tti)[None, None, :]
     t = t.reshape(n_dev, -1)
     ok = active[:, None] & (t >= 0) & (t < n_tti)
@@ -343,10 +349,10 @@ def simulate_periodic_counts(
     _check_energy(energy)
     _check_rng(rng)
     if chain_laws is not None:
-        chain = chain_devices(f, n_tti, window_tti, t_on_tti, chain_min_requests, energy)
+        chain, chain_period = _chain_periods(f, n_tti, window_tti, t_on_tti, chain_min_requests, energy)
         if chain.any():
             out = np.empty((f.shape[0], n_tti // window_tti), dtype=np.int64)
-            out[chain] = _chain_counts(f[chain], ph[chain], n_tti, window_tti, energy, rng, chain_laws)
+            out[chain] = _chain_counts(chain_period[chain], ph[chain], n_tti, window_tti, energy, rng, chain_laws)
             rest = ~chain
             out[rest] = simulate_periodic_counts(f[rest], ph[rest], n_tti, window_tti, energy, rng, t_on_tti)
             return out
@@ -378,15 +384,21 @@ def chain_devices(duty_cycle: np.ndarray, n_tti: int, window_tti: int, t_on_tti:
     ``P = 1 / f`` that is an integer (exactly, in floating point) dividing ``W``, at least
     ``min_requests`` (>= 2) requests per window, at least one full window in the horizon, and a law
     of at most ``_CHAIN_MAX_WORK`` steps to build. Shape (N,) bool."""
+    return _chain_periods(duty_cycle, n_tti, window_tti, t_on_tti, min_requests, energy)[0]
+
+
+def _chain_periods(duty_cycle: np.ndarray, n_tti: int, window_tti: int, t_on_tti: int, min_requests: int,
+                   energy: EnergyModel) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`chain_devices`' mask and the integer period ``P = 1 / f`` of each device (int64, 1 where it is not one)."""
     f = np.asarray(duty_cycle, dtype=np.float64)
     if t_on_tti != 1 or n_tti < window_tti:
-        return np.zeros(f.shape, dtype=bool)
+        return np.zeros(f.shape, dtype=bool), np.ones(f.shape, dtype=np.int64)
     period = np.divide(1.0, f, out=np.full(f.shape, np.inf), where=f > 0)
     whole = np.isfinite(period) & (period == np.round(period)) & (period <= window_tti)
     p = np.where(whole, period, 1.0).astype(np.int64)
     n = window_tti // p
     work = float(energy.capacity_quanta + 1) ** 2 * n.astype(np.float64) ** 2 / 2 * (p + 1)
-    return whole & (window_tti % p == 0) & (n >= max(2, min_requests)) & (work <= _CHAIN_MAX_WORK)
+    return whole & (window_tti % p == 0) & (n >= max(2, min_requests)) & (work <= _CHAIN_MAX_WORK), p
 
 
 def window_chain_law(period_tti: int, n_requests: int, energy: EnergyModel) -> tuple[np.ndarray, np.ndarray]:
@@ -420,12 +432,12 @@ def _law_cdf(law: np.ndarray) -> np.ndarray:
     return cdf
 
 
-def _chain_counts(f: np.ndarray, ph: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
-                  rng: np.random.Generator, laws: dict) -> np.ndarray:
-    """Window counts of :func:`chain_devices` (all of ``f``) from :func:`window_chain_law`."""
-    period = np.round(1.0 / f).astype(np.int64)
-    periods, law_index = np.unique(period, return_inverse=True)
-    q_act, q_h = energy.quanta
+def _chain_cdfs(periods: np.ndarray, window_tti: int, energy: EnergyModel, laws: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The CDFs of :func:`window_chain_law` of each period (ascending), stacked and padded with 1 to
+    shape ``(periods, C + 1, (max n + 1)(C + 1))``; each law and each stack built once per ``laws``."""
+    stack_key = ("stack", tuple(int(p) for p in periods), window_tti, energy)
+    if stack_key in laws:
+        return laws[stack_key]
     cap = energy.capacity_quanta
     size = max(window_tti // int(p) + 1 for p in periods) * (cap + 1)
     first = np.ones((periods.size, cap + 1, size))
@@ -438,12 +450,21 @@ def _chain_counts(f: np.ndarray, ph: np.ndarray, n_tti: int, window_tti: int, en
         a, b = laws[key]
         first[i, :, :a.shape[1]] = a
         full[i, :, :b.shape[1]] = b
-    # the first request of each device: the float expression of periodic_request_times
-    offset = ph * period
-    start = np.ceil(-offset)
-    first_tti = np.where(start >= 0, start, np.ceil(period - offset)).astype(np.int64)
+    laws[stack_key] = (first, full)
+    return first, full
+
+
+def _chain_counts(period: np.ndarray, ph: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
+                  rng: np.random.Generator, laws: dict) -> np.ndarray:
+    """Window counts of :func:`chain_devices` (integer periods ``period``, int64) from :func:`window_chain_law`."""
+    periods, law_index = np.unique(period, return_inverse=True)
+    q_act, q_h = energy.quanta
+    cap = energy.capacity_quanta
+    first, full = _chain_cdfs(periods, window_tti, energy, laws)
+    start = burst_start_tti(period, ph, 0.0)  # the device's first request: burst 0, or burst 1 where 0 is before t = 0
+    first_tti = np.where(start >= 0, start, burst_start_tti(period, ph, 1.0)).astype(np.int64)
     n_win = n_tti // window_tti
-    uniforms = rng.random((f.shape[0], 1 + n_win))
+    uniforms = rng.random((period.shape[0], 1 + n_win))
     key = ("first harvests", int(periods.max()), float(energy.harvest_probability))
     if key not in laws:
         laws[key] = binomial_cdf_table(key[1], key[2])
