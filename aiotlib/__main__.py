@@ -295,39 +295,48 @@ def lp_notice(cfg) -> str | None:
             f"{prefix}optimisation_resolution_m, or method=decay_greedy (README \"Larger regions\")")
 
 
-#: ``optimize`` says that RL's (or LP+RL's) training may take a while from this many point-window
-#: updates of the training grid's coverage on (episodes x N x sector points x windows per episode;
-#: the representative scenario at the defaults: about 5.4e6, under a second; at 0.01 m with
-#: N = 5, 6.8e8 took 38 s on this project's VM) ...
-RL_NOTICE_UPDATES = 2e8
-#: ... or this many energy requests (episodes x N x requests per episode; the defaults: 2.9e7)
+#: ``optimize`` says that RL's (or LP+RL's) training may take a while where its work, in these units,
+#: sums to 1 or more. The environment's compiled kernel (``aiotlib.model.jit.batched_sparse_coverage``)
+#: visits the whole training grid once per episode (one ``exp`` per point, about 8 ns here: at 0.01 m
+#: with N = 5, 3.8e9 point visits took 33.5 s on this project's VM) ...
+RL_NOTICE_GRID_VISITS = 3e9
+#: ... and at most every sector point of every device in every window (episodes x N x sector points x
+#: windows; only the devices whose count leaves its modal one are visited, about 1.5-3 ns each: N = 400,
+#: FoV 360, t_ev = 10 ms, 1.3e10, took about 20 s; t_ev = 10 ms, N = 20, FoV 180, 3.3e8, 0.3 s) ...
+RL_NOTICE_UPDATES = 1e10
+#: ... and the energy simulation's requests (episodes x N x requests per episode; the defaults: 2.9e7).
 RL_NOTICE_REQUESTS = 1e9
 
 
 def rl_notice(cfg) -> str | None:
     """One line for stderr where the RL method's (or LP+RL's) training is far above the defaults'
-    work: its coverage on the training grid (``RL_NOTICE_UPDATES``) or its energy simulation
-    (``RL_NOTICE_REQUESTS``); None otherwise, or where the input is bad (the run names it)."""
-    from aiotlib.config import method_from, scenario_from
+    work: ``grid visits / RL_NOTICE_GRID_VISITS + window updates / RL_NOTICE_UPDATES + requests /
+    RL_NOTICE_REQUESTS >= 1``, each about half a minute on this project's VM; None otherwise, or where
+    the input is bad (the run names it)."""
+    from aiotlib.config import evaluation_grid, method_from, scenario_from
 
     try:
         scenario = scenario_from(cfg.scenario)
         if str(cfg.method.name) not in ("rl", "lp_rl"):
             return None
         method = method_from(cfg.method, scenario.region_m)
+        grid_points = evaluation_grid(scenario.region_m, method.training_resolution_m,
+                                      "method.training_resolution_m").n_points
     except ConfigError:
         return None
     windows = max(1, round(method.training_horizon_s / scenario.t_ev_s))
     points = scenario.sensor.sector_area_m2 / method.training_resolution_m**2
+    visits = method.episodes * grid_points
     updates = method.episodes * scenario.devices * points * windows
     requests = method.episodes * scenario.devices * (method.training_horizon_s / scenario.tti_s) * scenario.f_max
-    if updates < RL_NOTICE_UPDATES and requests < RL_NOTICE_REQUESTS:
+    if visits / RL_NOTICE_GRID_VISITS + updates / RL_NOTICE_UPDATES + requests / RL_NOTICE_REQUESTS < 1:
         return None
-    return (f"note: the training may take minutes: {method.episodes} episodes of {scenario.devices} devices, about "
-            f"{updates:.2g} point-window updates on the training grid (method.training_resolution_m="
-            f"{method.training_resolution_m:g}) and {requests:.2g} energy requests (method.training_horizon_s="
-            f"{method.training_horizon_s:g}); the representative scenario at the defaults does about 5.4e+06 and 2.9e+07, "
-            f"in under a second")
+    return (f"note: the training may take over half a minute: {method.episodes} episodes of {scenario.devices} "
+            f"devices on a training grid of {grid_points:,} points (method.training_resolution_m="
+            f"{method.training_resolution_m:g}), about {visits:.2g} grid-point visits, up to {updates:.2g} "
+            f"point-window updates and {requests:.2g} energy requests (method.training_horizon_s="
+            f"{method.training_horizon_s:g}); the representative scenario at the defaults does about 1.5e+06, "
+            f"5.4e+06 and 2.9e+07, in under a second")
 
 
 def milp_notice(cfg) -> str | None:
