@@ -296,13 +296,16 @@ def lp_notice(cfg) -> str | None:
 
 
 #: ``optimize`` says that RL's (or LP+RL's) training may take a while where its work, in these units,
-#: sums to 1 or more. The environment's compiled kernel (``aiotlib.model.jit.batched_sparse_coverage``)
-#: visits the whole training grid once per episode (one ``exp`` per point, about 8 ns here: at 0.01 m
-#: with N = 5, 3.8e9 point visits took 33.5 s on this project's VM) ...
+#: sums to 1 or more (each unit is up to about half a minute on this project's VM). The environment's
+#: compiled kernel (``aiotlib.model.jit.batched_sparse_coverage``) visits the whole training grid once
+#: per episode (one ``exp`` per point, about 7-9 ns: at 0.01 m with N = 5, 3.8e9 point visits took
+#: 26.6-33.5 s) ...
 RL_NOTICE_GRID_VISITS = 3e9
 #: ... and at most every sector point of every device in every window (episodes x N x sector points x
-#: windows; only the devices whose count leaves its modal one are visited, about 1.5-3 ns each: N = 400,
-#: FoV 360, t_ev = 10 ms, 1.3e10, took about 20 s; t_ev = 10 ms, N = 20, FoV 180, 3.3e8, 0.3 s) ...
+#: windows, an upper bound: only the devices whose count leaves its modal one are visited). Per unit of
+#: the bound, 2.7-3.2 ns where most devices leave it (N = 400, FoV 360: t_ev = 20 ms, f_max = 0.5,
+#: 6.5e9, 17.4 s; t_ev = 0.1 s, f_max = 0.5, 1.3e9, 4.2 s), far less where few do (t_ev = 10 ms,
+#: f_max = 0.1, one request a window: 1.3e10 took 4.6 s; N = 20, FoV 180, 3.3e8, 0.22 s) ...
 RL_NOTICE_UPDATES = 1e10
 #: ... and the energy simulation's requests (episodes x N x requests per episode; the defaults: 2.9e7).
 RL_NOTICE_REQUESTS = 1e9
@@ -311,8 +314,8 @@ RL_NOTICE_REQUESTS = 1e9
 def rl_notice(cfg) -> str | None:
     """One line for stderr where the RL method's (or LP+RL's) training is far above the defaults'
     work: ``grid visits / RL_NOTICE_GRID_VISITS + window updates / RL_NOTICE_UPDATES + requests /
-    RL_NOTICE_REQUESTS >= 1``, each about half a minute on this project's VM; None otherwise, or where
-    the input is bad (the run names it)."""
+    RL_NOTICE_REQUESTS >= 1``, each term at most about half a minute on this project's VM (the window
+    updates an upper bound); None otherwise, or where the input is bad (the run names it)."""
     from aiotlib.config import evaluation_grid, method_from, scenario_from
 
     try:
@@ -331,12 +334,12 @@ def rl_notice(cfg) -> str | None:
     requests = method.episodes * scenario.devices * (method.training_horizon_s / scenario.tti_s) * scenario.f_max
     if visits / RL_NOTICE_GRID_VISITS + updates / RL_NOTICE_UPDATES + requests / RL_NOTICE_REQUESTS < 1:
         return None
-    return (f"note: the training may take over half a minute: {method.episodes} episodes of {scenario.devices} "
+    return (f"note: the training may take up to a minute or more: {method.episodes} episodes of {scenario.devices} "
             f"devices on a training grid of {grid_points:,} points (method.training_resolution_m="
             f"{method.training_resolution_m:g}), about {visits:.2g} grid-point visits, up to {updates:.2g} "
             f"point-window updates and {requests:.2g} energy requests (method.training_horizon_s="
             f"{method.training_horizon_s:g}); the representative scenario at the defaults does about 1.5e+06, "
-            f"5.4e+06 and 2.9e+07, in under a second")
+            f"5.4e+06 and 2.9e+07, in under a second (the updates are an upper bound: README \"Larger regions\")")
 
 
 def milp_notice(cfg) -> str | None:

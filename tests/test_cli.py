@@ -742,16 +742,17 @@ def test_optimize_notes_a_training_far_above_the_defaults_work():
 
     assert note("method=rl") is None and note("method=lp_rl") is None and note("method=lp") is None
     assert note("method=rl", "scenario.fov_deg=400") is None  # bad input: the run names it
-    fine = note("method=rl", "scenario.n_devices=5", "method.training_resolution_m=0.01")  # 33.5 s here
+    fine = note("method=rl", "scenario.n_devices=5", "method.training_resolution_m=0.01")  # 26.6-33.5 s here
     # 960 episodes x 2000^2 grid points; 960 x 5 devices x (pi 3^2 / 6) / 0.01^2 sector points x 3 windows
-    assert fine.startswith("note: the training may take over half a minute: 960 episodes of 5 devices on a training "
+    assert fine.startswith("note: the training may take up to a minute or more: 960 episodes of 5 devices on a training "
                            "grid of 4,000,000 points (method.training_resolution_m=0.01), about 3.8e+09 grid-point "
                            "visits, up to 6.8e+08 point-window updates and 1.4e+06 energy requests")
     long = note("method=lp_rl", "method.training_horizon_s=300")  # 960 x 100 x 300,000 TTIs x 0.1
     assert "and 2.9e+09 energy requests (method.training_horizon_s=300)" in long
-    many = note("method=rl", "scenario.n_devices=400", "scenario.fov_deg=360", "scenario.t_ev_s=0.01")  # about 20 s
-    assert "up to 1.3e+10 point-window updates" in many
-    # 3.3e8 window updates, but few devices leave their modal count of one request a window: 0.3 s here
+    # an upper bound: 4.6 s here (few devices leave their count of one request a window), and f_max = 0.5 at 20 ms 17.4 s
+    many = note("method=rl", "scenario.n_devices=400", "scenario.fov_deg=360", "scenario.t_ev_s=0.01")
+    assert "up to 1.3e+10 point-window updates" in many and many.endswith("(the updates are an upper bound: README \"Larger regions\")")
+    # 3.3e8 window updates, few devices leave their modal count of one request a window: 0.22 s here
     assert note("method=rl", "scenario.t_ev_s=0.01", "scenario.density=0.05", "scenario.fov_deg=180") is None
     # the terms add up: 6.5e9 window updates (0.65 of theirs) with 1.2e8 requests (0.12) is below, with 5.8e8 (0.58) above
     base = ("method=rl", "scenario.n_devices=400", "scenario.fov_deg=360", "scenario.t_ev_s=0.02")

@@ -226,10 +226,10 @@ def kernel_cases(repeat: int, resolutions: list[float]) -> list[dict[str, Any]]:
     return rows
 
 
-def warm_up_torch() -> None:
+def warm_up_rl() -> None:
     """A 4-episode RL run, so that a process's first-use costs are not timed as the method's: the RL
-    environment's compiled kernels load from numba's cache (about 0.3 s), and torch's first calls warm up
-    (``optimize_rl`` itself imports ``torch._dynamo`` before its clock, ``aiotlib.methods.rl.import_torch_lazy_modules``)."""
+    environment's compiled kernels load from numba's cache (about 0.3 s). (With ``method.learner=torch``,
+    ``optimize_rl`` imports ``torch._dynamo`` before its clock, ``aiotlib.methods.rl.import_torch_lazy_modules``.)"""
     from aiotlib.methods import METHODS
 
     warm = compose("optimize", ["method=rl", "scenario.n_devices=4", "method.episodes=4", "method.batch_episodes=2"])
@@ -266,7 +266,7 @@ def method_cases(repeat: int, rows: tuple = METHOD_ROWS,
     from aiotlib.methods import METHODS
 
     paper = {k: float(v) for k, v in compose("figures", []).table_configs.runtime.paper_runtime_s.items()}
-    warm_up_torch()
+    warm_up_rl()
     out = []
     for label, name, overrides in rows:
         cfg = compose("optimize", [f"method={name}", "scenario.n_devices=100", "scenario.fov_deg=60",
@@ -320,12 +320,12 @@ def method_scaling_cases(repeat: int, methods=SCALING_METHODS, devices=SCALING_D
 
     Rows: ``method``, ``axis`` (``"N"`` or ``"P"``), ``n_devices``, ``points`` (the grid the method
     optimises on; ``None`` for grid), ``resolution_m``, ``median_s``, ``repeats`` (``repeat``, or 1
-    where the first call took over ``SCALING_SLOW_S``). Pays torch's first use before timing.
+    where the first call took over ``SCALING_SLOW_S``). Pays the RL environment's first use before timing.
     """
     from aiotlib.methods import METHODS
 
     if any(m in ("rl", "lp_rl") for m in methods):
-        warm_up_torch()
+        warm_up_rl()
     rows = []
     for name in methods:
         cases = [("N", n, None, [f"scenario.n_devices={n}"]) for n in devices]
@@ -986,7 +986,7 @@ def candidate_study(methods: tuple[str, ...] = ("lp", "lp_rl"), seeds: tuple[int
             for setting in CANDIDATE_SETTINGS]
     cells = resumable_cells(todo, lambda key: candidate_cell(*key, resolution_m=resolution_m), partial,
                             ("method", "setting", "fov_deg", "f_max", "density", "seed"), "candidate study",
-                            progress, warm_up=warm_up_torch if "lp_rl" in methods else None)
+                            progress, warm_up=warm_up_rl if "lp_rl" in methods else None)
     return {"cells": cells, "summary": candidate_summary(cells), "methods": list(methods), "seeds": list(seeds),
             "scenarios": len(scenarios), "profile": profile, "resolution_m": resolution_m,
             "coarse": {k: list(COARSE_CANDIDATES[k]) for k in methods},
@@ -1254,7 +1254,7 @@ def budget_study(methods: tuple[str, ...] = ("rl", "lp_rl"), seeds: tuple[int, .
             for seed in seeds for e in budgets]
     cells = resumable_cells(
         todo, lambda key: budget_cell(*key, resolution_m=resolution_m, objective_runs=objective_runs), partial,
-        ("method", "fov_deg", "f_max", "seed", "episodes"), "budget study", progress, warm_up=warm_up_torch)
+        ("method", "fov_deg", "f_max", "seed", "episodes"), "budget study", progress, warm_up=warm_up_rl)
     return {"cells": cells, "summary": budget_summary(cells), "methods": list(methods), "seeds": list(seeds),
             "episodes": list(budgets), "scenarios": [list(map(float, s)) for s in scenarios], "density": BUDGET_DENSITY,
             "resolution_m": resolution_m, "objective_runs": objective_runs, "code_version": code_version()}
