@@ -27,8 +27,8 @@ energy_sampler: window_chain # requests: one uniform per request (Binomial harve
                              # of an integer period P dividing W draw each window's (activations, battery after) at once
                              # from its exact law given the battery before (the same distribution; README "RL and LP+RL")
 chain_min_requests: 20       # window_chain only for devices with at least this many requests per window (W / P)
-learner: numpy               # numpy: REINFORCE's gradient written out and Adam as torch.optim.Adam writes it (0.05 s of
-                             # learning per training here, from 0.12 s); torch: autograd and torch.optim.Adam (README)
+learner: numpy               # numpy: REINFORCE's gradient written out and Adam as torch.optim.Adam writes it (0.03 s of
+                             # learning per training in make bench, from 0.13 s); torch: autograd and torch.optim.Adam (README)
 device: cpu                  # cpu | auto (learner: torch only: CUDA for the policy when present; the environment is numpy)
 torch_threads: 1             # torch intra-op threads while training (0: torch's default). The tensors are N x 25; with
                              # torch's 2 threads next to a 2-job sweep the learning step took 15x longer (README)
