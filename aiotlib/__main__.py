@@ -167,7 +167,7 @@ def warm_up(cfg) -> bool:
     for region_m in dict.fromkeys((min(WARM_UP_REGION_M, scenario.region_m), scenario.region_m)):
         try:
             small = dataclasses.replace(scenario, region_m=region_m, n_devices=4, density=None)
-            runtime_comparison.warm_up(name, method_from(cfg.method, region_m), small)
+            runtime_comparison.warm_up(name, method_from(cfg.method, region_m), small, full_size=False)
         except ConfigError:  # the small copy is refused (e.g. a spacing that does not divide it)
             continue
         return True

@@ -182,6 +182,30 @@ def test_sparse_footprints_equal_one_at_a_time_and_the_numpy_reference():
             assert close_to_numpy(bank.log_miss[sl], ref[ry, rx], layout.sensor, dist)
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from([1.0, 30.0, 60.0, 179.0, 180.0, 300.0, 360.0]), st.sampled_from([0.1, 0.25, 0.5]),
+       st.integers(0, 2**31 - 1))
+def test_sparse_footprints_of_a_sector_table_are_sparse_footprints_to_the_bit(fov, h, seed):
+    """RL's bank looks each orientation's box and direction up (sparse_footprints_of): the very
+    entries of sparse_footprints, apexes on the region's edges and corners included."""
+    from aiotlib.model.coverage import sector_table, sparse_footprints_of
+    from aiotlib.model.geometry import Sensor, orientation_set
+
+    g = np.random.default_rng(seed)
+    sensor = Sensor(fov, float(g.choice([0.7, 3.0, 5.5])), 1.0)
+    grid = EvaluationGrid(8.0, h)
+    orientations = orientation_set(fov, max(fov / 2, 1.0)) + float(g.choice([0.0, 7.3]))
+    n = 40
+    x = np.where(g.random(n) < 0.2, g.choice([0.0, 8.0], n), g.random(n) * 8.0)
+    y = np.where(g.random(n) < 0.2, g.choice([0.0, 8.0], n), g.random(n) * 8.0)
+    k = g.integers(0, orientations.size, n)
+    table = sector_table(orientations, sensor)
+    mine, ref = sparse_footprints_of(x, y, k, table, grid), sparse_footprints(x, y, orientations[k], sensor, grid)
+    for a, b in ((mine.ptr, ref.ptr), (mine.index, ref.index), (mine.log_miss, ref.log_miss)):
+        np.testing.assert_array_equal(a, b)
+    assert ref.index.size > 0
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.sampled_from([1.0, 30.0, 60.0, 179.0, 180.0, 300.0, 360.0]), st.sampled_from([0.05, 0.1, 0.25]),
        st.sampled_from([0.5, 1.0, 30.0, 400.0]), st.booleans(), st.integers(0, 2**31 - 1))
@@ -391,8 +415,8 @@ def test_row_modes_by_hand():
 @settings(max_examples=60, deadline=None)
 @given(st.integers(1, 6), st.integers(0, 12), st.sampled_from([3, 40, 200]), st.integers(0, 2**31 - 1))
 def test_row_modes_equal_the_most_frequent_value(n_dev, n_win, top, seed):
-    """Histogram rows (values < 64) and sorted rows (larger values) both give the most frequent
-    value, the smallest on a tie (the reference: np.unique's counts)."""
+    """Pairwise rows (at most 8 values), histogram rows (values < 64) and sorted rows (larger values)
+    all give the most frequent value, the smallest on a tie (the reference: np.unique's counts)."""
     from aiotlib.model.jit import row_modes
 
     counts = np.random.default_rng(seed).integers(0, top, size=(n_dev, n_win)).astype(np.int64)

@@ -462,8 +462,7 @@ def test_numpy_and_torch_policies_take_the_same_adam_steps():
 
     logits, steps = policy_case()
     mine, theirs = NumpyPolicy(logits, 0.3, 0), TorchPolicy(logits, 0.3, 0)
-    for actions, adv in steps:
-        theirs.sample(2)  # the distributions update() differentiates: the current logits'
+    for actions, adv in steps:  # update() needs no sample() before it (both build pi of the current logits)
         mine.update(actions, adv)
         theirs.update(actions, adv)
     for z, h in zip(mine.logits, theirs.heads):
@@ -471,6 +470,30 @@ def test_numpy_and_torch_policies_take_the_same_adam_steps():
         assert np.abs(z - logits[0].mean()).max() > 0.5  # it moved (not vacuous)
     for a, b in zip(mine.mode(), theirs.mode()):
         np.testing.assert_array_equal(a, b)
+
+
+def test_numpy_policy_update_after_sample_reuses_pi_bit_for_bit():
+    """update() takes the pi sample() drew from (kept, not recomputed) and gives the very logits an
+    update without a sample before it gives; a second update() recomputes pi of the moved logits."""
+    from aiotlib.methods.rl import NumpyPolicy
+
+    logits, steps = policy_case()
+    sampled, plain, twice = NumpyPolicy(logits, 0.3, 0), NumpyPolicy(logits, 0.3, 0), NumpyPolicy(logits, 0.3, 0)
+    for actions, adv in steps:
+        sampled.sample(3)
+        sampled.update(actions, adv)
+        plain.update(actions, adv)
+    for z, y in zip(sampled.logits, plain.logits):
+        np.testing.assert_array_equal(z, y)
+    (a0, g0), (a1, g1) = steps[0], steps[1]
+    twice.sample(2)
+    twice.update(a0, g0)
+    twice.update(a1, g1)  # pi of the logits after the first step, not the stale sampled one
+    ref = NumpyPolicy(logits, 0.3, 0)
+    ref.update(a0, g0)
+    ref.update(a1, g1)
+    for z, y in zip(twice.logits, ref.logits):
+        np.testing.assert_array_equal(z, y)
 
 
 def test_numpy_policy_samples_its_probabilities_and_is_seeded():

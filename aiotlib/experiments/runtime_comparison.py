@@ -71,8 +71,12 @@ def part_params(cfg: DictConfig) -> dict[str, tuple[str]]:
     return {str(m): (str(m),) for m in cfg.figure_configs[FIGURE].methods}
 
 
-def warm_up(name: str, method, scenario) -> None:
-    """Run a method once with 4 devices: process start-up costs are not the method's."""
+def warm_up(name: str, method, scenario, full_size: bool = True) -> None:
+    """Run a method once with 4 devices, then (``full_size``) once on the timed scenario, untimed:
+    process start-up costs are not the method's, and neither is the first full-size run's growth of
+    the heap. After the small run alone, glibc's allocator left every later run of our method
+    about 1.4x slower than ``make bench``'s (README "Timings"); ``make bench`` also times after a
+    full-size run."""
     import dataclasses
 
     from aiotlib.methods import method_function
@@ -81,6 +85,8 @@ def warm_up(name: str, method, scenario) -> None:
     fields = {f.name for f in dataclasses.fields(method)}
     quick = dataclasses.replace(method, **{k: v for k, v in (("episodes", 4), ("batch_episodes", 2)) if k in fields})
     method_function(name)(small, quick, derive_rng(0, "warm-up", name))
+    if full_size:
+        method_function(name)(scenario, method, derive_rng(0, "warm-up", name, "full size"))
 
 
 def compute_part(cfg: DictConfig, name: str) -> pd.DataFrame:

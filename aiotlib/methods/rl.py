@@ -45,9 +45,9 @@ import numpy as np
 from aiotlib.config import RLMethodConfig, ScenarioConfig, evaluation_grid, method_from
 from aiotlib.errors import ConfigError, check_memory
 from aiotlib.methods.lp import fine_orientation_step_deg
-from aiotlib.model.coverage import product_factors, sparse_footprints
+from aiotlib.model.coverage import product_factors, sector_table, sparse_footprints_of
 from aiotlib.model.deployment import Deployment
-from aiotlib.model.energy import simulate_periodic_counts
+from aiotlib.model.energy import EnergyModel, simulate_periodic_counts
 from aiotlib.model.geometry import EvaluationGrid, orientation_set
 from aiotlib.model.jit import batched_sparse_coverage
 from aiotlib.model.operation import draw_phases
@@ -144,19 +144,40 @@ class FootprintBank:
 
     Slot ``slot[j, m, o]`` (-1 until needed) indexes a CSR bank
     (:class:`~aiotlib.model.coverage.SparseFootprints`); the footprints a batch needs that are not
-    there yet are computed together, vectorised (:func:`~aiotlib.model.coverage.sparse_footprints`),
-    with the kernel's product factors (:func:`~aiotlib.model.coverage.product_factors`).
+    there yet are computed together, vectorised (:func:`~aiotlib.model.coverage.sparse_footprints_of`),
+    with the kernel's product factors (:func:`~aiotlib.model.coverage.product_factors`). The CSR
+    arrays grow in place (capacity doubled when full, so a batch's few new footprints do not copy the
+    whole bank); ``ptr``, ``index``, ``log_miss``, ``miss``, ``inverse`` and ``deepest`` are views of their filled part.
     """
 
     def __init__(self, start: Deployment, space: ActionSpace, scenario: ScenarioConfig, grid: EvaluationGrid):
         self.start, self.space, self.scenario, self.grid = start, space, scenario, grid
+        self.sectors = sector_table(space.orientations_deg, scenario.sensor)  # boxes and directions, once
         self.slot = np.full((start.n_devices, len(space.offsets_m), len(space.orientations_deg)), -1, dtype=np.int64)
-        self.ptr = np.zeros(1, dtype=np.int64)
-        self.index = np.zeros(0, dtype=np.int64)
-        self.log_miss = np.zeros(0)
-        self.miss = np.zeros(0)  # exp(log_miss), exp(-log_miss) and -min log_miss per slot: the kernel's
-        self.inverse = np.zeros(0)  # product path, computed once per footprint
-        self.deepest = np.zeros(0)
+        # miss, inverse (per entry) and deepest (per slot): exp(log_miss), exp(-log_miss) and -min log_miss,
+        # the kernel's product path, computed once per footprint
+        self._arrays = {"ptr": np.zeros(1, dtype=np.int64), "index": np.zeros(0, dtype=np.int64),
+                        "log_miss": np.zeros(0), "miss": np.zeros(0), "inverse": np.zeros(0), "deepest": np.zeros(0)}
+        self._filled = {name: a.size for name, a in self._arrays.items()}
+
+    def _append(self, name: str, values: np.ndarray) -> None:
+        a, n = self._arrays[name], self._filled[name]
+        if n + values.size > a.size:
+            grown = np.empty(max(2 * a.size, n + values.size, 16), dtype=a.dtype)
+            grown[:n] = a[:n]
+            self._arrays[name] = a = grown
+        a[n:n + values.size] = values
+        self._filled[name] = n + values.size
+
+    def _view(self, name: str) -> np.ndarray:
+        return self._arrays[name][:self._filled[name]]
+
+    ptr = property(lambda self: self._view("ptr"))
+    index = property(lambda self: self._view("index"))
+    log_miss = property(lambda self: self._view("log_miss"))
+    miss = property(lambda self: self._view("miss"))
+    inverse = property(lambda self: self._view("inverse"))
+    deepest = property(lambda self: self._view("deepest"))
 
     def positions(self, device: np.ndarray, move: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Positions after a move, clipped to the region."""
@@ -168,19 +189,23 @@ class FootprintBank:
         """Slot of each (episode, device) of a batch, shape ``(B, N)``; adds the missing footprints."""
         device = np.broadcast_to(np.arange(moves.shape[1]), moves.shape)
         slots = self.slot[device, moves, orients]
-        if (slots < 0).any():
-            keys = np.unique(np.stack([device[slots < 0], moves[slots < 0], orients[slots < 0]], axis=1), axis=0)
+        missing = slots < 0
+        if missing.any():
+            # the missing (device, move, orientation) keys, ascending: unique flat indices of ``slot``
+            # (the lexicographic order of the triples, without np.unique(axis=0)'s structured sort)
+            flat = np.unique(np.ravel_multi_index((device[missing], moves[missing], orients[missing]), self.slot.shape))
+            keys = np.stack(np.unravel_index(flat, self.slot.shape), axis=1)
             x, y = self.positions(keys[:, 0], keys[:, 1])
-            new = sparse_footprints(x, y, self.space.orientations_deg[keys[:, 2]], self.scenario.sensor, self.grid)
-            first = self.ptr.size - 1
+            new = sparse_footprints_of(x, y, keys[:, 2], self.sectors, self.grid)
+            first = self._filled["ptr"] - 1
             self.slot[keys[:, 0], keys[:, 1], keys[:, 2]] = first + np.arange(keys.shape[0])
-            self.ptr = np.concatenate([self.ptr, self.ptr[-1] + new.ptr[1:]])
-            self.index = np.concatenate([self.index, new.index])
-            self.log_miss = np.concatenate([self.log_miss, new.log_miss])
             miss, inverse, deepest = product_factors(new.log_miss, new.ptr)
-            self.miss = np.concatenate([self.miss, miss])
-            self.inverse = np.concatenate([self.inverse, inverse])
-            self.deepest = np.concatenate([self.deepest, deepest])
+            self._append("ptr", self.ptr[-1] + new.ptr[1:])
+            self._append("index", new.index)
+            self._append("log_miss", new.log_miss)
+            self._append("miss", miss)
+            self._append("inverse", inverse)
+            self._append("deepest", deepest)
             slots = self.slot[device, moves, orients]
         return slots
 
@@ -197,6 +222,7 @@ def discounted_return(energy_term: np.ndarray, coverage: np.ndarray, mu: float, 
 def run_episodes(
     bank: FootprintBank, moves: np.ndarray, orients: np.ndarray, levels: np.ndarray,
     scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Generator, energy_laws: dict | None = None,
+    energy: EnergyModel | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Operate B sampled configurations (action indices of shape ``(B, N)``) and score them.
 
@@ -205,9 +231,11 @@ def run_episodes(
     ``energy_laws`` between calls: :func:`~aiotlib.model.energy.simulate_periodic_counts`); effective coverage of all B
     configurations comes from one compiled pass over the bank's sparse footprints
     (:func:`~aiotlib.model.jit.batched_sparse_coverage`). Returns ``(returns (B,), mean effective
-    coverage (B,))``.
+    coverage (B,))``. ``energy`` is the scenario's energy model (its property builds a new one at each access),
+    passed in by a caller that runs many batches.
     """
     b, n = moves.shape
+    energy = scenario.energy if energy is None else energy
     horizon = int(round(method.training_horizon_s / scenario.tti_s))
     w = scenario.window_tti
     f = bank.space.duty_levels[levels]
@@ -217,7 +245,7 @@ def run_episodes(
     laws = None  # the requests sampler
     if method.energy_sampler == "window_chain":
         laws = {} if energy_laws is None else energy_laws
-    counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, scenario.energy, rng, method.t_on_tti,
+    counts = simulate_periodic_counts(f.ravel(), phases, horizon, step, energy, rng, method.t_on_tti,
                                       chain_laws=laws, chain_min_requests=method.chain_min_requests)
     counts = counts.reshape(b, n, -1)  # (B, N, K) windows, or (B, N, T) delta_j(t) per TTI
     # C order whatever B and N (the transposed samples give F order, or C where N = 1): one compiled
@@ -298,6 +326,7 @@ class NumpyPolicy:
         self.first_moment = [np.zeros_like(z) for z in self.logits]
         self.second_moment = [np.zeros_like(z) for z in self.logits]
         self.steps = 0
+        self.sampled: list[np.ndarray] | None = None  # pi of the current logits, kept by sample() for update()
 
     def probabilities(self) -> list[np.ndarray]:
         """``pi_h`` of each head, shape ``(N, K_h)``, rows summing to 1."""
@@ -310,17 +339,20 @@ class NumpyPolicy:
     def sample(self, n_episodes: int) -> list[np.ndarray]:
         """``B`` independent actions of every device and head: int64 arrays of shape ``(B, N)``."""
         actions = []
-        for p in self.probabilities():
+        self.sampled = self.probabilities()
+        for p in self.sampled:
             cdf = np.cumsum(p, axis=1)[:, :-1]  # (N, K - 1): the last category takes the rest
             u = self.rng.random((n_episodes, p.shape[0]))
             actions.append((u[:, :, None] >= cdf[None, :, :]).sum(axis=2, dtype=np.int64))
         return actions
 
-    def gradients(self, actions: list[np.ndarray], advantages: np.ndarray) -> list[np.ndarray]:
-        """The loss's gradient in each head's logits, ``(N, K_h)``, for actions ``(B, N)`` and ``A`` ``(B,)``."""
+    def gradients(self, actions: list[np.ndarray], advantages: np.ndarray,
+                  probabilities: list[np.ndarray] | None = None) -> list[np.ndarray]:
+        """The loss's gradient in each head's logits, ``(N, K_h)``, for actions ``(B, N)`` and ``A`` ``(B,)``;
+        ``probabilities`` is :meth:`probabilities` of the current logits where the caller has it."""
         b = advantages.size
         out = []
-        for z, a, p in zip(self.logits, actions, self.probabilities()):
+        for z, a, p in zip(self.logits, actions, self.probabilities() if probabilities is None else probabilities):
             n, k = z.shape
             flat = (a + k * np.arange(n)).ravel()  # sum_b A_b onehot(a_bj): one weighted count per (j, action)
             hits = np.bincount(flat, weights=np.broadcast_to(advantages[:, None], a.shape).ravel(), minlength=n * k)
@@ -328,12 +360,14 @@ class NumpyPolicy:
         return out
 
     def update(self, actions: list[np.ndarray], advantages: np.ndarray) -> None:
-        """One Adam step on :meth:`gradients` (in place)."""
+        """One Adam step on :meth:`gradients` (in place), at the pi :meth:`sample` drew from if no
+        step has moved the logits since (else pi of the current logits)."""
+        pi, self.sampled = self.sampled, None
         beta1, beta2 = self.betas
         self.steps += 1
         step_size = self.learning_rate / (1 - beta1 ** self.steps)
         correction2 = (1 - beta2 ** self.steps) ** 0.5
-        for z, m, v, g in zip(self.logits, self.first_moment, self.second_moment, self.gradients(actions, advantages)):
+        for z, m, v, g in zip(self.logits, self.first_moment, self.second_moment, self.gradients(actions, advantages, pi)):
             m += (1 - beta1) * (g - m)  # torch's lerp
             v *= beta2
             v += (1 - beta2) * g * g
@@ -357,17 +391,21 @@ class TorchPolicy:
         self.heads = [torch.as_tensor(z, dtype=torch.float64).to(self.device).requires_grad_(True) for z in logits]
         self.optimiser = torch.optim.Adam(self.heads, lr=learning_rate)
 
+    def distributions(self) -> list:
+        """The categorical distribution of each head at the current logits."""
+        # (validate_args=False: the logits are ours and finite; the checks cost a tenth of the learning step)
+        return [self.torch.distributions.Categorical(logits=h, validate_args=False) for h in self.heads]
+
     def sample(self, n_episodes: int) -> list[np.ndarray]:
         torch = self.torch
-        # (validate_args=False: the logits are ours and finite; the checks cost a tenth of the learning step)
-        self.dists = [torch.distributions.Categorical(logits=h, validate_args=False) for h in self.heads]
         return [torch.multinomial(d.probs.cpu(), n_episodes, replacement=True, generator=self.generator).T.numpy()
-                for d in self.dists]
+                for d in self.distributions()]
 
     def update(self, actions: list[np.ndarray], advantages: np.ndarray) -> None:
-        """One Adam step at the policy :meth:`sample` drew ``actions`` from."""
+        """One Adam step at the current logits (those :meth:`sample` drew ``actions`` from)."""
         torch = self.torch
-        logp = sum(d.log_prob(torch.as_tensor(a).to(self.device)).sum(dim=1) for d, a in zip(self.dists, actions))
+        logp = sum(d.log_prob(torch.as_tensor(a).to(self.device)).sum(dim=1)
+                   for d, a in zip(self.distributions(), actions))
         adv = torch.as_tensor(advantages, dtype=torch.float64, device=self.device)
         loss = -(adv * logp).mean()
         self.optimiser.zero_grad()
@@ -456,12 +494,13 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
     returns_log, coverage_log, times_log = [], [], []
     bank = FootprintBank(start, space, scenario, grid)
     energy_laws: dict = {}  # window_chain's laws, built once per run
+    energy = scenario.energy  # one model per run (the property builds a new one at every access)
     n_steps = max(1, math.ceil(method.episodes / method.batch_episodes))
     env_time = 0.0
     for _ in range(n_steps):
         actions = policy.sample(method.batch_episodes)  # each (B, N)
         t_env = time.perf_counter()
-        g, cov = run_episodes(bank, *actions, scenario, method, rng, energy_laws)
+        g, cov = run_episodes(bank, *actions, scenario, method, rng, energy_laws, energy)
         env_time += time.perf_counter() - t_env
         policy.update(actions, g - g.mean())
         returns_log.extend(g.tolist())
@@ -476,7 +515,7 @@ def _train(scenario: ScenarioConfig, method: RLMethodConfig, rng: np.random.Gene
     dep = Deployment(
         region_m=scenario.region_m, sensor=scenario.sensor, window_tti=scenario.window_tti,
         x_m=x, y_m=y, orientation_deg=space.orientations_deg[best[1]].copy(),
-        duty_cycle=space.duty_levels[best[2]].copy(), energy=scenario.energy,
+        duty_cycle=space.duty_levels[best[2]].copy(), energy=energy,
         horizon_tti=scenario.horizon_tti, t_on_tti=method.t_on_tti, method=method.name,
     )
     runtime = time.perf_counter() - t0

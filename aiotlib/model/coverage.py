@@ -269,6 +269,49 @@ def sparse_footprints(
     return SparseFootprints(ptr, index, values)
 
 
+@dataclass(frozen=True)
+class SectorTable:
+    """What :func:`sparse_footprints` computes per orientation, for a fixed set of orientations: each
+    sector's bounding box relative to its apex, metres, ``(K, 4)`` (x_lo - x, x_hi - x, y_lo - y,
+    y_hi - y: :func:`~aiotlib.model.geometry.sector_bounding_boxes` of an apex at the origin) and the
+    directions ``ux``, ``uy`` (K,) of :func:`sector_directions`. Built once by :func:`sector_table`."""
+
+    orientations_deg: np.ndarray
+    box_offsets_m: np.ndarray
+    ux: np.ndarray
+    uy: np.ndarray
+    sensor: Sensor
+
+
+def sector_table(orientations_deg: np.ndarray, sensor: Sensor) -> SectorTable:
+    """:class:`SectorTable` of ``orientations_deg`` (K,) for ``sensor``."""
+    o = np.ascontiguousarray(orientations_deg, dtype=np.float64)
+    origin = np.zeros(o.shape[0])
+    ux, uy = sector_directions(o, sensor)
+    return SectorTable(o, sector_bounding_boxes(origin, origin, o, sensor), ux, uy, sensor)
+
+
+def sparse_footprints_of(x_m: np.ndarray, y_m: np.ndarray, orientation_index: np.ndarray, table: SectorTable,
+                         grid: EvaluationGrid) -> SparseFootprints:
+    """:func:`sparse_footprints` of devices oriented at ``table.orientations_deg[orientation_index]``,
+    their boxes and directions looked up (RL's footprint bank calls it once per batch): the same
+    footprints, bit for bit (tested). A box bound is ``x + offset``: rounding is monotone and
+    ``x + 0 = x``, so ``fl(x + min(0, c))`` is ``min(x, fl(x + c))``, the bound
+    :func:`~aiotlib.model.geometry.sector_bounding_boxes` takes over the sector's extreme points."""
+    x = np.ascontiguousarray(x_m, dtype=np.float64)
+    y = np.ascontiguousarray(y_m, dtype=np.float64)
+    k = np.asarray(orientation_index, dtype=np.int64)
+    offsets = table.box_offsets_m[k]
+    ix0, ix1 = grid.index_ranges(x + offsets[:, 0], x + offsets[:, 1])
+    iy0, iy1 = grid.index_ranges(y + offsets[:, 2], y + offsets[:, 3])
+    boxes = np.stack([iy0, iy1, ix0, ix1], axis=1).reshape(-1, 4)
+    sensor = table.sensor
+    range_sq, angular, _, _, cos_limit = sector_test(0.0, sensor)
+    ptr, index, values = sparse_log_miss(x, y, boxes, grid.resolution_m, grid.n_side, range_sq, -sensor.eta_per_m,
+                                         angular, table.ux[k], table.uy[k], cos_limit, LOG_FLOOR)
+    return SparseFootprints(ptr, index, values)
+
+
 def effective_coverage_sparse(fps: list[SparseFootprint], counts: np.ndarray, n_points: int) -> np.ndarray:
     """``EffCov(w)`` from sparse footprints: one ``bincount`` per window over all devices' entries.
 

@@ -248,11 +248,12 @@ def _check_schedule(duty_cycle, phase, t_on_tti: int) -> tuple[np.ndarray, np.nd
     f = np.asarray(duty_cycle, dtype=np.float64)
     ph = np.asarray(phase, dtype=np.float64)
     check_t_on_tti(t_on_tti)
-    if np.any(~np.isfinite(f)) or np.any(f < 0) or np.any(f > 1):
+    # (one min and one max per array: NaN fails both comparisons, and +-inf one of them)
+    if f.size and not (f.min() >= 0.0 and f.max() <= 1.0):
         raise ConfigError("duty_cycle must be in [0, 1]")
     if f.shape != ph.shape:
         raise ConfigError(f"phase shape {ph.shape} != duty_cycle shape {f.shape}")
-    if np.any(~np.isfinite(ph)) or np.any(ph < 0) or np.any(ph >= 1):
+    if ph.size and not (ph.min() >= 0.0 and ph.max() < 1.0):
         raise ConfigError("phase must be in [0, 1)")
     return f, ph
 
@@ -339,6 +340,7 @@ def simulate_periodic_counts(
     :func:`window_chain_law`), the devices of :func:`chain_devices` instead draw one uniform per
     window from the law of a whole window (:func:`aiotlib.model.jit.chain_window_counts`), the
     same distribution again with ``W / P`` times fewer draws; they draw first, the others after.
+    The dict keeps the request sampler's binomial CDF table too.
 
     Returns:
         int64 array of shape ``(N, K)``, ``K = floor(T / W)``.
@@ -354,8 +356,16 @@ def simulate_periodic_counts(
             out = np.empty((f.shape[0], n_tti // window_tti), dtype=np.int64)
             out[chain] = _chain_counts(chain_period[chain], ph[chain], n_tti, window_tti, energy, rng, chain_laws)
             rest = ~chain
-            out[rest] = simulate_periodic_counts(f[rest], ph[rest], n_tti, window_tti, energy, rng, t_on_tti)
+            if rest.any():  # (none: no uniforms to draw either)
+                out[rest] = _request_counts(f[rest], ph[rest], n_tti, window_tti, energy, rng, t_on_tti, chain_laws)
             return out
+    return _request_counts(f, ph, n_tti, window_tti, energy, rng, t_on_tti, chain_laws)
+
+
+def _request_counts(f: np.ndarray, ph: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
+                    rng: np.random.Generator, t_on_tti: int, tables: dict | None) -> np.ndarray:
+    """:func:`simulate_periodic_counts`' request sampler on inputs it has checked; the binomial CDF
+    table kept in ``tables`` (the caller's ``chain_laws``) where there is one."""
     n_dev = f.shape[0]
     active = f > 0
     period = np.where(active, t_on_tti / np.where(active, f, 1.0), np.inf)
@@ -368,7 +378,12 @@ def simulate_periodic_counts(
     q_act, q_h = energy.quanta
     lam = float(energy.harvest_probability)
     longest_gap = min(n_tti, int(np.ceil(period[active].max())) + 1) if active.any() else 0
-    table = binomial_cdf_table(longest_gap, lam)
+    key = ("gap harvests", longest_gap, lam)
+    table = tables.get(key) if tables is not None else None
+    if table is None:
+        table = binomial_cdf_table(longest_gap, lam)
+        if tables is not None:
+            tables[key] = table
     return periodic_window_counts(period, ph, int(n_tti), int(t_on_tti), int(window_tti), int(n_win), int(q_act),
                                   int(q_h), int(energy.capacity_quanta), lam, uniforms, table)
 
@@ -457,7 +472,8 @@ def _chain_cdfs(periods: np.ndarray, window_tti: int, energy: EnergyModel, laws:
 def _chain_counts(period: np.ndarray, ph: np.ndarray, n_tti: int, window_tti: int, energy: EnergyModel,
                   rng: np.random.Generator, laws: dict) -> np.ndarray:
     """Window counts of :func:`chain_devices` (integer periods ``period``, int64) from :func:`window_chain_law`."""
-    periods, law_index = np.unique(period, return_inverse=True)
+    periods = np.unique(period)  # (a handful of duty levels: unique and searchsorted beat return_inverse's sort)
+    law_index = np.searchsorted(periods, period)
     q_act, q_h = energy.quanta
     cap = energy.capacity_quanta
     first, full = _chain_cdfs(periods, window_tti, energy, laws)

@@ -24,6 +24,8 @@ _LOG_UNDERFLOW = -700.0
 _PRODUCT_REACH = 600.0
 #: ``row_modes`` counts a row in a histogram when its values are below this (else it sorts the row).
 _MODE_HISTOGRAM = 64
+#: ``row_modes`` compares the values of a row this short pairwise (before either).
+_MODE_PAIRWISE = 8
 #: ``window_miss_sums`` multiplies (instead of exponentiating) where no count deviates by more than this.
 _PRODUCT_MAX_POWER = 8
 #: ``log`` of the smallest normal double (2.2e-308): :func:`vector_exp` gives 0 below it, where ``exp``
@@ -199,7 +201,9 @@ def batched_sparse_coverage(
     ``c_j`` (:func:`row_modes`): ``S_c`` and ``sum_i exp(S_c(i))`` once, then per window only the
     devices with ``n_bj(w) != c_j``, by multiplying miss probabilities where every deviation is
     ``+-1`` (and the factors stay within ``exp(+-_PRODUCT_REACH)``), else by adding logs and
-    exponentiating the touched points.
+    exponentiating the touched points. Every exponential is :func:`vector_exp`'s (SIMD lanes, within
+    an ulp of libm's; 0 where ``exp`` is subnormal): the base's over all points, and a window's over
+    its touched points gathered side by side.
 
     Args:
         slots: int64 (B, N). counts: int (B, N, K). Returns float64 (B, K).
@@ -212,6 +216,8 @@ def batched_sparse_coverage(
     factor = np.ones(n_points)
     touched = np.zeros(n_points, dtype=np.bool_)
     stack = np.empty(n_points, dtype=np.int64)
+    gathered = np.empty(n_points)  # S(i) of a window's touched points, then exp(S(i))
+    work = np.empty((2, n_points))
     deviating = np.empty(n_dev, dtype=np.int64)
     for e in range(n_batch):
         base = row_modes(np.ascontiguousarray(counts[e]))
@@ -225,9 +231,9 @@ def batched_sparse_coverage(
             lm = log_miss[ptr[sl]:ptr[sl + 1]]
             for t in range(idx.size):
                 s_base[idx[t]] += cf * lm[t]
+        vector_exp(s_base, miss_base, work)
         base_total = 0.0
         for i in range(n_points):
-            miss_base[i] = math.exp(s_base[i])
             base_total += miss_base[i]
         s[:] = s_base
         window_counts = np.ascontiguousarray(counts[e].T)  # (K, N): one window's counts side by side
@@ -273,8 +279,11 @@ def batched_sparse_coverage(
                             top += 1
                         s[i] += cf * log_miss[q]
                 for t in range(top):
+                    gathered[t] = s[stack[t]]
+                vector_exp(gathered[:top], gathered[:top], work)
+                for t in range(top):
                     i = stack[t]
-                    change += math.exp(s[i]) - miss_base[i]
+                    change += gathered[t] - miss_base[i]
                     s[i] = s_base[i]
                     touched[i] = False
             # a sum of n_points probabilities, clamped to [0, n_points] against rounding; a window without
@@ -388,8 +397,9 @@ def battery_trace(requests: np.ndarray, harvests: np.ndarray, q_act: int, q_harv
 def row_modes(counts: np.ndarray) -> np.ndarray:
     """The most frequent value of each row of a non-negative integer array (the smallest on a tie).
 
-    A row whose largest value is below ``_MODE_HISTOGRAM`` is counted in a histogram (one pass);
-    any other row is sorted. Both give the same answer (tested against ``np.unique``).
+    A row of at most ``_MODE_PAIRWISE`` values is compared pairwise (no allocation: RL's episodes
+    have a few windows); else a row whose largest value is below ``_MODE_HISTOGRAM`` is counted in a
+    histogram (one pass), and any other row is sorted. All give the same answer (tested against ``np.unique``).
 
     Args:
         counts: int64 (N, K). Returns int64 (N,).
@@ -399,6 +409,16 @@ def row_modes(counts: np.ndarray) -> np.ndarray:
     hist = np.zeros(_MODE_HISTOGRAM, dtype=np.int64)
     for j in range(n_dev):
         row = counts[j]
+        if n_win <= _MODE_PAIRWISE:
+            best, best_count = 0, 0
+            for k in range(n_win):
+                c = 0
+                for q in range(n_win):
+                    c += row[q] == row[k]
+                if c > best_count or (c == best_count and row[k] < best):
+                    best, best_count = row[k], c
+            out[j] = best
+            continue
         top = 0
         for k in range(n_win):
             top = max(top, row[k])
